@@ -1,0 +1,3 @@
+"""afvsc: adaptive fuzzy variable structure trajectory tracking for differential robots."""
+
+__version__ = "0.1.0"

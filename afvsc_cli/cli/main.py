@@ -1,0 +1,38 @@
+"""The `afvsc` application: registers one command per module."""
+
+from __future__ import annotations
+
+import typer
+
+from .. import __version__
+from .schema import schema_command
+from .simulate import simulate_command
+
+app = typer.Typer(
+    name="afvsc",
+    help="Trajectory tracking with VSC and AFVSC on a differential robot: simulate, report, run.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+app.command("simulate")(simulate_command)
+app.command("schema")(schema_command)
+
+
+def _version(value: bool) -> None:
+    if value:
+        print(__version__)
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="print the version"
+    ),
+) -> None:
+    """afvsc command line."""
+
+
+def run() -> None:
+    app()

@@ -1,0 +1,354 @@
+"""Typed experiment configuration (pydantic v2), loaded from YAML with yaml.safe_load."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from .errors import ConfigError
+
+_PI_EXPR = re.compile(r"^\s*([+-]?)\s*(\d+(?:\.\d*)?\s*\*?\s*)?pi\s*(?:/\s*(\d+(?:\.\d*)?))?\s*$")
+
+
+def _angle(value: Any) -> Any:
+    """Accept numbers and the strings 'pi', '-pi/6', '2*pi/3' for angles in radians."""
+    if isinstance(value, str):
+        m = _PI_EXPR.match(value)
+        if not m:
+            raise ValueError(f"not a number or a multiple of pi: {value!r}")
+        sign, factor, divisor = m.groups()
+        num = float(factor.rstrip("* ")) if factor else 1.0
+        out = num * math.pi / (float(divisor) if divisor else 1.0)
+        return -out if sign == "-" else out
+    return value
+
+
+Angle = Annotated[float, BeforeValidator(_angle)]
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+
+
+class Model(BaseModel):
+    """Frozen, strict about unknown keys."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+# --- trajectory ------------------------------------------------------------------------
+
+
+class _TrajectoryBase(Model):
+    initial_error: tuple[float, float, Angle] = Field(
+        (0.15, 0.2, math.pi / 6),
+        description="q_e(0) = [x_e, y_e, theta_e] in the robot frame of (7), m, m, rad",
+    )
+
+
+class EightTrajectory(_TrajectoryBase):
+    """Eight shape (41): x_r = -Ax cos(2 pi (t+phase)/T), y_r = -Ay sin(4 pi (t+phase)/T)."""
+
+    kind: Literal["eight"] = "eight"
+    x_amplitude: Positive = Field(1.5, description="Ax, m (3 pi/50 = 2 pi Ax / T in (41))")
+    y_amplitude: Positive = Field(1.5, description="Ay, m (6 pi/50 = 4 pi Ay / T in (41))")
+    period: Positive = Field(50.0, description="T, s: one lap of the eight")
+    phase: float = Field(12.5, description="time offset, s (50/4 in (41))")
+
+
+class CircleTrajectory(_TrajectoryBase):
+    kind: Literal["circle"] = "circle"
+    radius: Positive = Field(1.0, description="m")
+    speed: Positive = Field(0.3, description="m/s")
+
+
+class LineTrajectory(_TrajectoryBase):
+    kind: Literal["line"] = "line"
+    speed: Positive = Field(0.3, description="m/s")
+    heading: Angle = Field(0.0, description="rad")
+
+
+Trajectory = Annotated[
+    EightTrajectory | CircleTrajectory | LineTrajectory, Field(discriminator="kind")
+]
+
+
+# --- sampling, robot, plant ------------------------------------------------------------
+
+
+class Sampling(Model):
+    dt: Positive = Field(0.005, description="integration step and sampling period, s")
+    duration: Positive = Field(50.0, description="run length, s (paper-notes item 3)")
+
+    @model_validator(mode="after")
+    def _whole_steps(self) -> Sampling:
+        steps = self.duration / self.dt
+        if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+            raise ValueError("duration must be a whole number of dt steps")
+        return self
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration / self.dt))
+
+
+class Robot(Model):
+    """PowerBot figures (Table 6, paper-notes item 5)."""
+
+    model: str = Field("powerbot", description="robot model name (ARIA's subclass)")
+    mass: Positive = Field(120.0, description="body mass, kg")
+    inertia: Positive = Field(
+        15.0656, description="moment of inertia about the axle centre, kg m^2"
+    )
+    wheel_radius: Positive = Field(0.135, description="m")
+    half_wheel_separation: Positive = Field(0.268, description="b, m (2/DiffConvFactor/2)")
+    com_offset: float = Field(0.0, description="d, centre of mass ahead of the axle, m")
+    max_wheel_torque: Positive = Field(20.45, description="motor torque limit, N m")
+    max_linear_velocity: Positive = Field(2.1, description="m/s")
+    max_angular_velocity: Positive = Field(5.24, description="rad/s")
+
+
+class KinematicPlant(Model):
+    """The robot executes the commanded velocities exactly: (1) alone."""
+
+    kind: Literal["kinematic"] = "kinematic"
+
+
+class DynamicPlant(Model):
+    """(1)-(2) driven by the firmware's PD velocity loop (4)-(5), Table 3 gains."""
+
+    kind: Literal["dynamic"] = "dynamic"
+    pd_output: Literal["acceleration", "torque"] = Field(
+        "acceleration",
+        description="acceleration: the PD gives v_dot, torque by computed torque; "
+        "torque: the PD gives body force/torque, (4) read literally (paper-notes item 5)",
+    )
+    kp_v: NonNegative = 40.0
+    kp_omega: NonNegative = 40.0
+    kd_v: NonNegative = 20.0
+    kd_omega: NonNegative = 20.0
+    eta_v: Positive = 1.0
+    eta_omega: Positive = 1.0
+    saturate_torque: bool = Field(False, description="clip wheel torques to max_wheel_torque")
+    initial_velocity: tuple[float, float] = Field((0.0, 0.0), description="[v, omega] at t = 0")
+
+
+Plant = Annotated[KinematicPlant | DynamicPlant, Field(discriminator="kind")]
+
+
+# --- controllers -----------------------------------------------------------------------
+
+Lambda3 = tuple[Positive, Positive, Positive]
+Gain2 = tuple[NonNegative, NonNegative]
+
+
+class _ControllerBase(Model):
+    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    lambda_: Lambda3 = Field((1.5, 6.0, 1.0), alias="lambda", description="Table 2")
+    k: Gain2 = Field((0.1, 0.1), description="K = diag(kappa1, kappa2), Table 3")
+
+
+class VscController(_ControllerBase):
+    """Classical VSC (27)."""
+
+    kind: Literal["vsc"] = "vsc"
+    g: Gain2 = Field((0.1, 0.3), description="G = diag(g1, g2), Table 3")
+
+
+class Breakpoints(Model):
+    """Peaks of NB, NM, NS, ZE, PS, PM, PB per surface; feet at the neighbouring peaks (Table 1)."""
+
+    sigma1: tuple[float, ...] = (-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3)
+    sigma2: tuple[float, ...] = (-0.5, -0.33, -0.16, 0.0, 0.16, 0.33, 0.5)
+
+    @field_validator("sigma1", "sigma2")
+    @classmethod
+    def _increasing(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if len(v) < 2:
+            raise ValueError("needs at least two breakpoints")
+        if any(b <= a for a, b in zip(v, v[1:])):
+            raise ValueError("breakpoints must be strictly increasing")
+        return v
+
+
+class AfvscController(_ControllerBase):
+    """Adaptive fuzzy VSC (30) with the adaptive law (35)."""
+
+    kind: Literal["afvsc"] = "afvsc"
+    breakpoints: Breakpoints = Breakpoints()
+    adaptation_rate: NonNegative = Field(1.0, description="gain of (35) (paper-notes item 9)")
+
+
+Controller = Annotated[VscController | AfvscController, Field(discriminator="kind")]
+
+
+# --- the experiment --------------------------------------------------------------------
+
+
+class Experiment(Model):
+    """One experiment: a trajectory, a robot and plant, a scenario and its controllers."""
+
+    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    trajectory: Trajectory = EightTrajectory()
+    sampling: Sampling = Sampling()
+    robot: Robot = Robot()
+    plant: Plant = DynamicPlant()
+    scenario: Literal["ideal"] = "ideal"
+    controllers: list[Controller] = Field(min_length=1)
+
+    @field_validator("controllers")
+    @classmethod
+    def _unique_names(cls, v: list[Any]) -> list[Any]:
+        names = [c.name for c in v]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"controller names must be unique, repeated: {', '.join(dup)}")
+        return v
+
+    def controller(self, name: str) -> Any:
+        for c in self.controllers:
+            if c.name == name:
+                return c
+        known = ", ".join(c.name for c in self.controllers)
+        raise ConfigError(f"no controller named {name!r} (configured: {known})")
+
+    def for_controller(self, name: str, duration: float | None = None) -> Experiment:
+        """This experiment reduced to one controller, with an optional new duration."""
+        sampling = self.sampling
+        if duration is not None:
+            if not duration > 0:
+                raise ConfigError(f"--duration: must be > 0, got {duration:g}")
+            try:
+                sampling = Sampling(dt=sampling.dt, duration=duration)
+            except ValidationError:
+                raise ConfigError(
+                    f"--duration: {duration:g} s is not a whole number of dt = {sampling.dt:g} s"
+                ) from None
+        return self.model_copy(
+            update={"controllers": [self.controller(name)], "sampling": sampling}
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        return self.model_dump(mode="json", by_alias=True)
+
+    def sha256(self) -> str:
+        blob = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()
+
+
+# --- loading and error messages --------------------------------------------------------
+
+_MESSAGES = {
+    "greater_than": "must be > {gt}",
+    "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}",
+    "less_than_equal": "must be <= {le}",
+    "extra_forbidden": "unknown key",
+    "missing": "required field is missing",
+    "too_short": "needs at least {min_length} item(s)",
+    "too_long": "takes at most {max_length} item(s)",
+    "float_parsing": "must be a number",
+    "float_type": "must be a number",
+    "string_type": "must be a string",
+    "bool_parsing": "must be true or false",
+    "tuple_type": "must be a list",
+    "list_type": "must be a list",
+    "model_type": "must be a mapping",
+    "model_attributes_type": "must be a mapping",
+    "dict_type": "must be a mapping",
+}
+
+
+def _field_path(loc: tuple[Any, ...], data: Any) -> str:
+    """Format a pydantic location as `controllers[1].lambda[2]`, skipping union tags."""
+    parts: list[str] = []
+    node = data
+    for i, key in enumerate(loc):
+        last = i == len(loc) - 1
+        if isinstance(key, int):
+            parts.append(f"[{key}]")
+            node = node[key] if isinstance(node, list | tuple) and key < len(node) else None
+        elif isinstance(node, dict) and key in node:
+            parts.append(f".{key}" if parts else str(key))
+            node = node[key]
+        elif last or not isinstance(node, dict):
+            parts.append(f".{key}" if parts else str(key))
+            node = None
+        # else: a discriminated-union tag or validator name, not a key of the file
+    return "".join(parts) or "(top level)"
+
+
+def _message(err: Any) -> str:
+    template = _MESSAGES.get(err["type"])
+    if template:
+        try:
+            return template.format(**err.get("ctx", {}))
+        except (KeyError, IndexError):
+            pass
+    msg = str(err["msg"])
+    return msg.removeprefix("Value error, ")
+
+
+def describe_validation_error(exc: ValidationError, data: Any, source: str) -> str:
+    """One line: `source: field.path: message` for the first error (and a count of the rest)."""
+    errors = exc.errors()
+    first = errors[0]
+    more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
+    return f"{source}: {_field_path(tuple(first['loc']), data)}: {_message(first)}{more}"
+
+
+def _validated(model: type[Model], data: Any, source: str) -> Any:
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(describe_validation_error(exc, data, source)) from None
+
+
+def parse_experiment(data: Any, source: str) -> Experiment:
+    if not isinstance(data, dict):
+        raise ConfigError(
+            f"{source}: the file must hold a mapping of keys, not {type(data).__name__}"
+        )
+    result: Experiment = _validated(Experiment, data, source)
+    return result
+
+
+def load_experiment(path: Path | str) -> Experiment:
+    """Read and validate an experiment file; every failure is a one-line ConfigError."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot be read: {exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
+        raise ConfigError(f"{where}: YAML syntax error: {exc.problem or exc.context}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: YAML error: {exc}") from None
+    return parse_experiment(data, str(path))
+
+
+def dump_experiment(experiment: Experiment) -> str:
+    return yaml.safe_dump(experiment.as_dict(), sort_keys=False)
+
+
+def json_schema() -> dict[str, Any]:
+    return Experiment.model_json_schema(by_alias=True)

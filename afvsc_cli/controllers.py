@@ -1,0 +1,140 @@
+"""Kinematic controllers: VSC (27) and AFVSC (30)-(35), as pure step functions.
+
+A controller is `step(state, x_e, y_e, theta_e, v_r, omega_r, dt) -> (Command, next_state)`:
+everything is evaluated at t_k, and `next_state` is the controller state at t_k + dt
+(forward Euler for the adaptive law). The same code runs on floats and on numpy arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from operator import mul
+from typing import Any, NamedTuple
+
+from .config import AfvscController, Controller, VscController
+from .membership import Partition
+from .ops import SCALAR, Ops
+from .sliding_surfaces import Lambda, diagonalised, equivalent_control, surfaces
+
+
+class Command(NamedTuple):
+    """What a controller computes at t_k; comp is the term subtracted in (27) or (30)."""
+
+    v_c: Any
+    omega_c: Any
+    sigma1: Any
+    sigma2: Any
+    sigma1_star: Any
+    sigma2_star: Any
+    comp1: Any
+    comp2: Any
+    extra: tuple[Any, ...] = ()
+
+
+@dataclass(frozen=True)
+class Vsc:
+    """v = -B0s^-1 A0s - G sign(sigma*) - K sigma* (27)."""
+
+    lam: Lambda
+    k: tuple[float, float]
+    g: tuple[float, float]
+    extra_columns: tuple[str, ...] = ()
+
+    def initial_state(self, ops: Ops = SCALAR, like: Any = 0.0) -> tuple[()]:
+        return ()
+
+    def step(
+        self,
+        state: tuple[()],
+        x_e: Any,
+        y_e: Any,
+        theta_e: Any,
+        v_r: Any,
+        omega_r: Any,
+        dt: float,
+        ops: Ops = SCALAR,
+    ) -> tuple[Command, tuple[()]]:
+        s1, s2 = surfaces(x_e, y_e, theta_e, self.lam)  # (10)
+        ss1, ss2 = diagonalised(s1, s2, x_e, y_e, self.lam)  # (24)-(25)
+        u1, u2 = equivalent_control(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)  # (16)-(18)
+        c1, c2 = self.g[0] * ops.sign(ss1), self.g[1] * ops.sign(ss2)
+        v_c = u1 - c1 - self.k[0] * ss1  # (27)
+        omega_c = u2 - c2 - self.k[1] * ss2
+        return Command(v_c, omega_c, s1, s2, ss1, ss2, c1, c2), state
+
+
+AfvscState = tuple[Sequence[Any], Sequence[Any]]
+
+
+@dataclass(frozen=True)
+class Afvsc:
+    """v = -B0s^-1 A0s - F_hat(sigma*) - K sigma* (30); F_hat by (31), beta by (35)."""
+
+    lam: Lambda
+    k: tuple[float, float]
+    partitions: tuple[Partition, Partition]
+    rate: float = 1.0
+    extra_columns: tuple[str, ...] = field(init=False)
+
+    def __post_init__(self) -> None:
+        cols = tuple(
+            f"beta{n + 1}_{m + 1}"
+            for n, p in enumerate(self.partitions)
+            for m in range(len(p.peaks))
+        )
+        object.__setattr__(self, "extra_columns", cols)
+
+    def initial_state(self, ops: Ops = SCALAR, like: Any = 0.0) -> AfvscState:
+        """beta(0) = 0 (Section 5); `like` gives the shape (a float or an array of runs)."""
+        zero = 0.0 * like
+        return [zero] * len(self.partitions[0].peaks), [zero] * len(self.partitions[1].peaks)
+
+    def step(
+        self,
+        state: AfvscState,
+        x_e: Any,
+        y_e: Any,
+        theta_e: Any,
+        v_r: Any,
+        omega_r: Any,
+        dt: float,
+        ops: Ops = SCALAR,
+    ) -> tuple[Command, AfvscState]:
+        beta1, beta2 = state
+        s1, s2 = surfaces(x_e, y_e, theta_e, self.lam)  # (10)
+        ss1, ss2 = diagonalised(s1, s2, x_e, y_e, self.lam)  # (24)-(25)
+        u1, u2 = equivalent_control(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)  # (16)-(18)
+        psi1 = self.partitions[0].weights(ss1, ops)  # (29), (40)
+        psi2 = self.partitions[1].weights(ss2, ops)
+        f1 = _dot(beta1, psi1)  # (31)
+        f2 = _dot(beta2, psi2)
+        v_c = u1 - f1 - self.k[0] * ss1  # (30)
+        omega_c = u2 - f2 - self.k[1] * ss2
+        g1, g2 = self.rate * dt * ss1, self.rate * dt * ss2  # (35), forward Euler
+        nxt = (
+            [b + g1 * p for b, p in zip(beta1, psi1)],
+            [b + g2 * p for b, p in zip(beta2, psi2)],
+        )
+        return Command(v_c, omega_c, s1, s2, ss1, ss2, f1, f2, (*beta1, *beta2)), nxt
+
+
+def _dot(a: Sequence[Any], b: Sequence[Any]) -> Any:
+    return sum(map(mul, a, b))
+
+
+KinematicController = Vsc | Afvsc
+
+
+def build_controller(config: Controller) -> KinematicController:
+    """The controller object for a validated controller configuration."""
+    lam = (config.lambda_[0], config.lambda_[1], config.lambda_[2])
+    k = (config.k[0], config.k[1])
+    if isinstance(config, VscController):
+        return Vsc(lam=lam, k=k, g=(config.g[0], config.g[1]))
+    assert isinstance(config, AfvscController)
+    parts = (
+        Partition.from_peaks(config.breakpoints.sigma1),
+        Partition.from_peaks(config.breakpoints.sigma2),
+    )
+    return Afvsc(lam=lam, k=k, partitions=parts, rate=config.adaptation_rate)

@@ -1,0 +1,25 @@
+"""The project's exception tree; every message names the file, field or byte at fault."""
+
+
+class AfvscError(Exception):
+    """Base of every error the CLI reports as one line with exit code 2."""
+
+
+class ConfigError(AfvscError):
+    """A configuration file that cannot be read or does not validate."""
+
+
+class SimulationError(AfvscError):
+    """A run that cannot continue (singular control law, non-finite value)."""
+
+
+class ProtocolError(AfvscError):
+    """Bytes that do not form a valid robot packet."""
+
+
+class RobotLinkError(AfvscError):
+    """The robot link failed: no port, no answer, peer gone."""
+
+
+class OutputError(AfvscError):
+    """An output folder that cannot be written as asked."""
