@@ -149,6 +149,24 @@ class DynamicPlant(Model):
 Plant = Annotated[KinematicPlant | DynamicPlant, Field(discriminator="kind")]
 
 
+class Firmware(Model):
+    """The robot controller's velocity handling between a client's commands and the wheels.
+
+    Defaults are AMRISim's PowerBot model (PioneerRobotModels.world.inc, see
+    ../shared/docs/arcos-protocol.md section 6): set-points capped at 2.0 m/s and 1.74 rad/s,
+    ramped at 0.3 m/s^2 up, 0.6 m/s^2 down and 1.74 rad/s^2 until SETA/SETRA change them.
+    Underneath, the PD loop and body dynamics of `velocity_loop`, torques saturated.
+    """
+
+    max_v: Positive = Field(2.0, description="set-point cap, m/s")
+    max_omega: Positive = Field(1.74, description="set-point cap, rad/s")
+    trans_accel: Positive = Field(0.3, description="set-point ramp speeding up, m/s^2")
+    trans_decel: Positive = Field(0.6, description="set-point ramp slowing down, m/s^2")
+    rot_accel: Positive = Field(1.74, description="rad/s^2")
+    rot_decel: Positive = Field(1.74, description="rad/s^2")
+    velocity_loop: DynamicPlant = DynamicPlant(saturate_torque=True)
+
+
 # --- controllers -----------------------------------------------------------------------
 
 Lambda3 = tuple[Positive, Positive, Positive]

@@ -57,7 +57,10 @@ class ArrayOps:
     maximum = staticmethod(np.maximum)
     sign = staticmethod(np.sign)
     clip = staticmethod(np.clip)
-    where = staticmethod(np.where)
+
+    @staticmethod
+    def where(cond: Any, a: Any, b: Any) -> Any:
+        return np.where(cond, a, b)
 
     @staticmethod
     def guard_denominator(d: np.ndarray, tol: float, what: str) -> np.ndarray:
