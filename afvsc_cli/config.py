@@ -5,49 +5,24 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import (
-    BaseModel,
-    BeforeValidator,
-    ConfigDict,
-    Field,
-    ValidationError,
-    field_validator,
-    model_validator,
+from pydantic import Field, ValidationError, field_validator, model_validator
+
+from .config_base import Angle, Model, NonNegative, Positive
+from .config_controllers import (  # noqa: F401 (re-exported: the controller models)
+    AfvscController,
+    Breakpoints,
+    Controller,
+    KanayamaController,
+    SuperTwistingController,
+    VscBoundaryLayerController,
+    VscController,
 )
-
+from .config_scenarios import Disturbances, Odometry
 from .errors import ConfigError
-
-_PI_EXPR = re.compile(r"^\s*([+-]?)\s*(\d+(?:\.\d*)?\s*\*?\s*)?pi\s*(?:/\s*(\d+(?:\.\d*)?))?\s*$")
-
-
-def _angle(value: Any) -> Any:
-    """Accept numbers and the strings 'pi', '-pi/6', '2*pi/3' for angles in radians."""
-    if isinstance(value, str):
-        m = _PI_EXPR.match(value)
-        if not m:
-            raise ValueError(f"not a number or a multiple of pi: {value!r}")
-        sign, factor, divisor = m.groups()
-        num = float(factor.rstrip("* ")) if factor else 1.0
-        out = num * math.pi / (float(divisor) if divisor else 1.0)
-        return -out if sign == "-" else out
-    return value
-
-
-Angle = Annotated[float, BeforeValidator(_angle)]
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
-
-
-class Model(BaseModel):
-    """Frozen, strict about unknown keys."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
-
 
 # --- trajectory ------------------------------------------------------------------------
 
@@ -89,20 +64,56 @@ Trajectory = Annotated[
 # --- sampling, robot, plant ------------------------------------------------------------
 
 
+def _whole_multiple(total: float, step: float) -> bool:
+    n = total / step
+    return abs(n - round(n)) <= 1e-6 * max(1.0, n) and round(n) >= 1
+
+
 class Sampling(Model):
-    dt: Positive = Field(0.005, description="integration step and sampling period, s")
+    """The plant's integration step, the run length and the controller's sample period."""
+
+    dt: Positive = Field(0.005, description="plant integration step, s")
     duration: Positive = Field(50.0, description="run length, s (paper-notes item 3)")
+    control_period: Positive | None = Field(
+        None,
+        description="controller sample period, s, a whole number of dt (zero-order hold in "
+        "between); null = the scenario's default: dt (ideal), 0.1 s packet cycle (realistic)",
+    )
+    command_delay: int | None = Field(
+        None,
+        ge=0,
+        description="whole control periods between computing a command and applying it; "
+        "null = the scenario's default: 0 (ideal), 1 (realistic)",
+    )
 
     @model_validator(mode="after")
     def _whole_steps(self) -> Sampling:
-        steps = self.duration / self.dt
-        if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+        if not _whole_multiple(self.duration, self.dt):
             raise ValueError("duration must be a whole number of dt steps")
+        if self.control_period is not None:
+            check_control_period(self.dt, self.duration, self.control_period)
         return self
 
     @property
     def steps(self) -> int:
+        """Integration steps of the run."""
         return int(round(self.duration / self.dt))
+
+
+def check_control_period(dt: float, duration: float, period: float) -> None:
+    """A control period must hold a whole number of dt, and the run a whole number of it."""
+    if not _whole_multiple(period, dt):
+        raise ValueError(f"control_period {period:g} s must be a whole number of dt = {dt:g} s")
+    if not _whole_multiple(duration, period):
+        raise ValueError(
+            f"duration {duration:g} s must be a whole number of control periods ({period:g} s)"
+        )
+
+
+# The robot's packet (SIP) cycle and the transport delay of the realistic scenario's
+# defaults: ../shared/docs/arcos-protocol.md section 9 (100 ms), one cycle of delay.
+PACKET_CYCLE = 0.1
+TRANSPORT_DELAY = 1
 
 
 class Robot(Model):
@@ -165,52 +176,24 @@ class Firmware(Model):
     rot_accel: Positive = Field(1.74, description="rad/s^2")
     rot_decel: Positive = Field(1.74, description="rad/s^2")
     velocity_loop: DynamicPlant = DynamicPlant(saturate_torque=True)
+    odometry: Odometry = Odometry()
 
 
-# --- controllers -----------------------------------------------------------------------
+class Realistic(Model):
+    """What sits between a client and a real PowerBot (scenario: realistic, Section 5.2).
 
-Lambda3 = tuple[Positive, Positive, Positive]
-Gain2 = tuple[NonNegative, NonNegative]
+    The control period and the command delay are `sampling.control_period` and
+    `sampling.command_delay` (defaults 0.1 s, the packet cycle, and 1 cycle here).
+    """
 
-
-class _ControllerBase(Model):
-    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
-    lambda_: Lambda3 = Field((1.5, 6.0, 1.0), alias="lambda", description="Table 2")
-    k: Gain2 = Field((0.1, 0.1), description="K = diag(kappa1, kappa2), Table 3")
-
-
-class VscController(_ControllerBase):
-    """Classical VSC (27)."""
-
-    kind: Literal["vsc"] = "vsc"
-    g: Gain2 = Field((0.1, 0.3), description="G = diag(g1, g2), Table 3")
-
-
-class Breakpoints(Model):
-    """Peaks of NB, NM, NS, ZE, PS, PM, PB per surface; feet at the neighbouring peaks (Table 1)."""
-
-    sigma1: tuple[float, ...] = (-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3)
-    sigma2: tuple[float, ...] = (-0.5, -0.33, -0.16, 0.0, 0.16, 0.33, 0.5)
-
-    @field_validator("sigma1", "sigma2")
-    @classmethod
-    def _increasing(cls, v: tuple[float, ...]) -> tuple[float, ...]:
-        if len(v) < 2:
-            raise ValueError("needs at least two breakpoints")
-        if any(b <= a for a, b in zip(v, v[1:])):
-            raise ValueError("breakpoints must be strictly increasing")
-        return v
-
-
-class AfvscController(_ControllerBase):
-    """Adaptive fuzzy VSC (30) with the adaptive law (35)."""
-
-    kind: Literal["afvsc"] = "afvsc"
-    breakpoints: Breakpoints = Breakpoints()
-    adaptation_rate: NonNegative = Field(1.0, description="gain of (35) (paper-notes item 9)")
-
-
-Controller = Annotated[VscController | AfvscController, Field(discriminator="kind")]
+    firmware: Firmware = Firmware()
+    quantise_commands: bool = Field(
+        True,
+        description="send VEL in whole mm/s and RVEL in whole deg/s, clamped to the caps",
+    )
+    feedback: Literal["odometry", "true_pose"] = Field(
+        "odometry", description="what the controller sees: the reported odometry or the truth"
+    )
 
 
 # --- the experiment --------------------------------------------------------------------
@@ -223,8 +206,12 @@ class Experiment(Model):
     trajectory: Trajectory = EightTrajectory()
     sampling: Sampling = Sampling()
     robot: Robot = Robot()
-    plant: Plant = DynamicPlant()
-    scenario: Literal["ideal"] = "ideal"
+    plant: Plant = Field(
+        DynamicPlant(), description="the ideal scenario's plant (realistic: realistic.firmware)"
+    )
+    scenario: Literal["ideal", "realistic"] = "ideal"
+    realistic: Realistic = Realistic()
+    disturbances: Disturbances = Disturbances()
     controllers: list[Controller] = Field(min_length=1)
 
     @field_validator("controllers")
@@ -235,6 +222,46 @@ class Experiment(Model):
         if dup:
             raise ValueError(f"controller names must be unique, repeated: {', '.join(dup)}")
         return v
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Experiment:
+        if self.sampling.control_period is None:
+            try:
+                check_control_period(self.sampling.dt, self.sampling.duration, self.control_period)
+            except ValueError as exc:
+                raise ValueError(f"sampling: {exc} (the {self.scenario} default)") from None
+        if self.scenario == "ideal" and isinstance(self.plant, KinematicPlant):
+            needs = self.disturbances.dynamic_fields
+            if needs:
+                raise ValueError(
+                    f"disturbances.{needs[0]}: the kinematic plant has no dynamics "
+                    "(use plant kind: dynamic or scenario: realistic)"
+                )
+        return self
+
+    @property
+    def control_period(self) -> float:
+        """The controller's sample period (sampling.control_period or the scenario's)."""
+        if self.sampling.control_period is not None:
+            return self.sampling.control_period
+        return PACKET_CYCLE if self.scenario == "realistic" else self.sampling.dt
+
+    @property
+    def command_delay(self) -> int:
+        """Whole control periods between computing a command and applying it."""
+        if self.sampling.command_delay is not None:
+            return self.sampling.command_delay
+        return TRANSPORT_DELAY if self.scenario == "realistic" else 0
+
+    @property
+    def substeps(self) -> int:
+        """Integration steps per control period."""
+        return int(round(self.control_period / self.sampling.dt))
+
+    @property
+    def control_steps(self) -> int:
+        """Control periods of the run, one output row each."""
+        return self.sampling.steps // self.substeps
 
     def controller(self, name: str) -> Any:
         for c in self.controllers:
@@ -250,10 +277,12 @@ class Experiment(Model):
             if not duration > 0:
                 raise ConfigError(f"--duration: must be > 0, got {duration:g}")
             try:
-                sampling = Sampling(dt=sampling.dt, duration=duration)
-            except ValidationError:
+                sampling = Sampling(**{**sampling.model_dump(), "duration": duration})
+                check_control_period(sampling.dt, duration, self.control_period)
+            except (ValidationError, ValueError):
                 raise ConfigError(
                     f"--duration: {duration:g} s is not a whole number of dt = {sampling.dt:g} s"
+                    f" and of control periods ({self.control_period:g} s)"
                 ) from None
         return self.model_copy(
             update={"controllers": [self.controller(name)], "sampling": sampling}
@@ -325,6 +354,8 @@ def describe_validation_error(exc: ValidationError, data: Any, source: str) -> s
     errors = exc.errors()
     first = errors[0]
     more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
+    if not first["loc"]:  # a whole-experiment check names its fields in the message
+        return f"{source}: {_message(first)}{more}"
     return f"{source}: {_field_path(tuple(first['loc']), data)}: {_message(first)}{more}"
 
 

@@ -1,8 +1,9 @@
 """Kinematic controllers: VSC (27) and AFVSC (30)-(35), as pure step functions.
 
 A controller is `step(state, x_e, y_e, theta_e, v_r, omega_r, dt) -> (Command, next_state)`:
-everything is evaluated at t_k, and `next_state` is the controller state at t_k + dt
-(forward Euler for the adaptive law). The same code runs on floats and on numpy arrays.
+everything is evaluated at t_k, and `next_state` is the controller state at t_k + dt, with
+dt the controller's sample period (forward Euler for the adaptive law). The same code runs
+on floats and on numpy arrays. The rivals of issue 5 are in `rival_controllers.py`.
 """
 
 from __future__ import annotations
@@ -10,26 +11,21 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from operator import mul
-from typing import Any, NamedTuple
+from typing import Any
 
-from .config import AfvscController, Controller, VscController
+from .command import Command
+from .config import (
+    AfvscController,
+    Controller,
+    KanayamaController,
+    SuperTwistingController,
+    VscBoundaryLayerController,
+    VscController,
+)
 from .membership import Partition
 from .ops import SCALAR, Ops
+from .rival_controllers import Kanayama, SuperTwisting, VscBoundaryLayer
 from .sliding_surfaces import Lambda, diagonalised, equivalent_control, surfaces
-
-
-class Command(NamedTuple):
-    """What a controller computes at t_k; comp is the term subtracted in (27) or (30)."""
-
-    v_c: Any
-    omega_c: Any
-    sigma1: Any
-    sigma2: Any
-    sigma1_star: Any
-    sigma2_star: Any
-    comp1: Any
-    comp2: Any
-    extra: tuple[Any, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -123,15 +119,21 @@ def _dot(a: Sequence[Any], b: Sequence[Any]) -> Any:
     return sum(map(mul, a, b))
 
 
-KinematicController = Vsc | Afvsc
+KinematicController = Vsc | Afvsc | VscBoundaryLayer | Kanayama | SuperTwisting
 
 
 def build_controller(config: Controller) -> KinematicController:
     """The controller object for a validated controller configuration."""
     lam = (config.lambda_[0], config.lambda_[1], config.lambda_[2])
+    if isinstance(config, KanayamaController):
+        return Kanayama(lam=lam, kx=config.kx, ky=config.ky, ktheta=config.ktheta)
     k = (config.k[0], config.k[1])
     if isinstance(config, VscController):
         return Vsc(lam=lam, k=k, g=(config.g[0], config.g[1]))
+    if isinstance(config, VscBoundaryLayerController):
+        return VscBoundaryLayer(lam=lam, k=k, g=config.g, phi=config.phi)
+    if isinstance(config, SuperTwistingController):
+        return SuperTwisting(lam=lam, k=k, k1=config.k1, k2=config.k2)
     assert isinstance(config, AfvscController)
     parts = (
         Partition.from_peaks(config.breakpoints.sigma1),

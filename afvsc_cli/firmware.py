@@ -2,25 +2,31 @@
 
 A client sends velocity set-points (VEL, RVEL); the firmware caps them, ramps its internal
 set-points toward them with the acceleration and deceleration limits (SETA, SETRA), and its
-PD velocity loop (4)-(5) drives the body dynamics (2) with saturated wheel torques. This is
+PD velocity loop (4)-(5) drives the body dynamics (2) with saturated wheel torques, and it
+dead-reckons its pose from the wheel encoders (`odometry.py`). Payload, mass and inertia
+mismatch and wheel slip come from an optional `Disturbances`, per-step disturbances (tau_p,
+velocity sensor noise, odometric drift) as the `disturbance` argument of `step`. This is
 the one robot model behind the emulator and the realistic scenario; units are SI.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, NamedTuple
 
 from .config import Firmware as FirmwareConfig
 from .config import Robot
+from .config_scenarios import Disturbances
+from .odometry import DeadReckoning, OdometryState
 from .ops import SCALAR, Ops
-from .plant import Dynamic, PlantOutput, PlantState
+from .plant import Dynamic, PlantOutput, PlantState, StepDisturbance, true_body, wheel_slip
 
 
 class FirmwareState(NamedTuple):
     plant: PlantState
     v_set: Any = 0.0  # ramped set-points the velocity loop tracks
     omega_set: Any = 0.0
+    odometry: OdometryState | None = None  # None: no dead reckoning
 
 
 def ramp(
@@ -39,17 +45,32 @@ class Firmware:
 
     robot: Robot
     config: FirmwareConfig
+    disturbances: Disturbances | None = None  # payload, mismatch and slip of the plant
+    odometer: DeadReckoning = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        odometer = DeadReckoning(self.config.odometry, self.robot.half_wheel_separation)
+        object.__setattr__(self, "odometer", odometer)
 
     @property
     def loop(self) -> Dynamic:
-        return Dynamic(robot=self.robot, config=self.config.velocity_loop)
+        d = self.disturbances or Disturbances()
+        return Dynamic(
+            robot=self.robot,
+            config=self.config.velocity_loop,
+            true_body=true_body(self.robot, d),
+            slip=wheel_slip(d),
+        )
 
     def with_accelerations(self, **changes: float) -> Firmware:
         """A copy with new ramp limits (what SETA / SETRA do); keys as in the config."""
         return replace(self, config=self.config.model_copy(update=changes))
 
     def initial_state(self, x: Any, y: Any, theta: Any) -> FirmwareState:
-        return FirmwareState(self.loop.initial_state(x, y, theta))
+        """At rest, set-points zero, odometry aligned with the given pose."""
+        return FirmwareState(
+            self.loop.initial_state(x, y, theta), odometry=self.odometer.initial_state(x, y, theta)
+        )
 
     def step(
         self,
@@ -59,6 +80,7 @@ class Firmware:
         dt: float,
         loop: Dynamic | None = None,
         ops: Ops = SCALAR,
+        disturbance: StepDisturbance | None = None,
     ) -> tuple[PlantOutput, FirmwareState]:
         """Advance by dt with the commanded velocities; `loop` saves rebuilding the plant."""
         c = self.config
@@ -66,5 +88,15 @@ class Firmware:
         w_target = ops.clip(omega_cmd, -c.max_omega, c.max_omega)
         v_set = ramp(s.v_set, v_target, c.trans_accel, c.trans_decel, dt, ops)
         w_set = ramp(s.omega_set, w_target, c.rot_accel, c.rot_decel, dt, ops)
-        out, plant = (loop or self.loop).step(s.plant, v_set, w_set, dt, ops)
-        return out, FirmwareState(plant, v_set, w_set)
+        out, plant = (loop or self.loop).step(s.plant, v_set, w_set, dt, ops, disturbance)
+        odo = s.odometry
+        if odo is not None:  # the encoders see the wheels' velocities over [t, t + dt)
+            drift = 0.0 if disturbance is None else disturbance.heading_drift
+            odo = self.odometer.step(odo, s.plant.v, s.plant.omega, dt, ops, drift)
+        return out, FirmwareState(plant, v_set, w_set, odo)
+
+    def odometry_pose(self, s: FirmwareState, ops: Ops = SCALAR) -> tuple[Any, Any, Any]:
+        """The pose the robot reports (SIP units), or the true pose without odometry."""
+        if s.odometry is None:
+            return s.plant.x, s.plant.y, s.plant.theta
+        return self.odometer.report(s.odometry, ops)

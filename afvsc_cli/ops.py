@@ -31,6 +31,10 @@ class ScalarOps:
         return float((x > 0.0) - (x < 0.0))
 
     @staticmethod
+    def floor(x: float) -> float:
+        return float(math.floor(x))
+
+    @staticmethod
     def clip(x: float, lo: float, hi: float) -> float:
         return lo if x < lo else hi if x > hi else x
 
@@ -57,6 +61,7 @@ class ArrayOps:
     maximum = staticmethod(np.maximum)
     sign = staticmethod(np.sign)
     clip = staticmethod(np.clip)
+    floor = staticmethod(np.floor)
 
     @staticmethod
     def where(cond: Any, a: Any, b: Any) -> Any:

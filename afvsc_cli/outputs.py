@@ -44,7 +44,7 @@ def summary_document(
         "controller": c.name,
         "controller_kind": c.kind,
         "trajectory": experiment.trajectory.kind,
-        "plant": experiment.plant.kind,
+        "plant": "firmware" if experiment.scenario == "realistic" else experiment.plant.kind,
         "status": status,
         **metrics,
         "version": __version__,

@@ -1,8 +1,8 @@
 """Speed of the single-run simulator: one 50 s run (10,000 steps) per controller.
 
 Run: python benchmarks/bench_simulate.py [CONFIG]. Prints wall time per run (best and
-median of 7), steps per second, and the time of one control-law evaluation against the
-5 ms sampling period.
+median of 7), integration steps per second, and the time of one control-law evaluation
+against the control period (5 ms in the ideal scenario, 100 ms in the realistic one).
 """
 
 from __future__ import annotations
@@ -36,11 +36,11 @@ def main() -> None:
         n = 20000
         t0 = time.perf_counter()
         for _ in range(n):
-            _, state = ctrl.step(state, 0.01, 0.02, 0.03, 0.3, 0.1, run.sampling.dt)
+            _, state = ctrl.step(state, 0.01, 0.02, 0.03, 0.3, 0.1, run.control_period)
         law = (time.perf_counter() - t0) / n
-        steps = len(result.data)
+        steps = len(result.data) * run.substeps
         print(f"{c.name:<12}{steps:>8}{min(walls):>10.4f}{statistics.median(walls):>10.4f}"
-              f"{steps / min(walls):>12.0f}{law * 1e6:>9.2f}{100 * law / run.sampling.dt:>8.3f}%")  # fmt: skip
+              f"{steps / min(walls):>12.0f}{law * 1e6:>9.2f}{100 * law / run.control_period:>8.3f}%")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -47,7 +47,8 @@ def simulate_command(
         "TV(omega_c) [rad/s²]",
         "run length",
     ):
-        table.add_column(col, justify="left" if col == "controller" else "right")
+        first = col == "controller"
+        table.add_column(col, justify="left" if first else "right", no_wrap=first)
     written = []
     for run, target in zip(runs, targets):
         result = simulate(run)

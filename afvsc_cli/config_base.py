@@ -1,0 +1,59 @@
+"""Shared building blocks of the configuration models: the strict base model and value types."""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Any
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+
+_PI_EXPR = re.compile(r"^\s*([+-]?)\s*(\d+(?:\.\d*)?\s*\*?\s*)?pi\s*(?:/\s*(\d+(?:\.\d*)?))?\s*$")
+
+
+def _angle(value: Any) -> Any:
+    """Accept numbers and the strings 'pi', '-pi/6', '2*pi/3' for angles in radians."""
+    if isinstance(value, str):
+        m = _PI_EXPR.match(value)
+        if not m:
+            raise ValueError(f"not a number or a multiple of pi: {value!r}")
+        sign, factor, divisor = m.groups()
+        num = float(factor.rstrip("* ")) if factor else 1.0
+        out = num * math.pi / (float(divisor) if divisor else 1.0)
+        return -out if sign == "-" else out
+    return value
+
+
+def _pair(value: Any) -> Any:
+    """A single number stands for the same value on both surfaces / both channels."""
+    return (
+        (value, value) if isinstance(value, int | float) and not isinstance(value, bool) else value
+    )
+
+
+Angle = Annotated[float, BeforeValidator(_angle)]
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+NonNegativePair = Annotated[tuple[NonNegative, NonNegative], BeforeValidator(_pair)]
+PositivePair = Annotated[tuple[Positive, Positive], BeforeValidator(_pair)]
+Lambda3 = tuple[Positive, Positive, Positive]
+Gain2 = tuple[NonNegative, NonNegative]
+
+
+class Model(BaseModel):
+    """Frozen, strict about unknown keys."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+class NamedController(Model):
+    """What every controller has: a name and the surfaces (10) its columns are logged on."""
+
+    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    lambda_: Lambda3 = Field((1.5, 6.0, 1.0), alias="lambda", description="Table 2")
+
+
+class SurfaceController(NamedController):
+    """A controller built on (27): equivalent control plus K sigma*."""
+
+    k: Gain2 = Field((0.1, 0.1), description="K = diag(kappa1, kappa2), Table 3")
