@@ -8,6 +8,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from .ops import SCALAR, Ops
 
 
@@ -30,10 +32,13 @@ class Partition:
         init=False, repr=False, compare=False
     )
 
+    _peaks_array: np.ndarray = field(init=False, repr=False, compare=False)
+
     def __post_init__(self) -> None:
         if len(self.peaks) < 2 or any(b <= a for a, b in zip(self.peaks, self.peaks[1:])):
             raise ValueError(f"peaks must be at least two and strictly increasing: {self.peaks}")
         object.__setattr__(self, "_slopes_cached", self._slopes)
+        object.__setattr__(self, "_peaks_array", np.array(self.peaks, dtype=float))
 
     @classmethod
     def from_peaks(cls, peaks: Sequence[float]) -> Partition:
@@ -69,11 +74,7 @@ class Partition:
         """psi^m(x) = mu^m(x) / sum_m mu^m(x) (29)."""
         if ops is SCALAR:
             return self._weights_of_float(float(x))
-        mu = self.memberships(x, ops)
-        total = mu[0]
-        for m in mu[1:]:
-            total = total + m
-        return [m / total for m in mu]
+        return self._weights_of_array(np.asarray(x, dtype=float))
 
     def _weights_of_float(self, x: float) -> list[float]:
         """(29) for one float: on this partition at most two neighbouring sets are active and
@@ -90,3 +91,13 @@ class Partition:
             frac = (x - p[i - 1]) / (p[i] - p[i - 1])
             out[i - 1], out[i] = 1.0 - frac, frac
         return out
+
+    def _weights_of_array(self, x: np.ndarray) -> list[np.ndarray]:
+        """_weights_of_float on every element, with the same arithmetic: with the ramps
+        F_j = clip((x - p_j) / (p_j+1 - p_j), 0, 1), psi_0 = 1 - F_0,
+        psi_m = F_m-1 - F_m and psi_M-1 = F_M-2 (a NaN gives NaN weights)."""
+        p = self._peaks_array
+        shape = (-1,) + (1,) * x.ndim
+        lo, width = p[:-1].reshape(shape), (p[1:] - p[:-1]).reshape(shape)
+        ramps = np.minimum(np.maximum((x - lo) / width, 0.0), 1.0)
+        return [1.0 - ramps[0], *(ramps[:-1] - ramps[1:]), ramps[-1]]

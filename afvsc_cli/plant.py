@@ -55,37 +55,48 @@ class Kinematic:
         return PlantOutput(v_c, omega_c), PlantState(x, y, th, v_c, omega_c)
 
 
+def dynamic_constants(robot: Robot, config: DynamicPlant) -> tuple[float, ...]:
+    """The numbers the dynamic step uses, in its order: kp_v, kd_v eta_v, eta_v, kp_omega,
+    kd_omega eta_omega, eta_omega, m, I, r, b, d, max wheel torque, v(0), omega(0)."""
+    p, rb = config, robot
+    gains = (
+        p.kp_v,
+        p.kd_v * p.eta_v,
+        p.eta_v,
+        p.kp_omega,
+        p.kd_omega * p.eta_omega,
+        p.eta_omega,
+    )
+    body = (rb.mass, rb.inertia, rb.wheel_radius, rb.half_wheel_separation, rb.com_offset)
+    return gains + body + (rb.max_wheel_torque, *p.initial_velocity)
+
+
 @dataclass(frozen=True)
 class Dynamic:
-    """(1)-(2) with the PD (5) on v_e = v_c - v; its output is an acceleration or a force."""
+    """(1)-(2) with the PD (5) on v_e = v_c - v; its output is an acceleration or a force.
+
+    `constants` defaults to `dynamic_constants(robot, config)` (plain floats: the step is the
+    hot path); a batch of runs passes them as arrays of runs instead.
+    """
 
     robot: Robot
     config: DynamicPlant
+    constants: tuple[Any, ...] = field(default=(), repr=False)
     extra_columns: tuple[str, ...] = ("tau_r", "tau_l")
-    _k: tuple[float, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        p, rb = self.config, self.robot  # plain floats: the step is the hot path
-        gains = (
-            p.kp_v,
-            p.kd_v * p.eta_v,
-            p.eta_v,
-            p.kp_omega,
-            p.kd_omega * p.eta_omega,
-            p.eta_omega,
-        )
-        body = (rb.mass, rb.inertia, rb.wheel_radius, rb.half_wheel_separation, rb.com_offset)
-        object.__setattr__(self, "_k", gains + body)
+        if not self.constants:
+            object.__setattr__(self, "constants", dynamic_constants(self.robot, self.config))
 
     def initial_state(self, x: Any, y: Any, theta: Any) -> PlantState:
-        v0, w0 = self.config.initial_velocity
+        v0, w0 = self.constants[12:]
         return PlantState(x, y, theta, v0 + 0.0 * x, w0 + 0.0 * x, 0.0 * x, 0.0 * x)
 
     def step(
         self, s: PlantState, v_c: Any, omega_c: Any, dt: float, ops: Ops = SCALAR
     ) -> tuple[PlantOutput, PlantState]:
         p = self.config
-        kpv, kdv, etav, kpw, kdw, etaw, m, inertia, r, b, d = self._k
+        kpv, kdv, etav, kpw, kdw, etaw, m, inertia, r, b, d, lim, _, _ = self.constants
         v, w = s.v, s.omega
         ev, ew = v_c - v, omega_c - w
         # (5): u = kp e + kd eta (e - z), z = eta/(s + eta) e the filtered error
@@ -99,7 +110,6 @@ class Dynamic:
         tau_r = 0.5 * r * (force + torque / b)  # tau = D_bar^-1 [force, torque]
         tau_l = 0.5 * r * (force - torque / b)
         if p.saturate_torque:
-            lim = self.robot.max_wheel_torque
             tau_r, tau_l = ops.clip(tau_r, -lim, lim), ops.clip(tau_l, -lim, lim)
         force, torque = (tau_r + tau_l) / r, b * (tau_r - tau_l) / r  # D_bar tau
         v_dot = (force - coriolis_v) / m  # (2): M_bar v_dot + C_bar v = D_bar tau

@@ -25,9 +25,9 @@ def posture_error(
 
 
 def pose_from_error(
-    x_r: float, y_r: float, theta_r: float, x_e: float, y_e: float, theta_e: float
-) -> tuple[float, float, float]:
+    x_r: Any, y_r: Any, theta_r: Any, x_e: Any, y_e: Any, theta_e: Any, ops: Ops = SCALAR
+) -> tuple[Any, Any, Any]:
     """The robot pose q whose error (7) against q_r is q_e (inverse of posture_error)."""
     theta = theta_r - theta_e
-    c, s = math.cos(theta), math.sin(theta)
+    c, s = ops.cos(theta), ops.sin(theta)
     return x_r - (c * x_e - s * y_e), y_r - (s * x_e + c * y_e), theta

@@ -55,3 +55,12 @@ def test_bad_breakpoints_raise_value_error():
         Partition.from_peaks([0.0, 0.0, 1.0])
     with pytest.raises(ValueError):
         triangular(0.0, 1.0, 0.0, 2.0)
+
+
+@pytest.mark.parametrize("part", [P1, P2])
+def test_array_weights_equal_float_weights_bit_for_bit(part):
+    grid = np.concatenate([np.linspace(-1.5, 1.5, 3001), part.peaks, [-np.inf, np.inf]])
+    psi_arrays = np.array(part.weights(grid, ARRAY))
+    psi_floats = np.array([part.weights(float(x)) for x in grid]).T
+    assert np.array_equal(psi_arrays, psi_floats)
+    assert np.isnan(np.array(part.weights(np.array([np.nan]), ARRAY))).any()

@@ -7,6 +7,8 @@ import typer
 from .. import __version__
 from .schema import schema_command
 from .simulate import simulate_command
+from .sweep import sweep_command
+from .tune import tune_command
 
 app = typer.Typer(
     name="afvsc",
@@ -17,6 +19,8 @@ app = typer.Typer(
 )
 app.command("simulate")(simulate_command)
 app.command("schema")(schema_command)
+app.command("sweep")(sweep_command)
+app.command("tune")(tune_command)
 
 
 def _version(value: bool) -> None:

@@ -1,0 +1,155 @@
+"""`afvsc tune CONFIG --controller NAME`: differential evolution over the chosen gains."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from ..config import dump_experiment, load_experiment
+from ..errors import ConfigError, OutputError
+from ..executors import make_executor
+from ..outputs import write_text_atomic
+from ..tune import XY_SCALE, Problem, TuneResult, build_bounds, tune
+from .common import reports_errors
+
+
+@reports_errors
+def tune_command(
+    config: Annotated[Path, typer.Argument(help="experiment YAML file (may hold a tune: section)")],
+    controller: Annotated[
+        str | None, typer.Option("--controller", help="the controller whose gains to tune")
+    ] = None,
+    bound: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--bound",
+            help="PATH=low:high, PATH relative to the controller, e.g. lambda[0]=0.5:5 (repeatable)",
+        ),
+    ] = None,
+    chattering_weight: Annotated[
+        float | None, typer.Option("--chattering-weight", help="W: J += W * chattering_omega_c")
+    ] = None,
+    maxiter: Annotated[int | None, typer.Option("--maxiter", help="generations")] = None,
+    popsize: Annotated[int | None, typer.Option("--popsize", help="population per gain")] = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="seed of the optimiser")] = None,
+    duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
+    workers: Annotated[int | None, typer.Option("--workers", help="local worker processes")] = None,
+    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
+    force: Annotated[bool, typer.Option("--force", help="replace an existing tune folder")] = False,
+) -> None:
+    """Minimise J = rms_xy_e/0.01 m + rms_theta_e/0.01 rad (+ W chattering_omega_c) over the
+    bounded gains; write the best gains as a ready-to-run config.yaml and tune.json."""
+    experiment = load_experiment(config)
+    section = experiment.tune
+    name = controller or (section.controller if section else None)
+    if name is None:
+        raise ConfigError(f"{config}: name the controller to tune: --controller NAME")
+    bounds = build_bounds(str(config), section, bound or ())
+    weight = (
+        chattering_weight
+        if chattering_weight is not None
+        else (section.chattering_weight if section else 0.0)
+    )
+    if weight < 0:
+        raise ConfigError(f"--chattering-weight: must be >= 0, got {weight:g}")
+    settings = {
+        "maxiter": maxiter if maxiter is not None else (section.maxiter if section else 30),
+        "popsize": popsize if popsize is not None else (section.popsize if section else 15),
+        "seed": seed if seed is not None else (section.seed if section else 0),
+    }
+    for key, value in settings.items():
+        if value < (0 if key == "seed" else 1):
+            raise ConfigError(f"--{key}: must be >= {0 if key == 'seed' else 1}, got {value}")
+    try:
+        experiment.for_controller(name, duration)
+    except ConfigError as exc:
+        raise ConfigError(f"{config}: {exc}") from None
+    target = out / experiment.name / "tune" / name
+    if target.exists() and not force:
+        raise OutputError(f"{target}: a tune folder exists already (use --force to replace it)")
+    problem = Problem(
+        experiment, name, bounds, str(config), duration, weight, make_executor(workers)
+    )
+    log = Console(stderr=True)
+    members = settings["popsize"] * len(bounds)
+    log.print(
+        f"tuning {name}: {len(bounds)} gains, {members} runs per generation, "
+        f"up to {settings['maxiter']} generations",
+        highlight=False,
+    )
+
+    def report(entry: dict[str, Any]) -> None:
+        gains = "  ".join(f"{b.path}={v:.4g}" for b, v in zip(bounds, entry["x"]))
+        log.print(
+            f"gen {entry['generation']:>3}  best J {entry['j']:.4f}  {gains}  "
+            f"({entry['wall_time_s']:.1f} s)",
+            highlight=False,
+        )
+
+    result = tune(problem, report=report, **settings)
+    header = _header(result, config, weight, settings, duration)
+    write_text_atomic(target / "config.yaml", header + dump_experiment(result.best))
+    write_text_atomic(
+        target / "tune.json",
+        json.dumps(_document(result, config, weight, settings, duration), indent=2) + "\n",
+    )
+    _print(Console(), result, target)
+
+
+def _header(
+    r: TuneResult, config: Path, weight: float, settings: dict[str, int], duration: float | None
+) -> str:
+    gains = ", ".join(f"{b.path} {v:.6g}" for b, v in zip(r.bounds, r.x))
+    return (
+        f"# afvsc tune {config} --controller {r.controller}: differential evolution, "
+        f"maxiter {settings['maxiter']}, popsize {settings['popsize']}, seed {settings['seed']}\n"
+        f"# J = rms_xy_e/{XY_SCALE:g} m + rms_theta_e/0.01 rad + {weight:g} chattering_omega_c"
+        f" over {'the configured run length' if duration is None else f'{duration:g} s'}\n"
+        f"# J: {r.j0:.6g} with the configured gains, {r.j:.6g} tuned ({gains})\n"
+    )
+
+
+def _document(
+    r: TuneResult, config: Path, weight: float, settings: dict[str, int], duration: float | None
+) -> dict[str, Any]:
+    return {
+        "config": str(config),
+        "controller": r.controller,
+        "objective": f"rms_xy_e/{XY_SCALE:g} + rms_theta_e/0.01 + {weight:g}*chattering_omega_c",
+        "chattering_weight": weight,
+        "duration": duration,
+        **settings,
+        "bounds": {b.path: [b.low, b.high] for b in r.bounds},
+        "configured": {
+            "gains": dict(zip((b.path for b in r.bounds), r.x0)),
+            "j": r.j0,
+            **r.metrics0,
+        },
+        "tuned": {"gains": dict(zip((b.path for b in r.bounds), r.x)), "j": r.j, **r.metrics},
+        "generations": r.nit,
+        "runs": r.runs,
+        "message": r.message,
+        "wall_time_s": r.wall_time,
+        "history": r.history,
+    }
+
+
+def _print(console: Console, r: TuneResult, target: Path) -> None:
+    table = Table(title=f"tuned {r.controller}: J {r.j0:.4f} -> {r.j:.4f}")
+    for col in ("", "configured", "tuned"):
+        table.add_column(col, justify="left" if not col else "right")
+    for b, a, v in zip(r.bounds, r.x0, r.x):
+        table.add_row(f"{b.path} [{b.low:g}, {b.high:g}]", f"{a:.4g}", f"{v:.4g}")
+    for m in ("rms_xy_e", "rms_theta_e", "chattering_omega_c"):
+        table.add_row(m, f"{r.metrics0[m]:.4g}", f"{r.metrics[m]:.4g}")
+    table.add_row("J", f"{r.j0:.4f}", f"{r.j:.4f}")
+    console.print(table)
+    console.print(
+        f"{r.nit} generations, {r.runs} runs in {r.wall_time:.1f} s: {target / 'config.yaml'}",
+        highlight=False,
+    )

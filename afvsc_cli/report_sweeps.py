@@ -1,0 +1,149 @@
+"""Figures of a sweep folder: each metric against each grid axis, and box plots over seeds.
+
+Reads only sweep.csv and sweep.yaml (as `afvsc sweep` writes them); failed runs are left
+out of every figure and counted in its title. matplotlib's Agg canvas, no pyplot.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .errors import OutputError
+
+PANELS: tuple[tuple[str, str], ...] = (
+    ("rms_xy_e", "RMS xy_e [m]"),
+    ("rms_theta_e", "RMS theta_e [rad]"),
+    ("chattering_omega_c", "chattering omega_c [rad/s²]"),
+)
+MAX_BOXES = 24
+
+
+def _read(sweep_dir: Path) -> tuple[list[dict[str, str]], dict[str, Any]]:
+    csv_path, spec_path = sweep_dir / "sweep.csv", sweep_dir / "sweep.yaml"
+    if not csv_path.is_file() or not spec_path.is_file():
+        raise OutputError(f"{sweep_dir}: not a sweep folder (needs sweep.csv and sweep.yaml)")
+    with open(csv_path, encoding="utf-8", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return rows, yaml.safe_load(spec_path.read_text(encoding="utf-8")) or {}
+
+
+def _value(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
+def _slug(path: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", path).strip("_")
+
+
+def _save(fig: Figure, out_dir: Path, stem: str, formats: Sequence[str]) -> list[Path]:
+    FigureCanvasAgg(fig)
+    paths = []
+    for fmt in formats:
+        path = out_dir / f"{stem}.{fmt}"
+        fig.savefig(path, dpi=120)
+        paths.append(path)
+    return paths
+
+
+def _failed_note(rows: Sequence[dict[str, str]]) -> str:
+    failed = sum(r["status"] != "completed" for r in rows)
+    return f" ({failed} failed run(s) not shown)" if failed else ""
+
+
+def _axis_figure(rows: list[dict[str, str]], axis: str, values: list[Any], title: str) -> Figure:
+    """Each metric against one axis: mean per controller, band from min to max of the rest."""
+    labels = [str(v) for v in values]
+    numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+    xs = [float(v) for v in values] if numeric else list(range(len(values)))
+    fig = Figure(figsize=(4.2 * len(PANELS), 3.6), layout="constrained")
+    axes = fig.subplots(1, len(PANELS))
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    for ax, (metric, ylabel) in zip(axes, PANELS):
+        for c in controllers:
+            mean, lo, hi = [], [], []
+            for label in labels:
+                vals = [
+                    _value(r[metric])
+                    for r in rows
+                    if r["controller"] == c and r["status"] == "completed" and _same(r[axis], label)
+                ]
+                vals = [v for v in vals if math.isfinite(v)]
+                mean.append(float(np.mean(vals)) if vals else math.nan)
+                lo.append(min(vals) if vals else math.nan)
+                hi.append(max(vals) if vals else math.nan)
+            ax.plot(xs, mean, marker="o", label=c)
+            if any(h > low for h, low in zip(hi, lo)):
+                ax.fill_between(xs, lo, hi, alpha=0.2)
+        ax.set_xlabel(axis)
+        ax.set_ylabel(ylabel)
+        if not numeric:
+            ax.set_xticks(xs, labels)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend()
+    fig.suptitle(title + _failed_note(rows))
+    return fig
+
+
+def _same(cell: str, label: str) -> bool:
+    a, b = _value(cell), _value(label)
+    return a == b if math.isfinite(a) and math.isfinite(b) else cell == label
+
+
+def _box_figure(rows: list[dict[str, str]], axes_paths: list[str], title: str) -> Figure:
+    """Box plots across seeds per controller (and grid point, when there are few)."""
+    keys = ["controller", *axes_paths]
+    groups: dict[tuple[str, ...], list[dict[str, str]]] = {}
+    for r in rows:
+        groups.setdefault(tuple(r[k] for k in keys), []).append(r)
+    if len(groups) > MAX_BOXES:
+        keys, groups = ["controller"], {}
+        for r in rows:
+            groups.setdefault((r["controller"],), []).append(r)
+    names = ["\n".join(g) for g in groups]
+    fig = Figure(figsize=(max(4.2, 0.6 * len(groups)) * len(PANELS), 4.0), layout="constrained")
+    axes = fig.subplots(1, len(PANELS))
+    for ax, (metric, ylabel) in zip(axes, PANELS):
+        data = []
+        for members in groups.values():
+            vals = [_value(r[metric]) for r in members if r["status"] == "completed"]
+            data.append([v for v in vals if math.isfinite(v)] or [math.nan])
+        ax.boxplot(data)
+        ax.set_xticks(range(1, len(names) + 1), names, fontsize=7)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, axis="y", alpha=0.3)
+    fig.suptitle(title + _failed_note(rows))
+    return fig
+
+
+def draw_sweep(sweep_dir: Path, out_dir: Path, formats: Sequence[str] = ("png",)) -> list[Path]:
+    """Draw the sweep's figures into out_dir; returns the files written."""
+    sweep_dir, out_dir = Path(sweep_dir), Path(out_dir)
+    rows, spec = _read(sweep_dir)
+    if not rows:
+        raise OutputError(f"{sweep_dir / 'sweep.csv'}: no runs")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    name = sweep_dir.name
+    grid = {path: list(vals) for path, vals in (spec.get("set") or {}).items() if len(vals) > 1}
+    written: list[Path] = []
+    for axis, values in grid.items():
+        fig = _axis_figure(rows, axis, values, f"{spec.get('experiment', '')}: {name}")
+        written += _save(fig, out_dir, f"sweep-{name}-vs-{_slug(axis)}", formats)
+    if (spec.get("seeds") or 0) > 1:
+        fig = _box_figure(
+            rows, list(grid), f"{spec.get('experiment', '')}: {name}, {spec['seeds']} seeds"
+        )
+        written += _save(fig, out_dir, f"sweep-{name}-boxes", formats)
+    return written
