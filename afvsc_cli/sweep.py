@@ -308,26 +308,30 @@ def variants(
     seeds: list[int | None] = list(range(spec.seeds)) if spec.seeds else [None]
     combos = list(itertools.product(*(a.values for a in spec.axes)))
     draws = {s: _draw_values(spec.draws, s) for s in seeds}
+    full: dict[str, Experiment] = {}  # validated once per set of values, for every controller
+
+    def build(params: dict[str, Any], key: str) -> Experiment:
+        if key not in full:
+            try:
+                data = apply_overrides(base, params.items())
+            except ConfigError as exc:
+                raise ConfigError(f"{source}: {exc}") from None
+            where = f"{source} ({', '.join(f'{p}={v}' for p, v in params.items())})"
+            full[key] = parse_experiment(data, where if params else source)
+        return full[key]
+
     out: list[Variant] = []
-    cache: dict[tuple[Any, ...], Experiment] = {}
     for name in names:
         for combo in combos:
             for seed in seeds:
                 params = {a.path: v for a, v in zip(spec.axes, combo)}
                 params.update(draws[seed])
-                key = (name, json.dumps(params, sort_keys=True, default=str))
-                if key not in cache:
-                    try:
-                        data = apply_overrides(base, params.items())
-                    except ConfigError as exc:
-                        raise ConfigError(f"{source}: {exc}") from None
-                    where = f"{source} ({', '.join(f'{p}={v}' for p, v in params.items())})"
-                    full = parse_experiment(data, where if params else source)
-                    try:
-                        cache[key] = full.for_controller(name, duration)
-                    except ConfigError as exc:
-                        raise ConfigError(f"{source}: {exc}") from None
-                out.append(Variant(len(out), name, params, seed, cache[key]))
+                exp = build(params, json.dumps(params, sort_keys=True, default=str))
+                try:
+                    run = exp.for_controller(name, duration)
+                except ConfigError as exc:
+                    raise ConfigError(f"{source}: {exc}") from None
+                out.append(Variant(len(out), name, params, seed, run))
     return out
 
 

@@ -5,8 +5,11 @@ Objective of one run (lower is better, dimensionless):
     J = rms_xy_e / 0.01 m + rms_theta_e / 0.01 rad + W * chattering_omega_c / (1 rad/s^2)
 
 so 1 cm of RMS position error weighs as much as 0.01 rad of RMS heading error, and W
-(default 0) prices chattering, the total variation per second of omega_c. A run that fails
-(singular region of (18), non-finite state) scores FAILED_J.
+(default 0) prices chattering, the total variation per second of omega_c. With limits
+(--within-limits), J += LIMIT_PENALTY * (relative excess of max|v_c| over the robot's
+max_linear_velocity + relative excess of max|omega_c| over its max_angular_velocity): the
+ideal scenario has no actuator limits, so without them the optimum may command speeds the
+robot cannot reach. A run that fails (singular region of (18), non-finite) scores FAILED_J.
 """
 
 from __future__ import annotations
@@ -29,15 +32,24 @@ from .sweep import apply_overrides, parse_path, resolve
 XY_SCALE = 0.01  # m
 THETA_SCALE = 0.01  # rad
 FAILED_J = 1e6
+LIMIT_PENALTY = 100.0
 
 
-def objective(metrics: dict[str, Any], weight: float = 0.0) -> np.ndarray:
-    """J per run (arrays or floats of the summary metrics); failed runs (NaN) get FAILED_J."""
-    j = (
-        np.asarray(metrics["rms_xy_e"], dtype=float) / XY_SCALE
-        + np.asarray(metrics["rms_theta_e"], dtype=float) / THETA_SCALE
-        + weight * np.asarray(metrics["chattering_omega_c"], dtype=float)
-    )
+def objective(
+    metrics: dict[str, Any], weight: float = 0.0, limits: tuple[float, float] | None = None
+) -> np.ndarray:
+    """J per run (arrays or floats of the summary metrics); failed runs (NaN) get FAILED_J;
+    limits = (max linear, max angular velocity) adds the penalty for exceeding them."""
+
+    def get(m: str) -> np.ndarray:
+        return np.asarray(metrics[m], dtype=float)
+
+    j = get("rms_xy_e") / XY_SCALE + get("rms_theta_e") / THETA_SCALE
+    j = j + weight * get("chattering_omega_c")
+    if limits is not None:
+        excess = np.maximum(get("max_abs_v_c") / limits[0] - 1.0, 0.0)
+        excess = excess + np.maximum(get("max_abs_omega_c") / limits[1] - 1.0, 0.0)
+        j = j + LIMIT_PENALTY * excess
     return np.where(np.isfinite(j), j, FAILED_J)
 
 
@@ -113,11 +125,16 @@ class Problem:
         duration: float | None = None,
         weight: float = 0.0,
         executor: Executor | None = None,
+        within_limits: bool = False,
     ) -> None:
         experiment.controller(controller)  # unknown name: clear error
         idx = [c.name for c in experiment.controllers].index(controller)
         self.experiment, self.controller, self.bounds = experiment, controller, list(bounds)
         self.source, self.duration, self.weight = source, duration, weight
+        robot = experiment.robot
+        self.limits = (
+            (robot.max_linear_velocity, robot.max_angular_velocity) if within_limits else None
+        )
         self.executor = executor or InProcess()
         self.runs = 0  # simulations evaluated so far
         self.base = experiment.as_dict()
@@ -147,6 +164,17 @@ class Problem:
         label = ", ".join(f"{b.path}={v:.6g}" for b, v in zip(self.bounds, x))
         return parse_experiment(data, f"{self.source} ({self.controller}: {label})")
 
+    def describe(self) -> str:
+        """The objective in words, for the files written."""
+        text = f"J = rms_xy_e/{XY_SCALE:g} m + rms_theta_e/{THETA_SCALE:g} rad"
+        if self.weight:
+            text += f" + {self.weight:g} chattering_omega_c"
+        if self.limits:
+            text += (f" + {LIMIT_PENALTY:g} x relative excess of max|v_c| over {self.limits[0]:g} m/s"
+                     f" and of max|omega_c| over {self.limits[1]:g} rad/s")  # fmt: skip
+        length = self.duration or self.experiment.sampling.duration
+        return f"{text}, over {length:g} s runs"
+
     def run(self, x: Sequence[float] | np.ndarray) -> Experiment:
         return self.full(x).for_controller(self.controller, self.duration)
 
@@ -156,7 +184,7 @@ class Problem:
         outcomes, _ = evaluate(exps, self.executor)
         self.runs += len(exps)
         metrics = {m: np.array([o.metrics[m] for o in outcomes]) for m in METRICS}
-        return objective(metrics, self.weight), metrics
+        return objective(metrics, self.weight, self.limits), metrics
 
 
 def tune(

@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 
 from afvsc_cli.batch import METRICS, batch_key, check_supported, simulate_batch
-from afvsc_cli.config import DynamicPlant, KinematicPlant, Sampling
+from afvsc_cli.config import (
+    CircleTrajectory,
+    DynamicPlant,
+    KinematicPlant,
+    LineTrajectory,
+    Sampling,
+)
 from afvsc_cli.errors import ConfigError, SimulationError
 from afvsc_cli.executors import InProcess, evaluate, plan
 from afvsc_cli.simulator import simulate
@@ -46,6 +52,22 @@ def test_batch_rms_equals_single_run_with_array_valued_parameters(eight, name, p
     res = simulate_batch(exps)
     assert not res.failed.any() and res.series is None
     _assert_matches_single_run(res, exps)
+
+
+@pytest.mark.parametrize("trajectory", [CircleTrajectory(radius=1.2), LineTrajectory(heading=0.4)])
+def test_batch_covers_every_trajectory(eight, trajectory):
+    exps = [_variant(eight, "afvsc", DynamicPlant(), i, duration=3.0) for i in range(3)]
+    exps = [
+        e.model_copy(
+            update={
+                "trajectory": trajectory.model_copy(
+                    update={"initial_error": e.trajectory.initial_error}
+                )
+            }
+        )
+        for e in exps
+    ]
+    _assert_matches_single_run(simulate_batch(exps), exps)
 
 
 @pytest.mark.parametrize("name", ["vsc", "afvsc"])

@@ -8,7 +8,16 @@ import numpy as np
 import pytest
 
 from afvsc_cli.config import load_experiment
-from afvsc_cli.tune import FAILED_J, Bound, Problem, build_bounds, objective, parse_bound, tune
+from afvsc_cli.tune import (
+    FAILED_J,
+    LIMIT_PENALTY,
+    Bound,
+    Problem,
+    build_bounds,
+    objective,
+    parse_bound,
+    tune,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 EIGHT = ROOT / "configs" / "eight.yaml"
@@ -84,6 +93,10 @@ def test_objective_scales_and_prices_failures():
     j = objective({"rms_xy_e": np.array([0.02, math.nan]), "rms_theta_e": np.array([0.03, 0.1]),
                    "chattering_omega_c": np.array([10.0, 1.0])}, weight=0.1)  # fmt: skip
     assert j[0] == pytest.approx(2.0 + 3.0 + 1.0) and j[1] == FAILED_J
+    within = {"rms_xy_e": 0.01, "rms_theta_e": 0.01, "chattering_omega_c": 0.0,
+              "max_abs_v_c": 3.0, "max_abs_omega_c": 1.0}  # fmt: skip
+    assert objective(within, limits=(2.0, 5.0)) == pytest.approx(2.0 + LIMIT_PENALTY * 0.5)
+    assert objective(within, limits=(4.0, 5.0)) == pytest.approx(2.0)
 
 
 def test_tune_section_and_library_use(tmp_path, eight):

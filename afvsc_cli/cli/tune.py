@@ -10,11 +10,11 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from ..config import dump_experiment, load_experiment
+from ..config import TuneSection, dump_experiment, load_experiment
 from ..errors import ConfigError, OutputError
 from ..executors import make_executor
 from ..outputs import write_text_atomic
-from ..tune import XY_SCALE, Problem, TuneResult, build_bounds, tune
+from ..tune import Problem, TuneResult, build_bounds, tune
 from .common import reports_errors
 
 
@@ -37,6 +37,10 @@ def tune_command(
     maxiter: Annotated[int | None, typer.Option("--maxiter", help="generations")] = None,
     popsize: Annotated[int | None, typer.Option("--popsize", help="population per gain")] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="seed of the optimiser")] = None,
+    within_limits: Annotated[
+        bool,
+        typer.Option("--within-limits", help="penalise commands beyond the robot's max velocities"),
+    ] = False,
     duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
     workers: Annotated[int | None, typer.Option("--workers", help="local worker processes")] = None,
     out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
@@ -45,26 +49,22 @@ def tune_command(
     """Minimise J = rms_xy_e/0.01 m + rms_theta_e/0.01 rad (+ W chattering_omega_c) over the
     bounded gains; write the best gains as a ready-to-run config.yaml and tune.json."""
     experiment = load_experiment(config)
-    section = experiment.tune
-    name = controller or (section.controller if section else None)
+    sec = experiment.tune or TuneSection()
+    name = controller or sec.controller
     if name is None:
         raise ConfigError(f"{config}: name the controller to tune: --controller NAME")
-    bounds = build_bounds(str(config), section, bound or ())
-    weight = (
-        chattering_weight
-        if chattering_weight is not None
-        else (section.chattering_weight if section else 0.0)
-    )
-    if weight < 0:
-        raise ConfigError(f"--chattering-weight: must be >= 0, got {weight:g}")
+    bounds = build_bounds(str(config), experiment.tune, bound or ())
+    weight = sec.chattering_weight if chattering_weight is None else chattering_weight
     settings = {
-        "maxiter": maxiter if maxiter is not None else (section.maxiter if section else 30),
-        "popsize": popsize if popsize is not None else (section.popsize if section else 15),
-        "seed": seed if seed is not None else (section.seed if section else 0),
+        "maxiter": sec.maxiter if maxiter is None else maxiter,
+        "popsize": sec.popsize if popsize is None else popsize,
+        "seed": sec.seed if seed is None else seed,
     }
-    for key, value in settings.items():
-        if value < (0 if key == "seed" else 1):
-            raise ConfigError(f"--{key}: must be >= {0 if key == 'seed' else 1}, got {value}")
+    checks = {"chattering-weight": (weight, 0), "maxiter": (settings["maxiter"], 1),
+              "popsize": (settings["popsize"], 1), "seed": (settings["seed"], 0)}  # fmt: skip
+    for option, (value, least) in checks.items():
+        if value < least:
+            raise ConfigError(f"--{option}: must be >= {least}, got {value:g}")
     try:
         experiment.for_controller(name, duration)
     except ConfigError as exc:
@@ -72,65 +72,52 @@ def tune_command(
     target = out / experiment.name / "tune" / name
     if target.exists() and not force:
         raise OutputError(f"{target}: a tune folder exists already (use --force to replace it)")
-    problem = Problem(
-        experiment, name, bounds, str(config), duration, weight, make_executor(workers)
-    )
-    log = Console(stderr=True)
+    limits = within_limits or sec.within_limits
+    executor = make_executor(workers)
+    problem = Problem(experiment, name, bounds, str(config), duration, weight, executor, limits)
+    log = Console(stderr=True, soft_wrap=True)
     members = settings["popsize"] * len(bounds)
-    log.print(
-        f"tuning {name}: {len(bounds)} gains, {members} runs per generation, "
-        f"up to {settings['maxiter']} generations",
-        highlight=False,
-    )
+    log.print(f"tuning {name}: {problem.describe()}; {len(bounds)} gains, {members} runs per "
+              f"generation, up to {settings['maxiter']} generations", highlight=False)  # fmt: skip
 
     def report(entry: dict[str, Any]) -> None:
         gains = "  ".join(f"{b.path}={v:.4g}" for b, v in zip(bounds, entry["x"]))
-        log.print(
-            f"gen {entry['generation']:>3}  best J {entry['j']:.4f}  {gains}  "
-            f"({entry['wall_time_s']:.1f} s)",
-            highlight=False,
-        )
+        log.print(f"gen {entry['generation']:>3}  best J {entry['j']:.4f}  {gains}  "
+                  f"({entry['wall_time_s']:.1f} s)", highlight=False)  # fmt: skip
 
     result = tune(problem, report=report, **settings)
-    header = _header(result, config, weight, settings, duration)
+    doc = _document(result, problem, config, settings)
+    header = "".join(f"# {line}\n" for line in _header(result, problem, config, settings))
     write_text_atomic(target / "config.yaml", header + dump_experiment(result.best))
-    write_text_atomic(
-        target / "tune.json",
-        json.dumps(_document(result, config, weight, settings, duration), indent=2) + "\n",
-    )
+    write_text_atomic(target / "tune.json", json.dumps(doc, indent=2) + "\n")
     _print(Console(), result, target)
 
 
-def _header(
-    r: TuneResult, config: Path, weight: float, settings: dict[str, int], duration: float | None
-) -> str:
+def _header(r: TuneResult, problem: Problem, config: Path, settings: dict[str, int]) -> list[str]:
     gains = ", ".join(f"{b.path} {v:.6g}" for b, v in zip(r.bounds, r.x))
-    return (
-        f"# afvsc tune {config} --controller {r.controller}: differential evolution, "
-        f"maxiter {settings['maxiter']}, popsize {settings['popsize']}, seed {settings['seed']}\n"
-        f"# J = rms_xy_e/{XY_SCALE:g} m + rms_theta_e/0.01 rad + {weight:g} chattering_omega_c"
-        f" over {'the configured run length' if duration is None else f'{duration:g} s'}\n"
-        f"# J: {r.j0:.6g} with the configured gains, {r.j:.6g} tuned ({gains})\n"
-    )
+    return [
+        f"afvsc tune {config} --controller {r.controller}: differential evolution, "
+        f"maxiter {settings['maxiter']}, popsize {settings['popsize']}, seed {settings['seed']}",
+        problem.describe(),
+        f"J: {r.j0:.6g} with the configured gains, {r.j:.6g} tuned ({gains})",
+    ]
 
 
 def _document(
-    r: TuneResult, config: Path, weight: float, settings: dict[str, int], duration: float | None
+    r: TuneResult, problem: Problem, config: Path, settings: dict[str, int]
 ) -> dict[str, Any]:
+    names = [b.path for b in r.bounds]
     return {
         "config": str(config),
         "controller": r.controller,
-        "objective": f"rms_xy_e/{XY_SCALE:g} + rms_theta_e/0.01 + {weight:g}*chattering_omega_c",
-        "chattering_weight": weight,
-        "duration": duration,
+        "objective": problem.describe(),
+        "chattering_weight": problem.weight,
+        "within_limits": problem.limits is not None,
+        "duration": problem.duration,
         **settings,
         "bounds": {b.path: [b.low, b.high] for b in r.bounds},
-        "configured": {
-            "gains": dict(zip((b.path for b in r.bounds), r.x0)),
-            "j": r.j0,
-            **r.metrics0,
-        },
-        "tuned": {"gains": dict(zip((b.path for b in r.bounds), r.x)), "j": r.j, **r.metrics},
+        "configured": {"gains": dict(zip(names, r.x0)), "j": r.j0, **r.metrics0},
+        "tuned": {"gains": dict(zip(names, r.x)), "j": r.j, **r.metrics},
         "generations": r.nit,
         "runs": r.runs,
         "message": r.message,
@@ -145,7 +132,7 @@ def _print(console: Console, r: TuneResult, target: Path) -> None:
         table.add_column(col, justify="left" if not col else "right")
     for b, a, v in zip(r.bounds, r.x0, r.x):
         table.add_row(f"{b.path} [{b.low:g}, {b.high:g}]", f"{a:.4g}", f"{v:.4g}")
-    for m in ("rms_xy_e", "rms_theta_e", "chattering_omega_c"):
+    for m in ("rms_xy_e", "rms_theta_e", "chattering_omega_c", "max_abs_v_c", "max_abs_omega_c"):
         table.add_row(m, f"{r.metrics0[m]:.4g}", f"{r.metrics[m]:.4g}")
     table.add_row("J", f"{r.j0:.4f}", f"{r.j:.4f}")
     console.print(table)
