@@ -242,34 +242,11 @@ def simulate_batch(
             prev_v, prev_w = v_c, w_c
             if series is not None:
                 row = (
-                    ts[k],
-                    x,
-                    y,
-                    th,
-                    xr[k],
-                    yr[k],
-                    thr[k],
-                    vr[k],
-                    wr[k],
-                    xe,
-                    ye,
-                    te,
-                    np.hypot(xe, ye),
-                    v_c,
-                    w_c,
-                    out.v,
-                    out.omega,
-                    v_c - out.v,
-                    w_c - out.omega,
-                    cmd.sigma1,
-                    cmd.sigma2,
-                    cmd.sigma1_star,
-                    cmd.sigma2_star,
-                    cmd.comp1,
-                    cmd.comp2,
-                    *cmd.extra,
-                    *out.extra,
-                )
+                    ts[k], x, y, th, xr[k], yr[k], thr[k], vr[k], wr[k], xe, ye, te,
+                    np.hypot(xe, ye), v_c, w_c, out.v, out.omega, v_c - out.v, w_c - out.omega,
+                    cmd.sigma1, cmd.sigma2, cmd.sigma1_star, cmd.sigma2_star, cmd.comp1,
+                    cmd.comp2, *cmd.extra, *out.extra,
+                )  # fmt: skip
                 for j, value in enumerate(row):
                     series[k, j] = value
             ps = nxt

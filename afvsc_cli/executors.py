@@ -99,12 +99,13 @@ def run_chunk(
     """Compute one chunk (pure: no I/O); failed runs come back with status 'failed'."""
     if chunk.batch:
         steps = chunk.experiments[0].sampling.steps
-        done = [0]
+        reported = 0
 
         def report(k: int) -> None:
+            nonlocal reported
             if progress is not None:
-                progress(len(chunk.indices) * (k - done[0]) / steps)
-            done[0] = k
+                progress(len(chunk.indices) * (k - reported) / steps)
+            reported = k
 
         res = simulate_batch(chunk.experiments, keep_series, report)
         out = []
@@ -194,11 +195,15 @@ class ProcessPool:
             pending: set[Future[list[Outcome]]] = {
                 pool.submit(_run_in_worker, n, c, keep_series) for n, c in enumerate(chunks)
             }
-            while pending:
-                finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                _drain(q, progress)
-                for f in finished:
-                    done(f.result())
+            try:
+                while pending:
+                    finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                    _drain(q, progress)
+                    for f in finished:
+                        done(f.result())
+            except BaseException:  # an error or Ctrl-C: start nothing more
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
             _drain(q, progress)
 
 

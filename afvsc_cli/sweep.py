@@ -91,7 +91,7 @@ class Draw:
         )
 
     def __str__(self) -> str:
-        return f"{self.dist}({self.a:g}, {self.b:g})"
+        return f"{self.dist}({self.a!r}, {self.b!r})"
 
 
 def parse_values(path: str, spec: Any, what: str | None = None) -> Axis:
@@ -237,7 +237,8 @@ def resolve(data: dict[str, Any], keys: tuple[Key, ...], path: str) -> list[tupl
         nxt_found, nxt_nodes = [], []
         for prefix, node in zip(found, nodes):
             if isinstance(node, list):
-                for i in _indices(node, key, f"{path}: {_head(path, depth + 1)}"):
+                where = path if last else f"{path}: {_head(path, depth + 1)}"
+                for i in _indices(node, key, where):
                     nxt_found.append((*prefix, i))
                     nxt_nodes.append(node[i])
             elif isinstance(node, dict) and isinstance(key, str):

@@ -146,9 +146,12 @@ class Problem:
     def _current(self, path: str, bound: Bound) -> float:
         what = f"{self.source}: --bound {bound.path}"
         try:
-            (keys,) = resolve(self.base, parse_path(path), path)
+            found = resolve(self.base, parse_path(path), path)
         except ConfigError as exc:
             raise ConfigError(f"{what}: {exc}") from None
+        if len(found) != 1:
+            raise ConfigError(f"{what}: name one gain (no *)")
+        (keys,) = found
         node: Any = self.base
         for k in keys:
             node = node.get(k) if isinstance(node, dict) else node[k]
