@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 # RMS of xy_e [m] and theta_e [rad] per scenario and controller kind: Tables 4, 5 and 7.
 RMS_TABLES: dict[str, tuple[str, dict[str, tuple[float, float]]]] = {
     "ideal": ("Table 4", {"vsc": (0.0358, 0.0725), "afvsc": (0.0382, 0.0828)}),
@@ -21,3 +23,51 @@ def paper_rms(
         return None
     xy, th = rows[controller_kind]
     return table, xy, th
+
+
+# The paper's figure numbers per scenario: Fig 4 is the reference (41); then, per scenario,
+# tracking + posture errors, velocities, sliding surfaces, velocity errors + compensations.
+REFERENCE_FIGURE = 4
+FIGURES: dict[str, dict[str, int]] = {
+    "ideal": {"tracking": 6, "velocities": 7, "surfaces": 8, "compensation": 9},
+    "realistic": {"tracking": 11, "velocities": 12, "surfaces": 13, "compensation": 14},
+    "experimental": {"tracking": 16, "velocities": 17, "surfaces": 18, "compensation": 19},
+}
+
+
+@dataclass(frozen=True)
+class Claim:
+    """What the paper says of one scenario, in kind: who tracks better, who chatters."""
+
+    better: str  # controller kind with the lower RMS errors
+    chatters: str  # controller kind whose commands chatter
+    smooth: str  # controller kind whose commands are smooth
+    text: str
+    note: str = ""
+
+
+CLAIMS: dict[str, Claim] = {
+    "ideal": Claim(
+        "vsc", "vsc", "afvsc",
+        "both controllers track; VSC tracks slightly better than AFVSC but its commands "
+        "chatter, AFVSC's are smooth (Section 5.1, Table 4, Figs 6-9)",
+    ),
+    "realistic": Claim(
+        "afvsc", "vsc", "afvsc",
+        "AFVSC tracks better than VSC and its commands are smooth, VSC's chatter "
+        "(Section 5.2, Table 5, Figs 11-14)",
+    ),
+    "experimental": Claim(
+        "afvsc", "vsc", "afvsc",
+        "AFVSC tracks the eight on the PowerBot with smooth commands "
+        "(Section 5.3, Table 7, Figs 16-19)",
+        note="the paper ran no VSC on the robot; its better-tracker claim comes from simulation",
+    ),
+}  # fmt: skip
+
+
+def paper_figure(scenario: str, topic: str) -> int | None:
+    """The paper's figure number for a topic ('reference', 'tracking', ...) in a scenario."""
+    if topic == "reference":
+        return REFERENCE_FIGURE
+    return FIGURES.get(scenario, {}).get(topic)

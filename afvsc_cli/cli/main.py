@@ -5,6 +5,7 @@ from __future__ import annotations
 import typer
 
 from .. import __version__
+from .report import report_command
 from .schema import schema_command
 from .simulate import simulate_command
 
@@ -17,6 +18,7 @@ app = typer.Typer(
 )
 app.command("simulate")(simulate_command)
 app.command("schema")(schema_command)
+app.command("report")(report_command)
 
 
 def _version(value: bool) -> None:

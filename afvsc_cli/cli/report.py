@@ -1,0 +1,66 @@
+"""`afvsc report FOLDER`: the paper's figures and RMS tables from the runs under a folder."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table as RichTable
+
+from ..report.build import build_report, parse_formats
+from ..report.tables import Table, rms_table
+from .common import fail, reports_errors
+
+
+@reports_errors
+def report_command(
+    folder: Annotated[Path, typer.Argument(help="results folder (searched at any depth)")],
+    out: Annotated[
+        Path | None, typer.Option("--out", help="report folder [default: FOLDER/report]")
+    ] = None,
+    formats: Annotated[
+        str, typer.Option("--format", help="figure formats, comma-separated: png,pdf,svg")
+    ] = "png",
+) -> None:
+    """Figures (paper Figs 4, 6-9, 11-14, 16-19), RMS and chattering tables, index.md."""
+    try:
+        fmts = parse_formats(formats)
+    except ValueError as exc:
+        raise fail(str(exc)) from None
+    if not folder.is_dir():
+        raise fail(f"{folder}: no such folder")
+    target = out if out is not None else folder / "report"
+    report = build_report(folder, target, fmts)
+    for problem in report.problems:
+        print(f"afvsc: {problem}", file=sys.stderr)
+    if not report.groups:
+        raise fail(
+            f"{folder}: no run could be reported "
+            "(a run folder holds timeseries.csv and summary.json)"
+        )
+    console = Console()
+    if not console.is_terminal:  # piped: wide enough for the table, not rich's 80 columns
+        console = Console(width=120)
+    for group in report.groups:
+        console.print(_rich(rms_table(group)))
+    console.print(f"report: {target / 'index.md'} ({len(report.files)} files)", highlight=False)
+
+
+# The terminal table: the Markdown table's columns, shorter (the files keep them all).
+SHORT = {"controller": "controller", "status": "status", "RMS xy_e [m]": "xy_e [m]",
+         "paper [m]": "paper", "ratio": "ratio", "RMS theta_e [rad]": "theta_e [rad]",
+         "paper [rad]": "paper", "run length [s]": "length [s]"}  # fmt: skip
+
+
+def _rich(table: Table) -> RichTable:
+    shown = [i for i, h in enumerate(table.headers) if h in SHORT]
+    rt = RichTable(title=escape(table.title), caption=escape(table.caption))
+    for i in shown:
+        rt.add_column(escape(SHORT[table.headers[i]]), justify="left" if i < 3 else "right")
+    for cells in table.cells:
+        rt.add_row(*(escape(cells[i]) for i in shown))
+    return rt

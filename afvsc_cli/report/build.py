@@ -1,0 +1,88 @@
+"""Write the report: per group its tables and figures, then index.md."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import OutputError
+from ..outputs import write_text_atomic
+from .index import GroupFiles, index_markdown
+from .runs import load_runs
+from .tables import (
+    Group,
+    Table,
+    chattering_table,
+    group_runs,
+    rms_table,
+    safe_name,
+    to_csv,
+    to_latex,
+    to_markdown,
+)
+
+FORMATS = ("png", "pdf", "svg")
+
+
+@dataclass
+class Report:
+    """What a report run did: the groups reported, one message per run left out, the files."""
+
+    out: Path
+    groups: list[Group]
+    problems: list[str]
+    files: list[Path]
+
+
+def parse_formats(text: str) -> tuple[str, ...]:
+    """'png,pdf' -> ('png', 'pdf'); unknown names are an error naming them."""
+    names = tuple(dict.fromkeys(f.strip().lower() for f in text.split(",") if f.strip()))
+    bad = [f for f in names if f not in FORMATS]
+    if bad or not names:
+        raise ValueError(
+            f"--format: unknown format {', '.join(map(repr, bad)) or repr(text)} "
+            f"(use a comma-separated list of {', '.join(FORMATS)})"
+        )
+    return names
+
+
+def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int = 0) -> Report:
+    """Load every run under root and write the report to out (nothing if no run loads).
+
+    workers: processes drawing figures; 0 means one per CPU.
+    """
+    from .figures import render_all  # matplotlib only once there is something to draw
+
+    loaded = load_runs(root, exclude=out)
+    groups = group_runs(loaded.runs)
+    written: list[Path] = []
+    if not groups:
+        return Report(out, groups, loaded.problems, written)
+    files = [GroupFiles() for _ in groups]
+    try:
+        for group, gf in zip(groups, files):
+            for name, table in (("rms", rms_table(group)), ("chattering", chattering_table(group))):
+                label = f"tab:{safe_name(group.folder)}-{name}"
+                paths = _write_table(table, out / group.folder, name, label)
+                written += paths
+                gf.tables[name] = [p.relative_to(out).as_posix() for p in paths]
+        jobs = [(g, out / g.folder) for g in groups]
+        for gf, figures in zip(files, render_all(jobs, formats, workers or os.cpu_count() or 1)):
+            for topic, paths in figures.items():
+                written += paths
+                gf.figures[topic] = [p.relative_to(out).as_posix() for p in paths]
+        index = out / "index.md"
+        write_text_atomic(index, index_markdown(str(root), groups, files, loaded.problems))
+        written.append(index)
+    except OSError as exc:
+        where = exc.filename or out
+        raise OutputError(f"{where}: cannot write the report: {exc.strerror or exc}") from None
+    return Report(out, groups, loaded.problems, written)
+
+
+def _write_table(table: Table, folder: Path, name: str, label: str) -> list[Path]:
+    paths = [folder / f"{name}.md", folder / f"{name}.csv", folder / f"{name}.tex"]
+    for path, text in zip(paths, (to_markdown(table), to_csv(table), to_latex(table, label))):
+        write_text_atomic(path, text)
+    return paths

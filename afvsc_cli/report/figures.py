@@ -1,0 +1,285 @@
+"""The paper's figure set for one group of runs (Figs 4, 6-9, 11-14, 16-19), drawn with Agg.
+
+matplotlib is imported here and nowhere else in the project.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")  # no display needed; must precede any other matplotlib import
+
+import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from ..paper import paper_figure  # noqa: E402
+from .runs import Run  # noqa: E402
+from .tables import Group  # noqa: E402
+
+DPI = 120
+MAX_POINTS = 4000  # per line, for drawing only (tables use every row)
+# Fixed margins (fractions of the figure): tight_layout would render every figure twice.
+MARGINS = {"left": 0.08, "right": 0.98, "bottom": 0.16, "top": 0.88, "wspace": 0.22, "hspace": 0.38}
+REF_STYLE: dict[str, Any] = {"color": "black", "linestyle": "--", "linewidth": 1.0}
+
+# topic -> what the paper's figure shows, as its caption says it
+CAPTIONS = {
+    "reference": "eight-shape reference trajectory (a) and velocities (b)",
+    "tracking": "trajectory tracking (a), posture tracking errors (b)",
+    "velocities": "control velocities (a) and executed velocities (b)",
+    "surfaces": "sliding surfaces sigma1, sigma1* (a) and sigma2, sigma2* (b)",
+    "compensation": "auxiliary velocity tracking errors and compensations",
+}
+TOPICS = tuple(CAPTIONS)
+# The scenarios' figure numbers when a group's scenario is not one of the paper's.
+GENERIC = {"tracking": "6/11/16", "velocities": "7/12/17", "surfaces": "8/13/18",
+           "compensation": "9/14/19"}  # fmt: skip
+
+
+def figure_stem(group: Group, topic: str) -> str:
+    """File name without extension: the paper's figure number first, where it has one."""
+    n = paper_figure(group.scenario, topic)
+    return f"fig{n:02d}_{topic}" if n else topic
+
+
+def figure_title(group: Group, topic: str) -> str:
+    n = paper_figure(group.scenario, topic)
+    ref = f"paper Fig {n}" if n else f"as paper Figs {GENERIC[topic]}"
+    return f"{group.title}: {CAPTIONS[topic]} ({ref})"
+
+
+def render_figure(group: Group, topic: str, folder: Path, formats: tuple[str, ...]) -> list[Path]:
+    """Draw one figure of the group and save it in every format; return the files."""
+    fig = DRAW[topic](group)
+    fig.suptitle(figure_title(group, topic), fontsize=11)
+    paths = [folder / f"{figure_stem(group, topic)}.{ext}" for ext in formats]
+    for path, ext in zip(paths, formats):
+        save_atomic(fig, path, ext)
+    return paths
+
+
+# Work for forked workers: set before the pool forks, so no run data is pickled.
+_JOBS: list[tuple[Group, Path]] = []
+
+
+def _render_task(task: tuple[int, str, tuple[str, ...]]) -> list[Path]:
+    i, topic, formats = task
+    group, folder = _JOBS[i]
+    return render_figure(group, topic, folder, formats)
+
+
+def render_all(
+    jobs: list[tuple[Group, Path]], formats: tuple[str, ...], workers: int
+) -> list[dict[str, list[Path]]]:
+    """Every figure of every (group, folder); per group, topic -> files. Figures are drawn
+    in `workers` forked processes where the platform forks, else one after the other."""
+    tasks = [(i, topic, formats) for i in range(len(jobs)) for topic in TOPICS]
+    workers = min(workers, len(tasks))
+    global _JOBS
+    _JOBS = jobs
+    try:
+        if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
+            ctx = multiprocessing.get_context("fork")
+            with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+                results = list(pool.map(_render_task, tasks))
+        else:
+            results = [_render_task(t) for t in tasks]
+    finally:
+        _JOBS = []
+    out: list[dict[str, list[Path]]] = [{} for _ in jobs]
+    for (i, topic, _), paths in zip(tasks, results):
+        out[i][topic] = paths
+    return out
+
+
+def save_atomic(fig: Figure, path: Path, ext: str) -> None:
+    """Save beside the target under a temporary name, then rename into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.partial")
+    try:
+        extra: dict[str, Any] = {"pil_kwargs": {"compress_level": 3}} if ext == "png" else {}
+        fig.savefig(tmp, format=ext, dpi=DPI, metadata=_metadata(ext), **extra)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _metadata(ext: str) -> dict[str, str | None]:
+    # No timestamps or software versions in the files: the same runs give the same bytes.
+    if ext == "png":
+        return {"Software": None}
+    if ext == "pdf":
+        return {"Creator": None, "Producer": None, "CreationDate": None}
+    if ext == "svg":
+        return {"Date": None, "Creator": None}
+    return {}
+
+
+def _thin(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """At most ~MAX_POINTS points keeping each bucket's min and max, so chattering shows."""
+    n = len(t)
+    if n <= MAX_POINTS:
+        return t, y
+    per = int(np.ceil(n / (MAX_POINTS // 2)))
+    m = n // per * per
+    tb, yb = t[:m].reshape(-1, per), y[:m].reshape(-1, per)
+    lo, hi = np.argmin(yb, axis=1), np.argmax(yb, axis=1)
+    first, second = np.minimum(lo, hi), np.maximum(lo, hi)
+    rows = np.arange(len(yb))
+    tt = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
+    yy = np.column_stack([yb[rows, first], yb[rows, second]]).ravel()
+    return np.concatenate([tt, t[m:]]), np.concatenate([yy, y[m:]])
+
+
+def _line(ax: Axes, run: Run, x: str, y: str, **style: Any) -> None:
+    if x == "t":
+        ax.plot(*_thin(run.column("t"), run.column(y)), **style)
+    else:
+        ax.plot(run.column(x), run.column(y), **style)
+
+
+def _colours(group: Group) -> list[str]:
+    return [f"C{i % 10}" for i in range(len(group.runs))]
+
+
+def _path(ax: Axes, group: Group, with_runs: bool) -> None:
+    ref = group.runs[0]
+    ax.plot(ref.column("x_r"), ref.column("y_r"), label="reference", **REF_STYLE)
+    if with_runs:
+        for run, c in zip(group.runs, _colours(group)):
+            _line(ax, run, "x", "y", color=c, linewidth=1.0, label=run.label)
+            ax.plot(run.column("x")[:1], run.column("y")[:1], "o", color=c, markersize=4)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+
+
+def _finish(fig: Figure, axes: list[Axes], ncol: int) -> Figure:
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=min(ncol, 6), fontsize=9)
+    return fig
+
+
+def _time_axes(fig: Figure, spec: object, labels: list[str]) -> list[Axes]:
+    axes: list[Axes] = []
+    for i, label in enumerate(labels):
+        ax = fig.add_subplot(spec[i], sharex=axes[0] if axes else None)  # type: ignore[index]
+        ax.set_ylabel(label)
+        axes.append(ax)
+    axes[-1].set_xlabel("t [s]")
+    return axes
+
+
+def draw_reference(group: Group) -> Figure:
+    """Fig 4: the reference path (a) and v_r, omega_r (b)."""
+    fig = Figure(figsize=(11, 5.5))
+    gs = fig.add_gridspec(2, 2, width_ratios=(1.1, 1), **MARGINS)
+    ax = fig.add_subplot(gs[:, 0])
+    _path(ax, group, with_runs=False)
+    ax.set_title("(a) reference path", fontsize=10)
+    axes = _time_axes(fig, [gs[0, 1], gs[1, 1]], ["v_r [m/s]", "omega_r [rad/s]"])
+    ref = group.runs[0]
+    _line(axes[0], ref, "t", "v_r", color="black", label="reference")
+    _line(axes[1], ref, "t", "omega_r", color="black")
+    axes[0].set_title("(b) reference velocities", fontsize=10)
+    return _finish(fig, [ax, *axes], 1)
+
+
+def draw_tracking(group: Group) -> Figure:
+    """Figs 6/11/16: path vs reference (a), posture errors x_e, y_e, theta_e (b)."""
+    fig = Figure(figsize=(12, 6.5))
+    gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1), **MARGINS)
+    ax = fig.add_subplot(gs[:, 0])
+    _path(ax, group, with_runs=True)
+    ax.set_title("(a) trajectory tracking", fontsize=10)
+    names = [("x_e", "x_e [m]"), ("y_e", "y_e [m]"), ("theta_e", "theta_e [rad]")]
+    axes = _time_axes(fig, [gs[i, 1] for i in range(3)], [n[1] for n in names])
+    for run, c in zip(group.runs, _colours(group)):
+        for a, (col, _) in zip(axes, names):
+            _line(a, run, "t", col, color=c, linewidth=0.9)
+    axes[0].set_title("(b) posture tracking errors", fontsize=10)
+    return _finish(fig, [ax, *axes], len(group.runs) + 1)
+
+
+def draw_velocities(group: Group) -> Figure:
+    """Figs 7/12/17: control velocities (a), executed velocities vs reference (b)."""
+    fig = Figure(figsize=(12, 6.5))
+    gs = fig.add_gridspec(2, 2, **MARGINS)
+    left = _time_axes(fig, [gs[0, 0], gs[1, 0]], ["v_c [m/s]", "omega_c [rad/s]"])
+    right = _time_axes(fig, [gs[0, 1], gs[1, 1]], ["v [m/s]", "omega [rad/s]"])
+    for run, c in zip(group.runs, _colours(group)):
+        _line(left[0], run, "t", "v_c", color=c, linewidth=0.8, label=run.label)
+        _line(left[1], run, "t", "omega_c", color=c, linewidth=0.8)
+        _line(right[0], run, "t", "v", color=c, linewidth=0.8)
+        _line(right[1], run, "t", "omega", color=c, linewidth=0.8)
+    ref = group.runs[0]
+    _line(left[0], ref, "t", "v_r", label="reference v_r, omega_r", **REF_STYLE)
+    for a, col in ((left[1], "omega_r"), (right[0], "v_r"), (right[1], "omega_r")):
+        _line(a, ref, "t", col, **REF_STYLE)
+    left[0].set_title("(a) control velocities", fontsize=10)
+    right[0].set_title("(b) executed velocities", fontsize=10)
+    return _finish(fig, [*left, *right], len(group.runs) + 1)
+
+
+def draw_surfaces(group: Group) -> Figure:
+    """Figs 8/13/18: sigma1, sigma1* (a) and sigma2, sigma2* (b); sigma solid, sigma* dashed."""
+    fig = Figure(figsize=(11, 6.5))
+    gs = fig.add_gridspec(2, 1, **MARGINS)
+    axes = _time_axes(
+        fig,
+        [gs[0], gs[1]],
+        ["sigma1, sigma1* [m]", "sigma2, sigma2* [m & rad]"],
+    )
+    for run, c in zip(group.runs, _colours(group)):
+        for a, i in zip(axes, (1, 2)):
+            _line(
+                a, run, "t", f"sigma{i}", color=c, linewidth=0.9, label=f"{run.label}: sigma (10)"
+            )
+            _line(a, run, "t", f"sigma{i}_star", color=c, linewidth=0.9, linestyle="--",
+                  label=f"{run.label}: sigma* (24)")  # fmt: skip
+    axes[0].set_title("(a) sigma1 (solid), sigma1* (dashed)", fontsize=10)
+    axes[1].set_title("(b) sigma2 (solid), sigma2* (dashed)", fontsize=10)
+    return _finish(fig, axes, 2 * len(group.runs))
+
+
+def draw_compensation(group: Group) -> Figure:
+    """Figs 9/14/19: v_e = v_c - v and the compensation terms, one column per controller."""
+    n = len(group.runs)
+    fig = Figure(figsize=(max(6.0, 4.2 * n), 6.5))
+    gs = fig.add_gridspec(2, n, **MARGINS)
+    axes: list[Axes] = []
+    for j, run in enumerate(group.runs):
+        top = fig.add_subplot(gs[0, j], sharex=axes[0] if axes else None)
+        bottom = fig.add_subplot(gs[1, j], sharex=top)
+        _line(top, run, "t", "v_e", color="C0", linewidth=0.8, label="velocity error v_e, omega_e")
+        _line(top, run, "t", "comp1", color="C3", linewidth=0.8, label="compensation comp1, comp2")
+        _line(bottom, run, "t", "omega_e", color="C0", linewidth=0.8)
+        _line(bottom, run, "t", "comp2", color="C3", linewidth=0.8)
+        top.set_title(f"({chr(ord('a') + j)}) {run.label}", fontsize=10)
+        top.set_ylabel("v_e, comp1 [m/s]")
+        bottom.set_ylabel("omega_e, comp2 [rad/s]")
+        bottom.set_xlabel("t [s]")
+        axes += [top, bottom]
+    return _finish(fig, axes, 2)
+
+
+DRAW: dict[str, Callable[[Group], Figure]] = {
+    "reference": draw_reference,
+    "tracking": draw_tracking,
+    "velocities": draw_velocities,
+    "surfaces": draw_surfaces,
+    "compensation": draw_compensation,
+}

@@ -1,0 +1,197 @@
+"""index.md: every table and figure, the paper table each group is compared with, and where
+our result differs in kind from the paper's claim. Pure (returns text)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .. import __version__
+from ..paper import CLAIMS, Claim, paper_figure
+from .runs import Run
+from .tables import Group, chattering_table, rms_table, to_markdown
+
+# "Chatters" in kind: the chattering controller's index is at least this many times the
+# smooth one's on v_c or omega_c (a command switching every sample scores hundreds of times
+# more than a smooth one; a factor 10 leaves room for noise and rate limits on a robot).
+CHATTER_FACTOR = 10.0
+NAMES = {"vsc": "VSC", "afvsc": "AFVSC"}
+SECTIONS = {"ideal": "5.1", "realistic": "5.2", "experimental": "5.3"}
+
+
+@dataclass
+class GroupFiles:
+    """What was written for one group, as paths relative to the report folder."""
+
+    tables: dict[str, list[str]] = field(default_factory=dict)  # "rms" -> [md, csv, tex]
+    figures: dict[str, list[str]] = field(default_factory=dict)  # topic -> one per format
+
+
+def _name(kind: str) -> str:
+    return NAMES.get(kind, kind)
+
+
+def _pick(group: Group, kind: str) -> Run | None:
+    """The run of a kind to compare: the one named like the kind, else the first."""
+    runs = [r for r in group.runs if r.kind == kind]
+    named = [r for r in runs if r.controller == kind]
+    return (named or runs)[0] if runs else None
+
+
+def findings(group: Group) -> list[str]:
+    """Sentences comparing our runs with the paper's claim for the scenario, in kind."""
+    claim = CLAIMS.get(group.scenario)
+    out: list[str] = []
+    for r in group.runs:
+        if r.status != "completed":
+            out.append(
+                f"**Differs in kind:** run `{r.rel}` has status `{r.status}` "
+                f"({r.duration:g} s, {r.rows} rows); its RMS covers only what ran."
+            )
+    if claim is None:
+        out.append("The paper has no such scenario: no claim to compare with.")
+        out += _ranking(group)
+        return out
+    vsc, afvsc = _pick(group, "vsc"), _pick(group, "afvsc")
+    if vsc and afvsc:
+        out += _who_tracks_better(claim, vsc, afvsc)
+        out.append(_chattering(claim, vsc, afvsc))
+    else:
+        present = vsc or afvsc
+        out.append(
+            f"Only {_name(present.kind)} of the paper's pair is here: no comparison of who "
+            "tracks better or who chatters."
+            if present
+            else "Neither of the paper's controllers (VSC, AFVSC) is here: nothing to compare."
+        )
+    if claim.note:
+        out.append(f"Note: {claim.note}.")
+    out += _ranking(group)
+    return out
+
+
+def _who_tracks_better(claim: Claim, vsc: Run, afvsc: Run) -> list[str]:
+    out = []
+    paper_better = _name(claim.better)
+    for signal, unit in (("xy_e", "m"), ("theta_e", "rad")):
+        a, b = getattr(vsc, f"rms_{signal}"), getattr(afvsc, f"rms_{signal}")
+        ours = "vsc" if a < b else "afvsc" if b < a else None
+        numbers = f"RMS {signal} VSC {a:.4f} {unit}, AFVSC {b:.4f} {unit}"
+        if ours is None:
+            out.append(
+                f"**Differs in kind:** the paper finds {paper_better} better; ours tie ({numbers})."
+            )
+        elif ours == claim.better:
+            out.append(f"Agrees: {paper_better} tracks better on {signal} ({numbers}).")
+        else:
+            out.append(
+                f"**Differs in kind:** the paper finds {paper_better} tracks better; in ours "
+                f"{_name(ours)} has the lower RMS {signal} ({numbers})."
+            )
+    return out
+
+
+def _chattering(claim: Claim, vsc: Run, afvsc: Run) -> str:
+    rough, smooth = (vsc, afvsc) if claim.chatters == "vsc" else (afvsc, vsc)
+    ratios = {
+        cmd: getattr(rough, f"chattering_{cmd}") / max(getattr(smooth, f"chattering_{cmd}"), 1e-300)
+        for cmd in ("v_c", "omega_c")
+    }
+    cmd = max(ratios, key=lambda k: ratios[k])
+    numbers = (
+        f"TV({cmd}) {_name(rough.kind)} {getattr(rough, f'chattering_{cmd}'):.4g}, "
+        f"{_name(smooth.kind)} {getattr(smooth, f'chattering_{cmd}'):.4g}, "
+        f"{ratios[cmd]:.3g} times"
+    )
+    if ratios[cmd] >= CHATTER_FACTOR:
+        return (
+            f"Agrees: {_name(rough.kind)}'s commands chatter, {_name(smooth.kind)}'s are "
+            f"smooth ({numbers})."
+        )
+    return (
+        f"**Differs in kind:** the paper finds {_name(rough.kind)}'s commands chatter and "
+        f"{_name(smooth.kind)}'s smooth; ours differ by less than {CHATTER_FACTOR:g} times "
+        f"({numbers})."
+    )
+
+
+def _ranking(group: Group) -> list[str]:
+    """Which of all our runs tracks best, and the spread of ours / paper."""
+    out = []
+    if len(group.runs) > 1:
+        best = min(group.runs, key=lambda r: r.rms_xy_e)
+        out.append(f"Lowest RMS xy_e here: `{best.label}` ({best.rms_xy_e:.4f} m).")
+    ratios = [float(c) for row in rms_table(group).raw for c in (row[5], row[8]) if c]
+    if ratios:
+        out.append(
+            f"Ours / paper, over the RMS figures the paper gives: {min(ratios):.2f}-"
+            f"{max(ratios):.2f} (a difference of degree, not of kind)."
+        )
+    return out
+
+
+def index_markdown(
+    root: str, groups: list[Group], files: list[GroupFiles], problems: list[str]
+) -> str:
+    """The report's front page."""
+    n_runs = sum(len(g.runs) for g in groups)
+    lines = [
+        "# afvsc report",
+        "",
+        f"{n_runs} run(s) under `{root}` in {len(groups)} group(s) (experiment / scenario); "
+        f"afvsc {__version__}.",
+        "",
+        "The paper's figures are not reproduced: we have its text, not its images. Each of our "
+        "figures names the paper figure it corresponds to in its title and file name, and the "
+        "tables put the paper's RMS figures (Tables 4, 5, 7) beside ours. Every RMS below is "
+        "recomputed from the run's timeseries.csv over all its rows, and checked against its "
+        "summary.json.",
+        "",
+    ]
+    if problems:
+        lines += ["## Runs not reported", ""]
+        lines += [f"- {p}" for p in problems]
+        lines.append("")
+    for group, gf in zip(groups, files):
+        lines += _group_section(group, gf)
+    return "\n".join(lines)
+
+
+def _links(paths: list[str]) -> str:
+    return ", ".join(f"[{p.rsplit('.', 1)[-1]}]({p})" for p in paths)
+
+
+def _group_section(group: Group, gf: GroupFiles) -> list[str]:
+    claim = CLAIMS.get(group.scenario)
+    table = group.paper_table
+    lines = [f"## {group.title}", ""]
+    if table:
+        section = SECTIONS.get(group.scenario, "")
+        lines.append(f"Compared with the paper's **{table}** (Section {section}).")
+    else:
+        lines.append("The paper has no table for this group: our numbers only.")
+    if claim:
+        lines.append(f"The paper's claim: {claim.text}.")
+    lines.append("")
+    lines += [f"- {s}" for s in findings(group)]
+    lines.append("")
+    for name, tab in (
+        ("RMS of the errors", rms_table(group)),
+        ("Chattering", chattering_table(group)),
+    ):
+        lines += [f"**{name}**", ""]
+        lines += [to_markdown(tab).split("\n", 2)[2]]  # the table without its heading
+    lines.append(
+        "Tables: RMS " + _links(gf.tables.get("rms", []))
+        + "; chattering " + _links(gf.tables.get("chattering", [])) + "."
+    )  # fmt: skip
+    lines += ["", "Figures:", ""]
+    for topic, paths in gf.figures.items():
+        n = paper_figure(group.scenario, topic)
+        name = f"Fig {n}" if n else "(no paper figure)"
+        lines.append(f"- {name}, {topic}: {_links(paths)}")
+    images = [p for paths in gf.figures.values() for p in paths[:1] if p.endswith((".png", ".svg"))]
+    if images:
+        lines.append("")
+        lines += [f"![{p}]({p})" for p in images]
+    lines.append("")
+    return lines

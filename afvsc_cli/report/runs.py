@@ -1,0 +1,237 @@
+"""Find, load and check run folders (timeseries.csv + summary.json) under a results folder."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..metrics import rms, total_variation_rate
+from ..simulator import COLUMNS
+
+CSV_NAME = "timeseries.csv"
+SUMMARY_NAME = "summary.json"
+# The CSV holds values to 10 significant digits (outputs.CSV_FORMAT); RMS recomputed from it
+# agrees with summary.json's to about 1e-9, far inside this tolerance.
+RMS_RTOL = 1e-6
+RMS_ATOL = 1e-12
+
+
+@dataclass
+class Run:
+    """One loaded, checked run folder."""
+
+    path: Path
+    rel: str  # the folder relative to the results folder, for tables and labels
+    summary: dict[str, Any]
+    columns: tuple[str, ...]
+    data: np.ndarray
+    experiment: str
+    scenario: str
+    controller: str
+    kind: str
+    trajectory: str
+    status: str
+    rms_xy_e: float  # recomputed from the CSV
+    rms_theta_e: float
+    chattering_v_c: float
+    chattering_omega_c: float
+    duration: float
+    label: str = field(default="")
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[:, self.columns.index(name)]
+
+    @property
+    def rows(self) -> int:
+        return len(self.data)
+
+
+@dataclass
+class Loaded:
+    """What a results folder gave: the good runs and one message per bad one."""
+
+    runs: list[Run]
+    problems: list[str]
+
+
+class BadRun(Exception):
+    """A run folder that cannot be reported; the message names the file."""
+
+
+def find_run_folders(root: Path, exclude: Path | None = None) -> list[Path]:
+    """Every folder at any depth under root holding timeseries.csv or summary.json.
+
+    Hidden folders (the simulator's `.name.partial` temporaries) and `exclude` (the report's
+    own output) are skipped.
+    """
+    found: list[Path] = []
+    skip = exclude.resolve() if exclude is not None else None
+    for dirpath, dirnames, filenames in os.walk(root):
+        here = Path(dirpath)
+        dirnames[:] = sorted(
+            d for d in dirnames if not d.startswith(".") and (here / d).resolve() != skip
+        )
+        if CSV_NAME in filenames or SUMMARY_NAME in filenames:
+            found.append(here)
+    return sorted(found)
+
+
+def load_runs(root: Path, exclude: Path | None = None) -> Loaded:
+    """Load every run folder under root; bad ones become one-line problems naming the file."""
+    runs: list[Run] = []
+    problems: list[str] = []
+    for folder in find_run_folders(root, exclude):
+        try:
+            runs.append(load_run(folder, root))
+        except BadRun as exc:
+            problems.append(str(exc))
+    _label(runs)
+    return Loaded(runs, problems)
+
+
+def load_run(folder: Path, root: Path) -> Run:
+    """Read and cross-check one run folder; raise BadRun naming the file at fault."""
+    summary = _read_summary(folder / SUMMARY_NAME)
+    columns, data = read_timeseries(folder / CSV_NAME)
+    csv_path = folder / CSV_NAME
+    steps = summary.get("steps")
+    if isinstance(steps, int) and steps != len(data):
+        raise BadRun(
+            f"{folder / SUMMARY_NAME}: steps is {steps} but {csv_path} has {len(data)} rows"
+        )
+    xy, th = rms(data[:, columns.index("xy_e")]), rms(data[:, columns.index("theta_e")])
+    for key, ours in (("rms_xy_e", xy), ("rms_theta_e", th)):
+        theirs = _number(summary, key, folder / SUMMARY_NAME)
+        if not math.isclose(ours, theirs, rel_tol=RMS_RTOL, abs_tol=RMS_ATOL):
+            raise BadRun(
+                f"{folder / SUMMARY_NAME}: {key} is {theirs:.10g} but {csv_path} gives {ours:.10g}"
+            )
+    t = data[:, columns.index("t")]
+    dt = _optional(summary, "dt")
+    if dt is None:
+        dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    duration = _optional(summary, "duration")
+    if duration is None:
+        duration = len(data) * dt
+    chatter = {}
+    for key in ("v_c", "omega_c"):  # from summary.json; recomputed only where it has none
+        value = _optional(summary, f"chattering_{key}")
+        if value is None:
+            value = total_variation_rate(data[:, columns.index(key)], duration or 1.0)
+        chatter[key] = value
+    rel = folder.relative_to(root).as_posix() if folder != root else "."
+    parts = Path(rel).parts
+    return Run(
+        path=folder,
+        rel=rel,
+        summary=summary,
+        columns=columns,
+        data=data,
+        experiment=_text(summary, "experiment", parts[-3] if len(parts) >= 3 else "results"),
+        scenario=_text(summary, "scenario", parts[-2] if len(parts) >= 2 else "unknown"),
+        controller=_text(summary, "controller", folder.name),
+        kind=_text(summary, "controller_kind", "unknown"),
+        trajectory=_text(summary, "trajectory", "unknown"),
+        status=_text(summary, "status", "unknown"),
+        rms_xy_e=xy,
+        rms_theta_e=th,
+        chattering_v_c=chatter["v_c"],
+        chattering_omega_c=chatter["omega_c"],
+        duration=duration,
+    )
+
+
+def read_timeseries(path: Path) -> tuple[tuple[str, ...], np.ndarray]:
+    """Header and rows of a timeseries.csv; every required column present, every row complete."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            header = fh.readline()
+            if not header.strip():
+                raise BadRun(f"{path}: empty file (no header line)")
+            columns = tuple(c.strip() for c in header.strip().split(","))
+            missing = [c for c in COLUMNS if c not in columns]
+            if missing:
+                raise BadRun(f"{path}: missing columns: {', '.join(missing)}")
+            if len(set(columns)) != len(columns):
+                raise BadRun(f"{path}: repeated column names in the header")
+            if _last_line_unterminated(path):
+                raise BadRun(f"{path}: truncated (the last line has no line end)")
+            with warnings.catch_warnings():  # an empty body warns; reported below instead
+                warnings.simplefilter("ignore")
+                data = np.loadtxt(fh, delimiter=",", dtype=float, ndmin=2)
+    except FileNotFoundError:
+        raise BadRun(f"{path}: missing (the folder has {SUMMARY_NAME} only)") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise BadRun(f"{path}: cannot read: {exc}") from None
+    except ValueError as exc:
+        raise BadRun(f"{path}: {_loadtxt_message(exc)}") from None
+    if data.size == 0:
+        raise BadRun(f"{path}: no data rows")
+    if data.shape[1] != len(columns):
+        raise BadRun(f"{path}: rows have {data.shape[1]} values, the header {len(columns)}")
+    return columns, data
+
+
+def _loadtxt_message(exc: ValueError) -> str:
+    """numpy's parse error without its advice, with row numbers counted as file lines."""
+    text = str(exc).split(";")[0].strip().rstrip(".")
+    m = re.search(r"at row (\d+)", text)
+    if m:  # numpy counts data rows from 0 after the header: file line = row + 2
+        text = text[: m.start()] + f"on line {int(m.group(1)) + 2}" + text[m.end() :]
+    return f"corrupt data: {text}"
+
+
+def _last_line_unterminated(path: Path) -> bool:
+    with open(path, "rb") as fh:
+        fh.seek(-1, os.SEEK_END)
+        return fh.read(1) != b"\n"
+
+
+def _read_summary(path: Path) -> dict[str, Any]:
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise BadRun(f"{path}: missing (the folder has {CSV_NAME} only)") from None
+    except json.JSONDecodeError as exc:
+        raise BadRun(f"{path}: not valid JSON: line {exc.lineno}: {exc.msg}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise BadRun(f"{path}: cannot read: {exc}") from None
+    if not isinstance(doc, dict):
+        raise BadRun(f"{path}: not a JSON object")
+    return doc
+
+
+def _optional(summary: dict[str, Any], key: str) -> float | None:
+    value = summary.get(key)
+    return float(value) if isinstance(value, int | float) and not isinstance(value, bool) else None
+
+
+def _number(summary: dict[str, Any], key: str, path: Path) -> float:
+    value = _optional(summary, key)
+    if value is None:
+        raise BadRun(f"{path}: {key}: missing or not a number")
+    return value
+
+
+def _text(summary: dict[str, Any], key: str, default: str) -> str:
+    value = summary.get(key)
+    return value if isinstance(value, str) and value else default
+
+
+def _label(runs: list[Run]) -> None:
+    """Legend label: the controller name, or its folder where a group has it twice."""
+    seen: dict[tuple[str, str, str], int] = {}
+    for r in runs:
+        k = (r.experiment, r.scenario, r.controller)
+        seen[k] = seen.get(k, 0) + 1
+    for r in runs:
+        twice = seen[(r.experiment, r.scenario, r.controller)] > 1
+        r.label = r.rel if twice else r.controller

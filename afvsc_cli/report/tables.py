@@ -1,0 +1,238 @@
+"""RMS and chattering tables (like the paper's Tables 4, 5 and 7), rendered as text. Pure."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..paper import CLAIMS, RMS_TABLES, paper_rms
+from .runs import Run
+
+SCENARIO_ORDER = ("ideal", "realistic", "experimental")
+KIND_ORDER = ("vsc", "afvsc")
+
+
+@dataclass
+class Group:
+    """The runs of one experiment and scenario, overlaid in one figure set."""
+
+    experiment: str
+    scenario: str
+    runs: list[Run]
+
+    @property
+    def title(self) -> str:
+        return f"{self.experiment} / {self.scenario}"
+
+    @property
+    def folder(self) -> str:
+        """Path of the group's outputs inside the report folder."""
+        return f"{safe_name(self.experiment)}/{safe_name(self.scenario)}"
+
+    @property
+    def paper_table(self) -> str | None:
+        """The paper table this group is compared with, if the paper has one."""
+        tables = {p[0] for r in self.runs if (p := paper_rms(r.scenario, r.kind, r.trajectory))}
+        if tables:
+            return sorted(tables)[0]
+        if self.scenario in RMS_TABLES and any(r.trajectory == "eight" for r in self.runs):
+            return RMS_TABLES[self.scenario][0]
+        return None
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table as headers, display cells (rounded) and raw cells (full precision, for CSV)."""
+
+    title: str
+    headers: tuple[str, ...]
+    csv_headers: tuple[str, ...]
+    cells: list[tuple[str, ...]]
+    raw: list[tuple[str, ...]]
+    caption: str
+
+
+def safe_name(name: str) -> str:
+    """A name usable as one path component."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "_"
+
+
+def group_runs(runs: list[Run]) -> list[Group]:
+    """Runs grouped by (experiment, scenario): paper scenarios first, VSC before AFVSC."""
+    groups: dict[tuple[str, str], list[Run]] = {}
+    for r in runs:
+        groups.setdefault((r.experiment, r.scenario), []).append(r)
+
+    def scenario_key(s: str) -> tuple[int, str]:
+        return (SCENARIO_ORDER.index(s) if s in SCENARIO_ORDER else len(SCENARIO_ORDER), s)
+
+    def run_key(r: Run) -> tuple[int, str]:
+        return (KIND_ORDER.index(r.kind) if r.kind in KIND_ORDER else len(KIND_ORDER), r.label)
+
+    return [
+        Group(e, s, sorted(rs, key=run_key))
+        for (e, s), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], scenario_key(kv[0][1])))
+    ]
+
+
+def _f(x: float | None, fmt: str) -> str:
+    return "-" if x is None or not math.isfinite(x) else format(x, fmt)
+
+
+def _raw(x: float | None) -> str:
+    return "" if x is None else repr(float(x))
+
+
+def rms_table(group: Group) -> Table:
+    """RMS of xy_e and theta_e, ours beside the paper's, with the ratio ours/paper."""
+    cells: list[tuple[str, ...]] = []
+    raw: list[tuple[str, ...]] = []
+    for r in group.runs:
+        p = paper_rms(r.scenario, r.kind, r.trajectory)
+        pxy, pth = (p[1], p[2]) if p else (None, None)
+        qxy = r.rms_xy_e / pxy if pxy else None
+        qth = r.rms_theta_e / pth if pth else None
+        common = (r.label, r.kind, r.status)
+        cells.append((
+            *common, _f(r.rms_xy_e, ".4f"), _f(pxy, ".4f"), _f(qxy, ".2f"),
+            _f(r.rms_theta_e, ".4f"), _f(pth, ".4f"), _f(qth, ".2f"),
+            _f(r.duration, "g"), str(r.rows), r.rel,
+        ))  # fmt: skip
+        raw.append((
+            *common, _raw(r.rms_xy_e), _raw(pxy), _raw(qxy), _raw(r.rms_theta_e), _raw(pth),
+            _raw(qth), p[0] if p else "", _raw(r.duration), str(r.rows), r.rel,
+        ))  # fmt: skip
+    table = group.paper_table
+    caption = (
+        f"RMS of the errors, ours beside the paper's {table} ({group.scenario} scenario); "
+        "ratio = ours / paper; RMS over all rows of the run"
+        if table
+        else f"RMS of the errors ({group.scenario} scenario; the paper has no table for it)"
+    )
+    return Table(
+        title=f"{group.title}: RMS of the errors",
+        headers=(
+            "controller", "kind", "status", "RMS xy_e [m]", "paper [m]", "ratio",
+            "RMS theta_e [rad]", "paper [rad]", "ratio", "run length [s]", "rows", "run folder",
+        ),
+        csv_headers=(
+            "controller", "kind", "status", "rms_xy_e_m", "paper_rms_xy_e_m", "ratio_xy_e",
+            "rms_theta_e_rad", "paper_rms_theta_e_rad", "ratio_theta_e", "paper_table",
+            "duration_s", "rows", "run_folder",
+        ),
+        cells=cells,
+        raw=raw,
+        caption=caption,
+    )  # fmt: skip
+
+
+def chattering_table(group: Group) -> Table:
+    """Chattering indices (total variation per second, from summary.json) and peak commands."""
+    claim = CLAIMS.get(group.scenario)
+    cells: list[tuple[str, ...]] = []
+    raw: list[tuple[str, ...]] = []
+    for r in group.runs:
+        said = ""
+        if claim and r.kind == claim.chatters:
+            said = "chatters"
+        elif claim and r.kind == claim.smooth:
+            said = "smooth"
+        mv = float(np.max(np.abs(r.column("v_c"))))
+        mw = float(np.max(np.abs(r.column("omega_c"))))
+        common = (r.label, r.kind, r.status)
+        cells.append((
+            *common, _f(r.chattering_v_c, ".4g"), _f(r.chattering_omega_c, ".4g"),
+            _f(mv, ".4g"), _f(mw, ".4g"), said or "-", _f(r.duration, "g"), r.rel,
+        ))  # fmt: skip
+        raw.append((
+            *common, _raw(r.chattering_v_c), _raw(r.chattering_omega_c), _raw(mv), _raw(mw),
+            said, _raw(r.duration), r.rel,
+        ))  # fmt: skip
+    return Table(
+        title=f"{group.title}: chattering",
+        headers=(
+            "controller", "kind", "status", "TV(v_c) [m/s²]", "TV(omega_c) [rad/s²]",
+            "max |v_c| [m/s]", "max |omega_c| [rad/s]", "paper says", "run length [s]",
+            "run folder",
+        ),
+        csv_headers=(
+            "controller", "kind", "status", "chattering_v_c", "chattering_omega_c",
+            "max_abs_v_c", "max_abs_omega_c", "paper_says", "duration_s", "run_folder",
+        ),
+        cells=cells,
+        raw=raw,
+        caption=(
+            "Chattering index TV = sum |u[k+1] - u[k]| / run length (summary.json): a smooth "
+            "command scores about its swing per lap, one switching by g every sample 2 g / dt"
+        ),
+    )  # fmt: skip
+
+
+def to_markdown(table: Table) -> str:
+    """A GitHub Markdown table with a heading and the caption below."""
+
+    def row(cells: tuple[str, ...]) -> str:
+        return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+    lines = [f"# {table.title}", "", row(table.headers)]
+    lines.append("|" + "|".join("---:" if r else "---" for r in numeric_columns(table)) + "|")
+    lines += [row(c) for c in table.cells]
+    return "\n".join([*lines, "", table.caption, ""])
+
+
+def numeric_columns(table: Table) -> list[bool]:
+    """Which columns hold only numbers (right-aligned)."""
+
+    def number(text: str) -> bool:
+        try:
+            float(text)
+        except ValueError:
+            return text == "-"
+        return True
+
+    cols = range(len(table.headers))
+    return [bool(table.cells) and all(number(c[i]) for c in table.cells) for i in cols]
+
+
+def to_csv(table: Table) -> str:
+    """Full-precision values, machine-readable headers, empty where there is no value."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(table.csv_headers)
+    writer.writerows(table.raw)
+    return buf.getvalue()
+
+
+_LATEX_SPECIAL = {
+    "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
+    "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
+    "²": r"\textsuperscript{2}", "|": r"\textbar{}",
+}  # fmt: skip
+
+
+def latex_escape(text: str) -> str:
+    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text)
+
+
+def to_latex(table: Table, label: str) -> str:
+    """A booktabs table float (needs \\usepackage{booktabs})."""
+    spec = "".join("r" if r else "l" for r in numeric_columns(table))
+    lines = [
+        r"\begin{table}[htbp]",
+        r"  \centering",
+        r"  \small",
+        f"  \\caption{{{latex_escape(table.caption)}}}",
+        f"  \\label{{{label}}}",
+        f"  \\begin{{tabular}}{{{spec}}}",
+        r"    \toprule",
+        "    " + " & ".join(latex_escape(h) for h in table.headers) + r" \\",
+        r"    \midrule",
+    ]
+    lines += ["    " + " & ".join(latex_escape(c) for c in cells) + r" \\" for cells in table.cells]
+    lines += [r"    \bottomrule", r"  \end{tabular}", r"\end{table}", ""]
+    return "\n".join(lines)
