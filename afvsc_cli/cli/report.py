@@ -32,7 +32,7 @@ def report_command(
     except ValueError as exc:
         raise fail(str(exc)) from None
     if not folder.is_dir():
-        raise fail(f"{folder}: no such folder")
+        raise fail(f"{folder}: {'not a folder' if folder.exists() else 'no such folder'}")
     target = out if out is not None else folder / "report"
     report = build_report(folder, target, fmts)
     for problem in report.problems:

@@ -26,8 +26,9 @@ from .tables import Group  # noqa: E402
 
 DPI = 120
 MAX_POINTS = 4000  # per line, for drawing only (tables use every row)
-# Fixed margins (fractions of the figure): tight_layout would render every figure twice.
-MARGINS = {"left": 0.08, "right": 0.98, "bottom": 0.16, "top": 0.88, "wspace": 0.22, "hspace": 0.38}
+LEGEND_COLUMNS = 6
+LEGEND_ROW = 0.28  # in
+PANELS_PER_ROW = 4  # Figs 9/14/19: controllers per row of panels
 REF_STYLE: dict[str, Any] = {"color": "black", "linestyle": "--", "linewidth": 1.0}
 
 # topic -> what the paper's figure shows, as its caption says it
@@ -147,8 +148,23 @@ def _line(ax: Axes, run: Run, x: str, y: str, **style: Any) -> None:
         ax.plot(run.column(x), run.column(y), **style)
 
 
-def _colours(group: Group) -> list[str]:
-    return [f"C{i % 10}" for i in range(len(group.runs))]
+def _colours(group: Group) -> list[Any]:
+    n = len(group.runs)
+    if n <= 10:
+        return [f"C{i}" for i in range(n)]
+    return [matplotlib.colormaps["viridis"](i / (n - 1)) for i in range(n)]
+
+
+def _figure(width: float, height: float, legend_entries: int) -> tuple[Figure, dict[str, float]]:
+    """A figure, taller by one legend row per LEGEND_COLUMNS entries past the first row, and
+    fixed margins in inches for its gridspec (tight_layout would draw every figure twice)."""
+    rows = -(-legend_entries // LEGEND_COLUMNS)
+    height += LEGEND_ROW * max(rows - 1, 0)
+    margins = {
+        "left": 0.95 / width, "right": 1 - 0.25 / width, "bottom": (0.75 + LEGEND_ROW * rows) / height,
+        "top": 1 - 0.8 / height, "wspace": 0.22, "hspace": 0.38,
+    }  # fmt: skip
+    return Figure(figsize=(width, height)), margins
 
 
 def _path(ax: Axes, group: Group, with_runs: bool) -> None:
@@ -169,7 +185,7 @@ def _finish(fig: Figure, axes: list[Axes], ncol: int) -> Figure:
         ax.grid(True, alpha=0.3)
     handles, labels = axes[0].get_legend_handles_labels()
     if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=min(ncol, 6), fontsize=9)
+        fig.legend(handles, labels, loc="lower center", ncol=min(ncol, LEGEND_COLUMNS), fontsize=9)
     return fig
 
 
@@ -185,8 +201,8 @@ def _time_axes(fig: Figure, spec: object, labels: list[str]) -> list[Axes]:
 
 def draw_reference(group: Group) -> Figure:
     """Fig 4: the reference path (a) and v_r, omega_r (b)."""
-    fig = Figure(figsize=(11, 5.5))
-    gs = fig.add_gridspec(2, 2, width_ratios=(1.1, 1), **MARGINS)
+    fig, margins = _figure(11, 5.5, 1)
+    gs = fig.add_gridspec(2, 2, width_ratios=(1.1, 1), **margins)
     ax = fig.add_subplot(gs[:, 0])
     _path(ax, group, with_runs=False)
     ax.set_title("(a) reference path", fontsize=10)
@@ -200,8 +216,8 @@ def draw_reference(group: Group) -> Figure:
 
 def draw_tracking(group: Group) -> Figure:
     """Figs 6/11/16: path vs reference (a), posture errors x_e, y_e, theta_e (b)."""
-    fig = Figure(figsize=(12, 6.5))
-    gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1), **MARGINS)
+    fig, margins = _figure(12, 6.5, len(group.runs) + 1)
+    gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1), **margins)
     ax = fig.add_subplot(gs[:, 0])
     _path(ax, group, with_runs=True)
     ax.set_title("(a) trajectory tracking", fontsize=10)
@@ -216,8 +232,8 @@ def draw_tracking(group: Group) -> Figure:
 
 def draw_velocities(group: Group) -> Figure:
     """Figs 7/12/17: control velocities (a), executed velocities vs reference (b)."""
-    fig = Figure(figsize=(12, 6.5))
-    gs = fig.add_gridspec(2, 2, **MARGINS)
+    fig, margins = _figure(12, 6.5, len(group.runs) + 1)
+    gs = fig.add_gridspec(2, 2, **margins)
     left = _time_axes(fig, [gs[0, 0], gs[1, 0]], ["v_c [m/s]", "omega_c [rad/s]"])
     right = _time_axes(fig, [gs[0, 1], gs[1, 1]], ["v [m/s]", "omega [rad/s]"])
     for run, c in zip(group.runs, _colours(group)):
@@ -236,44 +252,46 @@ def draw_velocities(group: Group) -> Figure:
 
 def draw_surfaces(group: Group) -> Figure:
     """Figs 8/13/18: sigma1, sigma1* (a) and sigma2, sigma2* (b); sigma solid, sigma* dashed."""
-    fig = Figure(figsize=(11, 6.5))
-    gs = fig.add_gridspec(2, 1, **MARGINS)
-    axes = _time_axes(
-        fig,
-        [gs[0], gs[1]],
-        ["sigma1, sigma1* [m]", "sigma2, sigma2* [m & rad]"],
-    )
+    fig, margins = _figure(11, 6.5, len(group.runs) + 2)
+    gs = fig.add_gridspec(2, 1, **margins)
+    axes = _time_axes(fig, [gs[0], gs[1]], ["sigma1, sigma1* [m]", "sigma2, sigma2* [m & rad]"])
     for run, c in zip(group.runs, _colours(group)):
         for a, i in zip(axes, (1, 2)):
-            _line(
-                a, run, "t", f"sigma{i}", color=c, linewidth=0.9, label=f"{run.label}: sigma (10)"
-            )
-            _line(a, run, "t", f"sigma{i}_star", color=c, linewidth=0.9, linestyle="--",
-                  label=f"{run.label}: sigma* (24)")  # fmt: skip
+            _line(a, run, "t", f"sigma{i}", color=c, linewidth=0.9, label=run.label)
+            _line(a, run, "t", f"sigma{i}_star", color=c, linewidth=0.9, linestyle="--")
+    axes[0].plot([], [], color="0.3", label="solid: sigma (10)")
+    axes[0].plot([], [], color="0.3", linestyle="--", label="dashed: sigma* (24)")
     axes[0].set_title("(a) sigma1 (solid), sigma1* (dashed)", fontsize=10)
     axes[1].set_title("(b) sigma2 (solid), sigma2* (dashed)", fontsize=10)
-    return _finish(fig, axes, 2 * len(group.runs))
+    return _finish(fig, axes, len(group.runs) + 2)
 
 
 def draw_compensation(group: Group) -> Figure:
     """Figs 9/14/19: v_e = v_c - v and the compensation terms, one column per controller."""
     n = len(group.runs)
-    fig = Figure(figsize=(max(6.0, 4.2 * n), 6.5))
-    gs = fig.add_gridspec(2, n, **MARGINS)
+    cols, rows = min(n, PANELS_PER_ROW), -(-n // PANELS_PER_ROW)
+    fig, margins = _figure(max(6.0, 4.2 * cols), 1.6 + 4.9 * rows, 2)
+    gs = fig.add_gridspec(2 * rows, cols, **margins)
     axes: list[Axes] = []
     for j, run in enumerate(group.runs):
-        top = fig.add_subplot(gs[0, j], sharex=axes[0] if axes else None)
-        bottom = fig.add_subplot(gs[1, j], sharex=top)
+        r, c = divmod(j, PANELS_PER_ROW)
+        top = fig.add_subplot(gs[2 * r, c], sharex=axes[0] if axes else None)
+        bottom = fig.add_subplot(gs[2 * r + 1, c], sharex=top)
         _line(top, run, "t", "v_e", color="C0", linewidth=0.8, label="velocity error v_e, omega_e")
         _line(top, run, "t", "comp1", color="C3", linewidth=0.8, label="compensation comp1, comp2")
         _line(bottom, run, "t", "omega_e", color="C0", linewidth=0.8)
         _line(bottom, run, "t", "comp2", color="C3", linewidth=0.8)
-        top.set_title(f"({chr(ord('a') + j)}) {run.label}", fontsize=10)
+        top.set_title(f"({_letter(j)}) {run.label}", fontsize=10)
         top.set_ylabel("v_e, comp1 [m/s]")
         bottom.set_ylabel("omega_e, comp2 [rad/s]")
         bottom.set_xlabel("t [s]")
         axes += [top, bottom]
     return _finish(fig, axes, 2)
+
+
+def _letter(j: int) -> str:
+    """(a), (b), ... (z), (aa), (ab), ..."""
+    return _letter(j // 26 - 1) + chr(ord("a") + j % 26) if j >= 26 else chr(ord("a") + j)
 
 
 DRAW: dict[str, Callable[[Group], Figure]] = {
