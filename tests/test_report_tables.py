@@ -56,7 +56,12 @@ def test_status_rivals_and_unknown_scenarios():
     assert "status `aborted`" in out[0] and "Only AFVSC" in out[1]
     assert any("paper ran no VSC" in v for v in out)
     other = verdicts(run("vsc", "windy"), run("afvsc", "windy"))
-    assert other[0].startswith("The paper has no such scenario")
+    assert other[0].startswith("The paper makes no claim")
+    circle = run("vsc", xy=0.03, th=0.04)
+    circle.trajectory = "circle"
+    assert verdicts(circle, run("afvsc"))[0].startswith("Agrees")  # one eight run suffices
+    (group,) = group_runs([circle])
+    assert findings(group)[0].startswith("The paper makes no claim") and group.paper_table is None
     (group,) = group_runs([run("super_twisting", "windy")])
     assert group.paper_table is None and rms_table(group).cells[0][4] == "-"
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .. import __version__
-from ..paper import CLAIMS, Claim, paper_figure
+from ..paper import Claim, paper_figure
 from .runs import Run
 from .tables import Group, chattering_table, rms_table, to_markdown
 
@@ -39,7 +39,7 @@ def _pick(group: Group, kind: str) -> Run | None:
 
 def findings(group: Group) -> list[str]:
     """Sentences comparing our runs with the paper's claim for the scenario, in kind."""
-    claim = CLAIMS.get(group.scenario)
+    claim = group.claim
     out: list[str] = []
     for r in group.runs:
         if r.status != "completed":
@@ -48,7 +48,7 @@ def findings(group: Group) -> list[str]:
                 f"({r.duration:g} s, {r.rows} rows); its RMS covers only what ran."
             )
     if claim is None:
-        out.append("The paper has no such scenario: no claim to compare with.")
+        out.append("The paper makes no claim for this scenario and trajectory: nothing to compare.")
         out += _ranking(group)
         return out
     vsc, afvsc = _pick(group, "vsc"), _pick(group, "afvsc")
@@ -161,7 +161,7 @@ def _links(paths: list[str]) -> str:
 
 
 def _group_section(group: Group, gf: GroupFiles) -> list[str]:
-    claim = CLAIMS.get(group.scenario)
+    claim = group.claim
     table = group.paper_table
     lines = [f"## {group.title}", ""]
     if table:

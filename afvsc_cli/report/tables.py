@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..paper import CLAIMS, RMS_TABLES, paper_rms
+from ..paper import CLAIMS, RMS_TABLES, Claim, paper_rms
 from .runs import Run
 
 SCENARIO_ORDER = ("ideal", "realistic", "experimental")
@@ -33,6 +33,12 @@ class Group:
     def folder(self) -> str:
         """Path of the group's outputs inside the report folder."""
         return f"{safe_name(self.experiment)}/{safe_name(self.scenario)}"
+
+    @property
+    def claim(self) -> Claim | None:
+        """The paper's claim for its scenario, if the group's runs track the eight (41)."""
+        eight = any(r.trajectory == "eight" for r in self.runs)
+        return CLAIMS.get(self.scenario) if eight else None
 
     @property
     def paper_table(self) -> str | None:
@@ -133,7 +139,7 @@ def rms_table(group: Group) -> Table:
 
 def chattering_table(group: Group) -> Table:
     """Chattering indices (total variation per second, from summary.json) and peak commands."""
-    claim = CLAIMS.get(group.scenario)
+    claim = group.claim
     cells: list[tuple[str, ...]] = []
     raw: list[tuple[str, ...]] = []
     for r in group.runs:
