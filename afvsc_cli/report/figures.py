@@ -26,6 +26,9 @@ from .tables import Group  # noqa: E402
 
 DPI = 120
 MAX_POINTS = 4000  # per line, for drawing only (tables use every row)
+# Axes titles at a fixed height: nothing sits above the axes, and placing them by their
+# neighbours' extents costs ~10% of the drawing time.
+RC: dict[Any, Any] = {"axes.titley": 1.0}
 LEGEND_COLUMNS = 6
 LEGEND_ROW = 0.28  # in
 PANELS_PER_ROW = 4  # Figs 9/14/19: controllers per row of panels
@@ -59,11 +62,12 @@ def figure_title(group: Group, topic: str) -> str:
 
 def render_figure(group: Group, topic: str, folder: Path, formats: tuple[str, ...]) -> list[Path]:
     """Draw one figure of the group and save it in every format; return the files."""
-    fig = DRAW[topic](group)
-    fig.suptitle(figure_title(group, topic), fontsize=11)
     paths = [folder / f"{figure_stem(group, topic)}.{ext}" for ext in formats]
-    for path, ext in zip(paths, formats):
-        save_atomic(fig, path, ext)
+    with matplotlib.rc_context(RC):
+        fig = DRAW[topic](group)
+        fig.suptitle(figure_title(group, topic), fontsize=11)
+        for path, ext in zip(paths, formats):
+            save_atomic(fig, path, ext)
     return paths
 
 
@@ -106,7 +110,7 @@ def save_atomic(fig: Figure, path: Path, ext: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.partial")
     try:
-        extra: dict[str, Any] = {"pil_kwargs": {"compress_level": 3}} if ext == "png" else {}
+        extra: dict[str, Any] = {"pil_kwargs": {"compress_level": 1}} if ext == "png" else {}
         fig.savefig(tmp, format=ext, dpi=DPI, metadata=_metadata(ext), **extra)
         os.replace(tmp, path)
     except BaseException:
@@ -195,6 +199,8 @@ def _time_axes(fig: Figure, spec: object, labels: list[str]) -> list[Axes]:
         ax = fig.add_subplot(spec[i], sharex=axes[0] if axes else None)  # type: ignore[index]
         ax.set_ylabel(label)
         axes.append(ax)
+    for ax in axes[:-1]:  # one time axis per stack, at its foot
+        ax.tick_params(labelbottom=False)
     axes[-1].set_xlabel("t [s]")
     return axes
 
@@ -285,6 +291,7 @@ def draw_compensation(group: Group) -> Figure:
         top.set_ylabel("v_e, comp1 [m/s]")
         bottom.set_ylabel("omega_e, comp2 [rad/s]")
         bottom.set_xlabel("t [s]")
+        top.tick_params(labelbottom=False)
         axes += [top, bottom]
     return _finish(fig, axes, 2)
 
