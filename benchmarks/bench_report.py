@@ -2,12 +2,15 @@
 
 Run: python benchmarks/bench_report.py. Simulates the runs once into a temporary folder
 (not timed), then times `afvsc report` on them as a user runs it (a fresh process, PNG
-figures) in two layouts: 5 experiments x 2 controllers (5 groups, 25 figures) and
-10 experiments x 1 controller (10 groups, 50 figures: the worst case for 10 runs).
+figures), 5 times per layout: 5 experiments x 2 controllers (5 groups, 25 figures) and
+10 experiments x 1 controller (10 groups, 50 figures: the worst case for 10 runs). Prints
+the least CPU time one report took (all its processes; the machine's load inflates it
+little) and the wall time of each.
 """
 
 from __future__ import annotations
 
+import resource
 import subprocess
 import sys
 import tempfile
@@ -35,22 +38,28 @@ def make_runs(out: Path, experiments: int, controllers: tuple[str, ...]) -> int:
     return rows
 
 
-def time_report(folder: Path, repeats: int = 5) -> list[float]:
-    walls = []
+def time_report(folder: Path, repeats: int = 5) -> tuple[list[float], float]:
+    """Wall time of each report, and the least CPU time (all processes) one took."""
+    walls, cpus = [], []
     for _ in range(repeats):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         r = subprocess.run(
             [sys.executable, "-m", "afvsc_cli", "report", str(folder), "--out", str(folder / "r")],
             capture_output=True, text=True, check=False,
         )  # fmt: skip
         walls.append(time.perf_counter() - t0)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
         if r.returncode != 0:
             sys.exit(f"report failed: {r.stderr}")
-    return walls
+    return walls, min(cpus)
 
 
 def main() -> None:
-    print(f"{'layout':<30}{'runs':>5}{'rows':>8}{'figures':>9}{'best s':>8}   every run, s")
+    print(
+        f"{'layout':<30}{'runs':>5}{'rows':>8}{'figures':>9}{'CPU s':>7}{'best s':>8}   every run, s"
+    )
     for label, experiments, controllers in (
         ("5 experiments x (vsc, afvsc)", 5, ("vsc", "afvsc")),
         ("10 experiments x afvsc", 10, ("afvsc",)),
@@ -58,11 +67,13 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as tmp:
             folder = Path(tmp)
             rows = make_runs(folder, experiments, controllers)
-            walls = time_report(folder)
+            walls, cpu = time_report(folder)
             figures = len(list((folder / "r").rglob("*.png")))
             runs = experiments * len(controllers)
             every = " ".join(f"{w:.2f}" for w in walls)
-            print(f"{label:<30}{runs:>5}{rows:>8}{figures:>9}{min(walls):>8.2f}   {every}")
+            print(
+                f"{label:<30}{runs:>5}{rows:>8}{figures:>9}{cpu:>7.1f}{min(walls):>8.2f}   {every}"
+            )
 
 
 if __name__ == "__main__":
