@@ -52,13 +52,13 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
 
     workers: processes drawing figures; 0 means one per CPU.
     """
-    from .figures import render_all  # matplotlib only once there is something to draw
-
     loaded = load_runs(root, exclude=out)
     groups = group_runs(loaded.runs)
     written: list[Path] = []
     if not groups:
         return Report(out, groups, loaded.problems, written)
+    from .figures import render_all  # matplotlib only once there is something to draw
+
     files = [GroupFiles() for _ in groups]
     try:
         for group, gf in zip(groups, files):
@@ -68,7 +68,7 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
                 written += paths
                 gf.tables[name] = [p.relative_to(out).as_posix() for p in paths]
         jobs = [(g, out / g.folder) for g in groups]
-        for gf, figures in zip(files, render_all(jobs, formats, workers or os.cpu_count() or 1)):
+        for gf, figures in zip(files, render_all(jobs, formats, workers or _cpus())):
             for topic, paths in figures.items():
                 written += paths
                 gf.figures[topic] = [p.relative_to(out).as_posix() for p in paths]
@@ -79,6 +79,14 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
         where = exc.filename or out
         raise OutputError(f"{where}: cannot write the report: {exc.strerror or exc}") from None
     return Report(out, groups, loaded.problems, written)
+
+
+def _cpus() -> int:
+    """CPUs this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on every platform
+        return os.cpu_count() or 1
 
 
 def _write_table(table: Table, folder: Path, name: str, label: str) -> list[Path]:
