@@ -20,7 +20,7 @@ from .common import fail, reports_errors
 def report_command(
     folder: Annotated[Path, typer.Argument(help="results folder (searched at any depth)")],
     out: Annotated[
-        Path | None, typer.Option("--out", help="report folder [default: FOLDER/report]")
+        Path | None, typer.Option("--out", help="report folder (default: FOLDER/report)")
     ] = None,
     formats: Annotated[
         str, typer.Option("--format", help="figure formats, comma-separated: png,pdf,svg")
