@@ -16,6 +16,7 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -213,6 +214,33 @@ class AfvscController(_ControllerBase):
 Controller = Annotated[VscController | AfvscController, Field(discriminator="kind")]
 
 
+# --- running on a robot (afvsc run-robot) ---------------------------------------------
+
+
+class RunRobot(Model):
+    """Limits and link settings of `afvsc run-robot`, SI units (sent as mm/s and deg/s).
+
+    The velocity caps default well below the PowerBot's maxima and may never exceed
+    `robot.max_linear_velocity` / `robot.max_angular_velocity` (checked on loading).
+    """
+
+    max_v: Positive = Field(0.8, description="cap on |v| sent to the robot, m/s")
+    max_omega: Positive = Field(1.5, description="cap on |omega| sent to the robot, rad/s")
+    trans_accel: Positive = Field(1.0, le=5.0, description="SETA acceleration, m/s^2")
+    trans_decel: Positive = Field(1.0, le=5.0, description="SETA deceleration, m/s^2")
+    rot_accel: Positive = Field(5.0, le=10.0, description="SETRA acceleration, rad/s^2")
+    rot_decel: Positive = Field(5.0, le=10.0, description="SETRA deceleration, rad/s^2")
+    max_position_error: Positive = Field(
+        1.0, description="abort when xy_e exceeds this, m (not in --dry-run)"
+    )
+    link_timeout: Positive = Field(1.0, description="abort after this long without a valid SIP, s")
+    sync_timeout: Positive = Field(1.0, description="wait per sync packet, s (ARIA: 1 s)")
+    sync_attempts: int = Field(5, ge=1, le=50, description="unanswered syncs before giving up")
+    baud: int | None = Field(
+        None, gt=0, description="serial baud rate; default the model's (ARIA: 9600)"
+    )
+
+
 # --- the experiment --------------------------------------------------------------------
 
 
@@ -226,6 +254,7 @@ class Experiment(Model):
     plant: Plant = DynamicPlant()
     scenario: Literal["ideal"] = "ideal"
     controllers: list[Controller] = Field(min_length=1)
+    run_robot: RunRobot = Field(RunRobot(), validate_default=True)
 
     @field_validator("controllers")
     @classmethod
@@ -234,6 +263,23 @@ class Experiment(Model):
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ValueError(f"controller names must be unique, repeated: {', '.join(dup)}")
+        return v
+
+    @field_validator("run_robot")
+    @classmethod
+    def _below_robot_maxima(cls, v: RunRobot, info: ValidationInfo) -> RunRobot:
+        robot = info.data.get("robot")
+        if robot is None:
+            return v
+        for key, cap, unit in (
+            ("max_v", "max_linear_velocity", "m/s"),
+            ("max_omega", "max_angular_velocity", "rad/s"),
+        ):
+            if getattr(v, key) > getattr(robot, cap):
+                raise ValueError(
+                    f"{key} = {getattr(v, key):g} {unit} is above robot.{cap} = "
+                    f"{getattr(robot, cap):g} {unit}"
+                )
         return v
 
     def controller(self, name: str) -> Any:

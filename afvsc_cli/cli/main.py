@@ -5,6 +5,8 @@ from __future__ import annotations
 import typer
 
 from .. import __version__
+from .emulate_robot import emulate_robot_command
+from .run_robot import run_robot_command
 from .schema import schema_command
 from .simulate import simulate_command
 
@@ -17,6 +19,8 @@ app = typer.Typer(
 )
 app.command("simulate")(simulate_command)
 app.command("schema")(schema_command)
+app.command("run-robot")(run_robot_command)
+app.command("emulate-robot")(emulate_robot_command)
 
 
 def _version(value: bool) -> None:

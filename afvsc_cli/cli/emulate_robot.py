@@ -1,0 +1,73 @@
+"""`afvsc emulate-robot --model M (--pty | --tcp PORT)`: a Pioneer that speaks ARCOS."""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from ..emulator import WATCHDOG, EmulatedRobot
+from ..emulator_io import EventLog, Stop, serve_pty, serve_tcp
+from ..errors import ProtocolError
+from ..protocol.sip import model_factors
+from .common import fail, reports_errors
+
+
+@reports_errors
+def emulate_robot_command(
+    model: Annotated[
+        str, typer.Option("--model", help="ARIA subclass: powerbot, p3dx, ...")
+    ] = "powerbot",
+    pty: Annotated[bool, typer.Option("--pty", help="serve on a new pseudo-terminal")] = False,
+    tcp: Annotated[
+        int | None,
+        typer.Option("--tcp", min=0, max=65535, help="serve on 127.0.0.1:PORT (0: any free port)"),
+    ] = None,
+    log: Annotated[
+        Path | None, typer.Option("--log", help="write each received command to this file")
+    ] = None,
+    watchdog: Annotated[
+        float, typer.Option("--watchdog", min=0.1, help="stop after this long without a command, s")
+    ] = WATCHDOG,
+) -> None:
+    """Emulate a robot: handshake, commands, a SIP every 100 ms, motion from the firmware model.
+
+    Prints where to connect (the pty's device path, or tcp://127.0.0.1:PORT) on the first
+    line of stdout; runs until SIGINT or SIGTERM.
+    """
+    if pty == (tcp is not None):
+        raise fail("give exactly one of --pty and --tcp PORT")
+    try:
+        factors = model_factors(model)
+    except ProtocolError as exc:
+        raise fail(f"--model: {exc}") from None
+    robot = EmulatedRobot(factors, watchdog=watchdog)
+    stop = Stop()
+
+    def on_signal(signum: int, frame: Any) -> None:
+        stop.requested = True
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, on_signal)
+
+    def ready(where: str) -> None:
+        print(where, flush=True)
+
+    try:
+        stream = open(log, "w", encoding="utf-8") if log else None  # noqa: SIM115
+    except OSError as exc:
+        raise fail(f"--log {log}: cannot write: {exc}") from None
+    try:
+        if pty:
+            serve_pty(robot, EventLog(stream), stop, ready)
+        else:
+            assert tcp is not None
+            try:
+                serve_tcp(robot, tcp, EventLog(stream), stop, ready)
+            except OSError as exc:
+                raise fail(f"--tcp {tcp}: cannot listen: {exc.strerror or exc}") from None
+    finally:
+        if stream:
+            stream.close()

@@ -1,0 +1,70 @@
+"""`afvsc run-robot CONFIG --port PORT`: drive a Pioneer-family robot with one controller."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..config import load_experiment
+from ..errors import ConfigError
+from ..robot_client import Peer
+from ..robot_session import Interrupted, SessionOptions, run_session
+from .common import fail, reports_errors
+
+
+@reports_errors
+def run_robot_command(
+    config: Annotated[Path, typer.Argument(help="experiment YAML file")],
+    port: Annotated[
+        str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
+    ],
+    controller: Annotated[
+        str | None, typer.Option("--controller", help="controller to run [default: the first]")
+    ] = None,
+    duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
+    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
+    baud: Annotated[
+        int | None,
+        typer.Option("--baud", min=1, help="serial baud [default: run_robot.baud or 9600]"),
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="connect and log SIPs, motors off, nothing sent")
+    ] = False,
+    force: Annotated[bool, typer.Option("--force", help="replace an existing run folder")] = False,
+) -> None:
+    """Track the experiment's trajectory on a robot (or MobileSim/AMRISim, or the emulator).
+
+    Exit code 0 completed, 1 aborted (tracking bound, link lost, error), 2 bad input or no
+    connection, 128+N on signal N (130 Ctrl-C, 143 SIGTERM).
+    """
+    experiment = load_experiment(config)
+    name = controller or experiment.controllers[0].name
+    try:
+        run = experiment.for_controller(name, duration)
+    except ConfigError as exc:
+        raise ConfigError(f"{config}: {exc}") from None
+
+    def started(peer: Peer, scenario: str, path: Path) -> None:
+        mode = " (dry run: motors stay off)" if dry_run else ""
+        print(f"connected to {peer.name} ({peer.robot_class} {peer.subclass}) on {port}: "
+              f"{scenario} scenario, controller {name}{mode}; writing {path}", flush=True)  # fmt: skip
+
+    opts = SessionOptions(port=port, out=out, force=force, dry_run=dry_run, baud=baud)
+    try:
+        result = run_session(run, opts, warn, started)
+    except Interrupted as exc:
+        raise fail(f"interrupted ({exc}) before the run started", 128 + exc.signum) from None
+    s = result.summary
+    if result.status == "completed":
+        print(f"completed: {s['steps']} rows, RMS xy_e {s['rms_xy_e']:.4f} m, theta_e "
+              f"{s['rms_theta_e']:.4f} rad; {result.path}", flush=True)  # fmt: skip
+        return
+    raise fail(f"run aborted: {s['abort_reason']}; robot: {s['stop']}; {s['steps']} rows "
+               f"kept in {result.path}", result.exit_code)  # fmt: skip
+
+
+def warn(message: str) -> None:
+    print(f"afvsc: warning: {message}", file=sys.stderr, flush=True)
