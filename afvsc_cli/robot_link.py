@@ -53,6 +53,8 @@ def open_port(port: str, baud: int) -> Any:
 
 def _reason(exc: BaseException) -> str:
     text = str(exc)
+    if "returned no data" in text or "disconnected" in text:  # pyserial's words for EOF
+        return "the device or connection has gone (unplugged, closed or the peer exited)"
     if "exclusively lock" in text or "Resource temporarily unavailable" in text:
         return "port busy (another program has it open)"
     errnos = re.findall(r"\[Errno \d+\] ([^:\]]+)", text)

@@ -35,6 +35,7 @@ class Emulator:
     """`afvsc emulate-robot` in a subprocess; `where` is what it printed (pty path or URL)."""
 
     def __init__(self, tmp: Path, *args: str) -> None:
+        tmp.mkdir(parents=True, exist_ok=True)
         self.log = tmp / "emulator.log"
         self.proc = subprocess.Popen(
             afvsc_cmd("emulate-robot", *args, "--log", self.log),

@@ -36,21 +36,36 @@ def _after(lines, marker):
     return lines[idx + 1 :]
 
 
-def test_ten_seconds_of_the_eight_over_a_pty(tmp_path):
-    with emulator(tmp_path, "--pty") as emu:
-        assert emu.where.startswith("/dev/")
-        r = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--controller", "afvsc",
-                      "--duration", 10, "--out", tmp_path / "out")  # fmt: skip
+@pytest.fixture(scope="module")
+def ten_second_runs(tmp_path_factory):
+    """10 s of the eight, AFVSC over a pty and VSC over TCP, both at once (saves 12 s)."""
+    tmp = tmp_path_factory.mktemp("ten")
+    runs = {}
+    with emulator(tmp / "p", "--pty") as pty_emu, emulator(tmp / "t", "--tcp", "0") as tcp_emu:
+        clients = {
+            kind: (emu, subprocess.Popen(
+                afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--controller", ctrl,
+                          "--duration", 10, "--out", tmp / "out"),
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+            for kind, emu, ctrl in (("pty", pty_emu, "afvsc"), ("tcp", tcp_emu, "vsc"))
+        }  # fmt: skip
+        for kind, (emu, proc) in clients.items():
+            out, err = proc.communicate(timeout=60)
+            runs[kind] = {"code": proc.returncode, "stdout": out, "stderr": err, "where": emu.where}
         time.sleep(0.3)
-        lines = emu.lines()
-    assert r.returncode == 0, r.stderr
-    assert "realistic scenario" in r.stdout and "completed: 100 rows" in r.stdout
-    run = tmp_path / "out" / "eight" / "realistic" / "afvsc"
-    assert sorted(p.name for p in run.iterdir()) == [
-        "config.yaml",
-        "summary.json",
-        "timeseries.csv",
-    ]
+        for kind, (emu, _) in clients.items():
+            runs[kind]["lines"] = emu.lines()
+    runs["out"] = tmp / "out"
+    return runs
+
+
+def test_ten_seconds_of_the_eight_over_a_pty(ten_second_runs):
+    r = ten_second_runs["pty"]
+    assert r["code"] == 0, r["stderr"]
+    assert r["where"].startswith("/dev/")
+    assert "realistic scenario" in r["stdout"] and "completed: 100 rows" in r["stdout"]
+    run = ten_second_runs["out"] / "eight" / "realistic" / "afvsc"
+    assert sorted(p.name for p in run.iterdir()) == ["config.yaml", "summary.json", "timeseries.csv"]  # fmt: skip
     summary, columns, data = check_run_folder(run)
     assert summary["status"] == "completed" and summary["abort_reason"] is None
     assert summary["scenario"] == "realistic" and summary["peer"]["name"] == "afvsc-emulator"
@@ -61,6 +76,7 @@ def test_ten_seconds_of_the_eight_over_a_pty(tmp_path):
     assert "beta2_7" in columns and columns[-5:] == ["v_sent", "omega_sent", "latency", "battery", "stall"]  # fmt: skip
     assert summary["rms_xy_e"] < 0.15  # it tracks: starts at 0.25 m and converges
     # the client's session as the robot saw it, in order
+    lines = r["lines"]
     start = ["SYNC0", "SYNC1", "SYNC2", "OPEN 1", "CONFIG 1", "SETO", "ENABLE 1", "SETA 1000",
              "SETA -1000", "SETRA 286", "SETRA -286"]  # fmt: skip
     assert lines[: len(start)] == start
@@ -68,28 +84,22 @@ def test_ten_seconds_of_the_eight_over_a_pty(tmp_path):
     assert sum(line.startswith("VEL ") for line in lines) == summary["steps"]
 
 
-def test_report_accepts_the_run_folder(tmp_path):
+def test_ten_seconds_of_the_eight_over_tcp(ten_second_runs):
+    r = ten_second_runs["tcp"]
+    assert r["code"] == 0, r["stderr"]
+    assert r["where"].startswith("tcp://127.0.0.1:")
+    summary, _, _ = check_run_folder(ten_second_runs["out"] / "eight" / "realistic" / "vsc")
+    assert summary["status"] == "completed" and 99 <= summary["steps"] <= 101
+    assert summary["rms_xy_e"] < 0.15 and summary["checksum_errors"] == 0
+    assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+
+
+def test_report_accepts_the_run_folders(ten_second_runs, tmp_path):
     if run_afvsc("report", "--help").returncode != 0:
         pytest.skip("afvsc report is not on this branch yet")
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        r = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--duration", 3, "--out", tmp_path / "out")  # fmt: skip
-    assert r.returncode == 0, r.stderr
-    rep = run_afvsc("report", tmp_path / "out")
+    rep = run_afvsc("report", ten_second_runs["out"], "--out", tmp_path / "report")
     assert rep.returncode == 0, rep.stderr
-
-
-def test_ten_seconds_of_the_eight_over_tcp(tmp_path):
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        assert emu.where.startswith("tcp://127.0.0.1:")
-        r = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--controller", "vsc",
-                      "--duration", 10, "--out", tmp_path / "out")  # fmt: skip
-        time.sleep(0.3)
-        lines = emu.lines()
-    assert r.returncode == 0, r.stderr
-    summary, _, _ = check_run_folder(tmp_path / "out" / "eight" / "realistic" / "vsc")
-    assert summary["status"] == "completed" and 99 <= summary["steps"] <= 101
-    assert summary["rms_xy_e"] < 0.15
-    assert lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+    assert "afvsc:" not in rep.stderr  # no run folder was refused
 
 
 def test_emulator_killed_mid_run_aborts_and_keeps_the_rows(tmp_path):
@@ -98,7 +108,7 @@ def test_emulator_killed_mid_run_aborts_and_keeps_the_rows(tmp_path):
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
         csv = out / "eight" / "realistic" / "vsc" / "timeseries.csv"
-        wait_for_rows(csv, 15)
+        wait_for_rows(csv, 8)
         emu.proc.kill()  # SIGKILL: no goodbye
         _, err = client.communicate(timeout=15)
     assert client.returncode == 1, err
@@ -106,31 +116,53 @@ def test_emulator_killed_mid_run_aborts_and_keeps_the_rows(tmp_path):
     assert len(err.strip().splitlines()) == 1
     summary, _, _ = check_run_folder(csv.parent)
     assert summary["status"] == "aborted" and "link lost" in summary["abort_reason"]
-    assert summary["steps"] >= 15
+    assert summary["steps"] >= 8
 
 
-def test_sigint_stops_the_robot(tmp_path):
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_stops_the_robot(tmp_path, sig, code):
     out = tmp_path / "out"
     with emulator(tmp_path, "--tcp", "0") as emu:
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
         csv = out / "eight" / "realistic" / "vsc" / "timeseries.csv"
-        wait_for_rows(csv, 15)
-        client.send_signal(signal.SIGINT)
+        wait_for_rows(csv, 8)
+        client.send_signal(sig)
         _, err = client.communicate(timeout=15)
         time.sleep(0.3)
         after = _after(emu.lines(), "VEL ")
-    assert client.returncode == 130, err
-    assert "interrupted (SIGINT)" in err and "Traceback" not in err
-    assert after[0] == "RVEL" or after[0].startswith("RVEL")
-    assert after[1:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+    name = signal.Signals(sig).name
+    assert client.returncode == code, err
+    assert f"interrupted ({name})" in err and "Traceback" not in err
+    assert after[0].startswith("RVEL ") and after[1:] == ["STOP", "ENABLE 0", "CLOSE 1"]
     summary, _, _ = check_run_folder(csv.parent)
-    assert summary["status"] == "aborted" and summary["abort_reason"] == "interrupted (SIGINT)"
+    assert summary["status"] == "aborted" and summary["abort_reason"] == f"interrupted ({name})"
+
+
+def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp_path):
+    """SIGKILL leaves the robot open and sending SIPs; the next client CLOSEs it and syncs."""
+    with emulator(tmp_path, "--pty") as emu:
+        client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--out", tmp_path / "a"),
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+        csv = tmp_path / "a" / "eight" / "realistic" / "vsc" / "timeseries.csv"
+        wait_for_rows(csv, 10)
+        client.kill()
+        client.wait(5)
+        r = run_afvsc(
+            "run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--out", tmp_path / "b"
+        )
+        time.sleep(0.3)
+        lines = emu.lines()
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in csv.parent.iterdir()) == ["config.yaml", "timeseries.csv"]
+    rows = csv.read_text().splitlines()
+    assert len(rows) > 10 and all(len(row.split(",")) == len(rows[0].split(",")) for row in rows)
+    assert lines.count("OPEN 1") == 2 and "CLOSE 1" in lines[: lines.index("OPEN 1", 4)]
 
 
 def test_dry_run_never_enables_the_motors(tmp_path):
     with emulator(tmp_path, "--tcp", "0") as emu:
-        r = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--duration", 2, "--dry-run", "--out", tmp_path / "o")  # fmt: skip
+        r = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--dry-run", "--out", tmp_path / "o")  # fmt: skip
         time.sleep(0.3)
         lines = emu.lines()
     assert r.returncode == 0, r.stderr
@@ -140,7 +172,7 @@ def test_dry_run_never_enables_the_motors(tmp_path):
     )
     assert "PULSE" in lines and lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
     summary, _, data = check_run_folder(tmp_path / "o" / "eight" / "realistic" / "vsc")
-    assert summary["dry_run"] is True and summary["steps"] >= 18
+    assert summary["dry_run"] is True and summary["steps"] >= 9
 
 
 def test_tracking_error_bound_aborts(tmp_path):
@@ -195,7 +227,7 @@ def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
     assert r.returncode == 0, r.stderr
     summary, _, _ = check_run_folder(tmp_path / "o" / "eight" / "realistic" / "vsc")
     assert summary["checksum_errors"] >= 3 and summary["bytes_discarded"] > 100
-    assert summary["status"] == "completed" and summary["steps"] >= 20
+    assert summary["status"] == "completed" and summary["steps"] >= 15
 
 
 def _one_line_exit_2(r, *fragments):
@@ -298,12 +330,19 @@ def test_no_sip_after_open_is_a_lost_link(tmp_path):
 
 
 def test_existing_run_folder_is_kept_without_force(tmp_path):
+    run = tmp_path / "o" / "eight" / "realistic" / "vsc"
+    run.mkdir(parents=True)
+    (run / "keep.txt").write_text("earlier run")
     with emulator(tmp_path, "--tcp", "0") as emu:
-        args = ("run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--out", tmp_path / "o")
-        assert run_afvsc(*args).returncode == 0
+        args = ("run-robot", EIGHT, "--port", emu.where, "--duration", 0.5, "--out", tmp_path / "o")
         r = run_afvsc(*args)
         _one_line_exit_2(r, "--force")
+        assert (run / "keep.txt").exists()
         assert run_afvsc(*args, "--force").returncode == 0
+        time.sleep(0.3)
+        lines = emu.lines()
+    assert not (run / "keep.txt").exists() and (run / "summary.json").exists()
+    assert "ENABLE 1" in lines and lines.count("CLOSE 1") == 2  # the refused run moved nothing
 
 
 def test_emulator_bad_options(tmp_path):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from ..errors import ProtocolError
 
@@ -267,6 +267,3 @@ def decode_config(data: bytes) -> dict[str, int | str]:
             out[name] = struct.unpack("<" + fmt, chunk)[0] if len(chunk) == size else 0
             pos += size
     return out
-
-
-SIP_FIELDS = tuple(f.name for f in fields(Sip))
