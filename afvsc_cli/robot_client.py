@@ -93,7 +93,7 @@ def _no_sync(link: Link, sent: int) -> str:
         )
     if not link.bytes_in:
         return (
-            f"{link.name}: no answer to sync after {sent} tries (is the robot on, the port and"
+            f"{link.name}: no answer to sync after {sent} tries (is the robot on and free, the port and"
             " the baud rate right?)"
         )
     return f"{link.name}: the peer did not complete the sync handshake after {sent} tries"

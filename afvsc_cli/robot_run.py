@@ -144,11 +144,11 @@ def control_loop(
                 return res
             got = link.receive(0.05)
             now = time.monotonic()
+            if now - last_sip > rr.link_timeout:  # nothing, or nothing but junk and bad SIPs
+                res.link_lost = True
+                res.abort(f"link lost: no valid SIP for {rr.link_timeout:g} s")
+                return res
             if got is None or got[0].id not in SIP_IDS:
-                if now - last_sip > rr.link_timeout:
-                    res.link_lost = True
-                    res.abort(f"link lost: no valid SIP for {rr.link_timeout:g} s")
-                    return res
                 if dry_run and now - link.last_write >= PULSE_EVERY:
                     link.send(codec.pulse())
                 continue

@@ -307,26 +307,43 @@ def test_a_peer_that_is_not_a_pioneer(tmp_path):
     _one_line_exit_2(r, "the peer is a 'Roomba' robot (Rosie, vacuum), not a Pioneer")
 
 
-def test_no_sip_after_open_is_a_lost_link(tmp_path):
-    """A peer that completes the handshake, then says nothing: aborted after link_timeout."""
+@pytest.mark.parametrize(
+    "after_open", [b"", codec.frame(0x32, b"\x01\x02\x03")], ids=["silent", "broken-sips"]
+)
+def test_no_valid_sip_after_open_is_a_lost_link(tmp_path, after_open):
+    """A peer that completes the handshake, then is silent or sends only broken SIPs."""
 
-    def mute_after_open(data: bytes) -> bytes:
-        out = b""
-        for p in PacketParser().feed(data):
-            if p.id in (0, 1) and not p.data:
-                out += codec.frame(p.id)
-            elif p.id == 2 and not p.data:
-                out += codec.frame(2, identity_data("AMRISim", "Pioneer", "powerbot"))
-        return out
+    def serve(conn: socket.socket) -> None:
+        parser, is_open, end = PacketParser(), False, time.monotonic() + 10
+        conn.settimeout(0.1)
+        while time.monotonic() < end:
+            try:
+                data = conn.recv(4096)
+            except TimeoutError:
+                data = None
+            except OSError:
+                return
+            if data == b"":
+                return
+            out = after_open if is_open else b""
+            for p in parser.feed(data or b""):
+                if p.id in (0, 1) and not p.data:
+                    out += codec.frame(p.id)
+                elif p.id == 2 and not p.data:
+                    out += codec.frame(2, identity_data("AMRISim", "Pioneer", "powerbot"))
+                is_open = is_open or p.id == 1 and bool(p.data)
+            with contextlib.suppress(OSError):
+                conn.sendall(out)
 
     config = config_with(tmp_path, "  link_timeout: 0.5\n")
-    with fake_peer(lambda conn: recv_until_closed(conn, 10, mute_after_open)) as url:
+    with fake_peer(serve) as url:
         r = run_afvsc("run-robot", config, "--port", url, "--out", tmp_path / "o")
     assert r.returncode == 1 and "link lost: no valid SIP for 0.5 s" in r.stderr, r.stderr
     summary = json.loads(
         (tmp_path / "o" / "eight" / "realistic" / "vsc" / "summary.json").read_text()
     )
     assert summary["status"] == "aborted" and summary["steps"] == 0
+    assert (summary["bad_sips"] > 3) == bool(after_open)
 
 
 def test_existing_run_folder_is_kept_without_force(tmp_path):

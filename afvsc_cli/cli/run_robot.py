@@ -22,13 +22,14 @@ def run_robot_command(
         str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
     ],
     controller: Annotated[
-        str | None, typer.Option("--controller", help="controller to run [default: the first]")
+        str | None,
+        typer.Option("--controller", help="controller to run (default: the first in the file)"),
     ] = None,
     duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
     out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
     baud: Annotated[
         int | None,
-        typer.Option("--baud", min=1, help="serial baud [default: run_robot.baud or 9600]"),
+        typer.Option("--baud", min=1, help="serial baud rate (default: run_robot.baud, else 9600)"),
     ] = None,
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="connect and log SIPs, motors off, nothing sent")
