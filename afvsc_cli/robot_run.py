@@ -36,7 +36,7 @@ from .trajectory import reference
 ROBOT_COLUMNS = ("v_sent", "omega_sent", "latency", "battery", "stall")
 NOMINAL_CYCLE = 0.1  # s, when the robot's CONFIG gives none
 PULSE_EVERY = 0.5  # s of silence before a PULSE (ARIA's rhythm)
-SETTLE_SIPS = 1  # SIPs dropped after SETO, which may still be in flight
+SETTLE_CYCLES = 1.5  # SIPs read this soon after SETO may predate it: dropped
 
 
 class PlacedReference:
@@ -133,10 +133,10 @@ def control_loop(
     duration = experiment.sampling.duration
     ref: PlacedReference | None = None
     t0 = t_prev = None
-    skip = SETTLE_SIPS
     try:
         prepare_motion(link, rr, dry_run)
         last_sip = time.monotonic()
+        settled = last_sip + SETTLE_CYCLES * cycle
         while True:
             if stop.signal is not None:
                 res.interrupted = stop.signal
@@ -160,10 +160,9 @@ def control_loop(
                 continue
             res.sips += 1
             last_sip = t_rx
-            odo = odo.update(sip)
-            if skip:
-                skip -= 1
+            if t_rx < settled:
                 continue
+            odo = odo.update(sip)
             if t0 is None or ref is None:
                 t0, ref = t_rx, PlacedReference(experiment, (odo.x, odo.y, odo.theta))
             t = t_rx - t0

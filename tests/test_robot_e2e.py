@@ -10,6 +10,7 @@ import socket
 import subprocess
 import time
 
+import numpy as np
 import pytest
 from robot_helpers import (
     EIGHT,
@@ -158,6 +159,11 @@ def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp
     rows = csv.read_text().splitlines()
     assert len(rows) > 10 and all(len(row.split(",")) == len(rows[0].split(",")) for row in rows)
     assert lines.count("OPEN 1") == 2 and "CLOSE 1" in lines[: lines.index("OPEN 1", 4)]
+    # the robot had moved: odometry restarts at SETO, with no jump from a stale SIP
+    _, columns, data = check_run_folder(tmp_path / "b" / "eight" / "realistic" / "vsc")
+    x, y = data[:, columns.index("x")], data[:, columns.index("y")]
+    assert data[0, columns.index("xy_e")] == pytest.approx(0.25)
+    assert x[0] == y[0] == 0.0 and np.hypot(np.diff(x), np.diff(y)).max() < 0.1
 
 
 def test_dry_run_never_enables_the_motors(tmp_path):
