@@ -47,7 +47,7 @@ ARRAYABLE: frozenset[Path_] = frozenset(
 _KNOWN_KEYS: dict[str, frozenset[str]] = {
     where: frozenset(keys.split())
     for where, keys in {
-        "": "name trajectory sampling robot plant scenario controllers",
+        "": "name trajectory sampling robot plant scenario controllers run_robot",  # run_robot: the robot link only
         "trajectory": "kind initial_error x_amplitude y_amplitude period phase radius speed heading",
         "sampling": "dt duration",
         "robot": "model mass inertia wheel_radius half_wheel_separation com_offset "

@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from afvsc_cli.config import load_experiment
-from afvsc_cli.report_sweeps import draw_sweep
+from afvsc_cli.report.sweep_figures import draw_sweep
 from afvsc_cli.simulator import simulate
 from afvsc_cli.sweep import SweepSpec, build_spec, variants
 
@@ -171,3 +171,15 @@ def test_single_engine_and_batch_engine_agree(eight):
         assert all(
             math.isclose(b.metrics[m], s.metrics[m], abs_tol=1e-9, rel_tol=0) for m in b.metrics
         )
+
+
+def test_afvsc_report_draws_sweeps_and_leaves_their_kept_runs_to_them(tiny, tmp_path):
+    folder, _ = tiny
+    results = folder.parents[2]  # holds only this sweep (with its kept runs)
+    r = afvsc("report", results, "--out", tmp_path / "report")
+    assert r.returncode == 0, r.stderr
+    index = (tmp_path / "report" / "index.md").read_text()
+    assert "## Sweeps" in index and "eight/sweep/tiny" in index
+    assert "0 run(s)" in index  # the 8 kept runs are the sweep's, not report groups
+    figures = sorted(p.name for p in (tmp_path / "report" / "sweeps").rglob("*.png"))
+    assert figures == ["sweep-tiny-boxes.png", "sweep-tiny-vs-controllers_k_0.png"]

@@ -1,24 +1,27 @@
 """Figures of a sweep folder: each metric against each grid axis, and box plots over seeds.
 
 Reads only sweep.csv and sweep.yaml (as `afvsc sweep` writes them); failed runs are left
-out of every figure and counted in its title. matplotlib's Agg canvas, no pyplot.
+out of every figure and counted in its title. matplotlib's Agg canvas, no pyplot, imported
+only when drawing.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-from .errors import OutputError
+from ..errors import OutputError
+
+if TYPE_CHECKING:  # matplotlib is imported only when drawing
+    from matplotlib.figure import Figure
 
 PANELS: tuple[tuple[str, str], ...] = (
     ("rms_xy_e", "RMS xy_e [m]"),
@@ -26,6 +29,23 @@ PANELS: tuple[tuple[str, str], ...] = (
     ("chattering_omega_c", "chattering omega_c [rad/s²]"),
 )
 MAX_BOXES = 24
+
+
+def find_sweep_folders(root: Path, exclude: Path | None = None) -> list[Path]:
+    """Every folder under root holding sweep.csv and sweep.yaml (hidden folders and
+    `exclude` skipped; nothing below a sweep folder is searched)."""
+    found: list[Path] = []
+    skip = exclude.resolve() if exclude is not None else None
+    for dirpath, dirnames, filenames in os.walk(root):
+        here = Path(dirpath)
+        if "sweep.csv" in filenames and "sweep.yaml" in filenames:
+            found.append(here)
+            dirnames[:] = []
+            continue
+        dirnames[:] = [
+            d for d in dirnames if not d.startswith(".") and (here / d).resolve() != skip
+        ]
+    return sorted(found)
 
 
 def _read(sweep_dir: Path) -> tuple[list[dict[str, str]], dict[str, Any]]:
@@ -48,8 +68,16 @@ def _slug(path: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", path).strip("_")
 
 
-def _save(fig: Figure, out_dir: Path, stem: str, formats: Sequence[str]) -> list[Path]:
+def _figure(width: float, height: float) -> Figure:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, out_dir: Path, stem: str, formats: Sequence[str]) -> list[Path]:
     paths = []
     for fmt in formats:
         path = out_dir / f"{stem}.{fmt}"
@@ -68,7 +96,7 @@ def _axis_figure(rows: list[dict[str, str]], axis: str, values: list[Any], title
     labels = [str(v) for v in values]
     numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
     xs = [float(v) for v in values] if numeric else list(range(len(values)))
-    fig = Figure(figsize=(4.2 * len(PANELS), 3.6), layout="constrained")
+    fig = _figure(4.2 * len(PANELS), 3.6)
     axes = fig.subplots(1, len(PANELS))
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
     for ax, (metric, ylabel) in zip(axes, PANELS):
@@ -113,7 +141,7 @@ def _box_figure(rows: list[dict[str, str]], axes_paths: list[str], title: str) -
         for r in rows:
             groups.setdefault((r["controller"],), []).append(r)
     names = ["\n".join(g) for g in groups]
-    fig = Figure(figsize=(max(4.2, 0.6 * len(groups)) * len(PANELS), 4.0), layout="constrained")
+    fig = _figure(max(4.2, 0.6 * len(groups)) * len(PANELS), 4.0)
     axes = fig.subplots(1, len(PANELS))
     for ax, (metric, ylabel) in zip(axes, PANELS):
         data = []
