@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from .config_base import Angle, Model, NonNegative, Positive
 from .config_controllers import (  # noqa: F401 (re-exported: the controller models)
@@ -196,6 +196,94 @@ class Realistic(Model):
     )
 
 
+# --- studies: optional sections read by `afvsc sweep` and `afvsc tune` -------------------
+
+
+_BASE60 = "(YAML reads an unquoted 1:2:3 as a base-60 number: quote it)"
+
+
+class GridRange(Model):
+    """numpy.linspace(start, stop, count)."""
+
+    start: float
+    stop: float
+    count: int = Field(ge=1)
+
+
+class SweepSection(Model):
+    """`afvsc sweep` defaults; the CLI's --set, --seeds and --controller add to them."""
+
+    name: str | None = Field(None, pattern=r"^[A-Za-z0-9_.-]+$", description="output folder")
+    seeds: int | None = Field(None, ge=1, description="runs per grid point, seeds 0..N-1")
+    controllers: list[str] | None = Field(None, description="controllers to run (default all)")
+    set_: dict[str, list[Any] | GridRange | str] = Field(
+        default_factory=dict,
+        alias="set",
+        description="field path -> a list of values, {start, stop, count}, or a quoted "
+        "'start:stop:count' / 'v1,v2'",
+    )
+    draw: dict[str, str] = Field(
+        default_factory=dict, description="field path -> 'uniform(a, b)' or 'normal(mu, sd)'"
+    )
+
+    @field_validator("set_", mode="before")
+    @classmethod
+    def _no_bare_numbers(cls, v: Any) -> Any:
+        for path, spec in (v or {}).items() if isinstance(v, dict) else ():
+            if isinstance(spec, int | float):
+                raise ValueError(f"{path}: give a list of values or a quoted range {_BASE60}")
+        return v
+
+
+class TuneSection(Model):
+    """`afvsc tune` defaults; the CLI's options override them."""
+
+    controller: str | None = None
+    bounds: dict[str, tuple[float, float] | str] = Field(
+        default_factory=dict, description="controller field path -> [low, high], e.g. k[0]: [0, 2]"
+    )
+    chattering_weight: NonNegative = Field(0.0, description="W of the objective (README)")
+    within_limits: bool = Field(False, description="penalise commands beyond the robot's limits")
+    maxiter: int = Field(30, ge=1, description="generations of differential evolution")
+    popsize: int = Field(15, ge=1, description="population = popsize x number of gains")
+    seed: int = Field(0, ge=0)
+
+    @field_validator("bounds", mode="before")
+    @classmethod
+    def _no_bare_numbers(cls, v: Any) -> Any:
+        for path, spec in (v or {}).items() if isinstance(v, dict) else ():
+            if isinstance(spec, int | float):
+                raise ValueError(f"{path}: give [low, high] {_BASE60}")
+        return v
+
+
+# --- running on a robot (afvsc run-robot) ---------------------------------------------
+
+
+class RunRobot(Model):
+    """Limits and link settings of `afvsc run-robot`, SI units (sent as mm/s and deg/s).
+
+    The velocity caps default well below the PowerBot's maxima and may never exceed
+    `robot.max_linear_velocity` / `robot.max_angular_velocity` (checked on loading).
+    """
+
+    max_v: Positive = Field(0.8, description="cap on |v| sent to the robot, m/s")
+    max_omega: Positive = Field(1.5, description="cap on |omega| sent to the robot, rad/s")
+    trans_accel: Positive = Field(1.0, le=5.0, description="SETA acceleration, m/s^2")
+    trans_decel: Positive = Field(1.0, le=5.0, description="SETA deceleration, m/s^2")
+    rot_accel: Positive = Field(5.0, le=10.0, description="SETRA acceleration, rad/s^2")
+    rot_decel: Positive = Field(5.0, le=10.0, description="SETRA deceleration, rad/s^2")
+    max_position_error: Positive = Field(
+        1.0, description="abort when xy_e exceeds this, m (not in --dry-run)"
+    )
+    link_timeout: Positive = Field(1.0, description="abort after this long without a valid SIP, s")
+    sync_timeout: Positive = Field(1.0, description="wait per sync packet, s (ARIA: 1 s)")
+    sync_attempts: int = Field(5, ge=1, le=50, description="unanswered syncs before giving up")
+    baud: int | None = Field(
+        None, gt=0, description="serial baud rate; default the model's (ARIA: 9600)"
+    )
+
+
 # --- the experiment --------------------------------------------------------------------
 
 
@@ -213,6 +301,9 @@ class Experiment(Model):
     realistic: Realistic = Realistic()
     disturbances: Disturbances = Disturbances()
     controllers: list[Controller] = Field(min_length=1)
+    sweep: SweepSection | None = Field(None, exclude=True, description="afvsc sweep defaults")
+    tune: TuneSection | None = Field(None, exclude=True, description="afvsc tune defaults")
+    run_robot: RunRobot = Field(RunRobot(), validate_default=True)
 
     @field_validator("controllers")
     @classmethod
@@ -221,6 +312,23 @@ class Experiment(Model):
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ValueError(f"controller names must be unique, repeated: {', '.join(dup)}")
+        return v
+
+    @field_validator("run_robot")
+    @classmethod
+    def _below_robot_maxima(cls, v: RunRobot, info: ValidationInfo) -> RunRobot:
+        robot = info.data.get("robot")
+        if robot is None:
+            return v
+        for key, cap, unit in (
+            ("max_v", "max_linear_velocity", "m/s"),
+            ("max_omega", "max_angular_velocity", "rad/s"),
+        ):
+            if getattr(v, key) > getattr(robot, cap):
+                raise ValueError(
+                    f"{key} = {getattr(v, key):g} {unit} is above robot.{cap} = "
+                    f"{getattr(robot, cap):g} {unit}"
+                )
         return v
 
     @model_validator(mode="after")

@@ -5,8 +5,13 @@ from __future__ import annotations
 import typer
 
 from .. import __version__
+from .emulate_robot import emulate_robot_command
+from .report import report_command
+from .run_robot import run_robot_command
 from .schema import schema_command
 from .simulate import simulate_command
+from .sweep import sweep_command
+from .tune import tune_command
 
 app = typer.Typer(
     name="afvsc",
@@ -17,6 +22,11 @@ app = typer.Typer(
 )
 app.command("simulate")(simulate_command)
 app.command("schema")(schema_command)
+app.command("report")(report_command)
+app.command("run-robot")(run_robot_command)
+app.command("emulate-robot")(emulate_robot_command)
+app.command("sweep")(sweep_command)
+app.command("tune")(tune_command)
 
 
 def _version(value: bool) -> None:

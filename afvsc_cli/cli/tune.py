@@ -1,0 +1,142 @@
+"""`afvsc tune CONFIG --controller NAME`: differential evolution over the chosen gains."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from ..config import TuneSection, dump_experiment, load_experiment
+from ..errors import ConfigError, OutputError
+from ..executors import make_executor
+from ..outputs import write_text_atomic
+from ..tune import Problem, TuneResult, build_bounds, tune
+from .common import reports_errors
+
+
+@reports_errors
+def tune_command(
+    config: Annotated[Path, typer.Argument(help="experiment YAML file (may hold a tune: section)")],
+    controller: Annotated[
+        str | None, typer.Option("--controller", help="the controller whose gains to tune")
+    ] = None,
+    bound: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--bound",
+            help="PATH=low:high, PATH relative to the controller, e.g. lambda[0]=0.5:5 (repeatable)",
+        ),
+    ] = None,
+    chattering_weight: Annotated[
+        float | None, typer.Option("--chattering-weight", help="W: J += W * chattering_omega_c")
+    ] = None,
+    maxiter: Annotated[int | None, typer.Option("--maxiter", help="generations")] = None,
+    popsize: Annotated[int | None, typer.Option("--popsize", help="population per gain")] = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="seed of the optimiser")] = None,
+    within_limits: Annotated[
+        bool,
+        typer.Option("--within-limits", help="penalise commands beyond the robot's max velocities"),
+    ] = False,
+    duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
+    workers: Annotated[int | None, typer.Option("--workers", help="local worker processes")] = None,
+    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
+    force: Annotated[bool, typer.Option("--force", help="replace an existing tune folder")] = False,
+) -> None:
+    """Minimise J = rms_xy_e/0.01 m + rms_theta_e/0.01 rad (+ W chattering_omega_c) over the
+    bounded gains; write the best gains as a ready-to-run config.yaml and tune.json."""
+    experiment = load_experiment(config)
+    sec = experiment.tune or TuneSection()
+    name = controller or sec.controller
+    if name is None:
+        raise ConfigError(f"{config}: name the controller to tune: --controller NAME")
+    bounds = build_bounds(str(config), experiment.tune, bound or ())
+    weight = sec.chattering_weight if chattering_weight is None else chattering_weight
+    settings = {
+        "maxiter": sec.maxiter if maxiter is None else maxiter,
+        "popsize": sec.popsize if popsize is None else popsize,
+        "seed": sec.seed if seed is None else seed,
+    }
+    checks = {"chattering-weight": (weight, 0), "maxiter": (settings["maxiter"], 1),
+              "popsize": (settings["popsize"], 1), "seed": (settings["seed"], 0)}  # fmt: skip
+    for option, (value, least) in checks.items():
+        if value < least:
+            raise ConfigError(f"--{option}: must be >= {least}, got {value:g}")
+    try:
+        experiment.for_controller(name, duration)
+    except ConfigError as exc:
+        raise ConfigError(f"{config}: {exc}") from None
+    target = out / experiment.name / "tune" / name
+    if target.exists() and not force:
+        raise OutputError(f"{target}: a tune folder exists already (use --force to replace it)")
+    limits = within_limits or sec.within_limits
+    executor = make_executor(workers)
+    problem = Problem(experiment, name, bounds, str(config), duration, weight, executor, limits)
+    log = Console(stderr=True, soft_wrap=True)
+    members = settings["popsize"] * len(bounds)
+    log.print(f"tuning {name}: {problem.describe()}; {len(bounds)} gains, {members} runs per "
+              f"generation, up to {settings['maxiter']} generations", highlight=False)  # fmt: skip
+
+    def report(entry: dict[str, Any]) -> None:
+        gains = "  ".join(f"{b.path}={v:.4g}" for b, v in zip(bounds, entry["x"]))
+        log.print(f"gen {entry['generation']:>3}  best J {entry['j']:.4f}  {gains}  "
+                  f"({entry['wall_time_s']:.1f} s)", highlight=False)  # fmt: skip
+
+    result = tune(problem, report=report, **settings)
+    doc = _document(result, problem, config, settings)
+    header = "".join(f"# {line}\n" for line in _header(result, problem, config, settings))
+    write_text_atomic(target / "config.yaml", header + dump_experiment(result.best))
+    write_text_atomic(target / "tune.json", json.dumps(doc, indent=2) + "\n")
+    _print(Console(), result, target)
+
+
+def _header(r: TuneResult, problem: Problem, config: Path, settings: dict[str, int]) -> list[str]:
+    gains = ", ".join(f"{b.path} {v:.6g}" for b, v in zip(r.bounds, r.x))
+    return [
+        f"afvsc tune {config} --controller {r.controller}: differential evolution, "
+        f"maxiter {settings['maxiter']}, popsize {settings['popsize']}, seed {settings['seed']}",
+        problem.describe(),
+        f"J: {r.j0:.6g} with the configured gains, {r.j:.6g} tuned ({gains})",
+    ]
+
+
+def _document(
+    r: TuneResult, problem: Problem, config: Path, settings: dict[str, int]
+) -> dict[str, Any]:
+    names = [b.path for b in r.bounds]
+    return {
+        "config": str(config),
+        "controller": r.controller,
+        "objective": problem.describe(),
+        "chattering_weight": problem.weight,
+        "within_limits": problem.limits is not None,
+        "duration": problem.duration,
+        **settings,
+        "bounds": {b.path: [b.low, b.high] for b in r.bounds},
+        "configured": {"gains": dict(zip(names, r.x0)), "j": r.j0, **r.metrics0},
+        "tuned": {"gains": dict(zip(names, r.x)), "j": r.j, **r.metrics},
+        "generations": r.nit,
+        "runs": r.runs,
+        "message": r.message,
+        "wall_time_s": r.wall_time,
+        "history": r.history,
+    }
+
+
+def _print(console: Console, r: TuneResult, target: Path) -> None:
+    table = Table(title=f"tuned {r.controller}: J {r.j0:.4f} -> {r.j:.4f}")
+    for col in ("", "configured", "tuned"):
+        table.add_column(col, justify="left" if not col else "right")
+    for b, a, v in zip(r.bounds, r.x0, r.x):
+        table.add_row(f"{b.path} [{b.low:g}, {b.high:g}]", f"{a:.4g}", f"{v:.4g}")
+    for m in ("rms_xy_e", "rms_theta_e", "chattering_omega_c", "max_abs_v_c", "max_abs_omega_c"):
+        table.add_row(m, f"{r.metrics0[m]:.4g}", f"{r.metrics[m]:.4g}")
+    table.add_row("J", f"{r.j0:.4f}", f"{r.j:.4f}")
+    console.print(table)
+    console.print(
+        f"{r.nit} generations, {r.runs} runs in {r.wall_time:.1f} s: {target / 'config.yaml'}",
+        highlight=False,
+    )
