@@ -371,6 +371,20 @@ class Experiment(Model):
         """Control periods of the run, one output row each."""
         return self.sampling.steps // self.substeps
 
+    @property
+    def command_limits(self) -> tuple[float, float]:
+        """|v_c|, |omega_c| beyond which a command saturates: the firmware's caps as the
+        protocol carries them (whole mm/s, deg/s) in the realistic scenario, Table 6's
+        maxima in the ideal one (where nothing clips them)."""
+        if self.scenario == "ideal":
+            return self.robot.max_linear_velocity, self.robot.max_angular_velocity
+        fw = self.realistic.firmware
+        if not self.realistic.quantise_commands:
+            return fw.max_v, fw.max_omega
+        return math.floor(fw.max_v * 1000.0) / 1000.0, math.radians(
+            math.floor(math.degrees(fw.max_omega))
+        )
+
     def controller(self, name: str) -> Any:
         for c in self.controllers:
             if c.name == name:

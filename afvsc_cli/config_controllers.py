@@ -12,6 +12,8 @@ from .config_base import (
     Model,
     NamedController,
     NonNegative,
+    NonNegativePair,
+    Positive,
     PositivePair,
     SurfaceController,
 )
@@ -46,6 +48,35 @@ class AfvscController(SurfaceController):
     kind: Literal["afvsc"] = "afvsc"
     breakpoints: Breakpoints = Breakpoints()
     adaptation_rate: NonNegative = Field(1.0, description="gain of (35) (paper-notes item 9)")
+    # Remedies for adaptation windup (issue 7), all off by default: (35) as published.
+    leakage: NonNegativePair = Field(
+        (0.0, 0.0),
+        description="sigma-modification, beta_dot = rate (sigma* psi - leakage beta), 1/s "
+        "(Ioannou and Kokotovic 1983)",
+    )
+    beta_max: PositivePair | None = Field(
+        None,
+        description="projection of the consequents onto |beta| <= beta_max per surface "
+        "(Ioannou and Sun 1996, section 8.5)",
+    )
+    conditional_integration: bool = Field(
+        False,
+        description="no adaptation while a command is saturated and sigma* drives it further "
+        "into saturation (conditional integration, Astrom and Hagglund 1995)",
+    )
+    dead_zone: NonNegativePair = Field(
+        (0.0, 0.0),
+        description="no adaptation while |sigma*| < dead_zone per surface "
+        "(Peterson and Narendra 1982)",
+    )
+    command_limits: tuple[Positive, Positive] | None = Field(
+        None,
+        description="[v m/s, omega rad/s] for conditional_integration; null = the "
+        "scenario's command limits",
+    )
+
+
+# --- rival kinematic controllers -------------------------------------------------------
 
 
 class VscBoundaryLayerController(SurfaceController):

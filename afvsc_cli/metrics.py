@@ -70,3 +70,8 @@ def tracking_summary(
         "max_abs_v_c": float(np.max(np.abs(v_c))),
         "max_abs_omega_c": float(np.max(np.abs(omega_c))),
     }
+
+
+def saturated_time(u: np.ndarray, limit: float, period: float) -> float:
+    """Time spent with |u| at or beyond `limit`, s (each sample stands for one period)."""
+    return float(np.count_nonzero(np.abs(np.asarray(u, dtype=float)) >= limit) * period)

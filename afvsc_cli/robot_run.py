@@ -127,7 +127,7 @@ def control_loop(
 ) -> LoopResult:
     """Track the reference until its duration has elapsed or something aborts the run."""
     rr, res = experiment.run_robot, LoopResult()
-    ctrl = build_controller(experiment.controllers[0])
+    ctrl = build_controller(experiment.controllers[0], caps)  # caps: conditional integration
     cs: Any = ctrl.initial_state()
     odo = Odometry(factors)
     duration = experiment.sampling.duration
@@ -251,4 +251,6 @@ def loop_summary(res: LoopResult, cycle: float) -> dict[str, Any]:
 
 def columns_for(experiment: Experiment) -> tuple[str, ...]:
     """simulate's columns, the controller's own (AFVSC betas), then the robot's."""
-    return COLUMNS + build_controller(experiment.controllers[0]).extra_columns + ROBOT_COLUMNS
+    rr = experiment.run_robot
+    ctrl = build_controller(experiment.controllers[0], (rr.max_v, rr.max_omega))
+    return COLUMNS + ctrl.extra_columns + ROBOT_COLUMNS

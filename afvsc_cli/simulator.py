@@ -91,7 +91,7 @@ def simulate(experiment: Experiment) -> SimulationResult:
 def _simulate(experiment: Experiment, general: bool) -> SimulationResult:
     """`general` forces the general loop even where the ideal scenario's fast one applies."""
     started = time.perf_counter()
-    ctrl = build_controller(experiment.controllers[0])
+    ctrl = build_controller(experiment.controllers[0], experiment.command_limits)
     dt, n_sub, n = experiment.sampling.dt, experiment.substeps, experiment.control_steps
     realistic = experiment.scenario == "realistic"
     t = np.arange(n) * (n_sub * dt)

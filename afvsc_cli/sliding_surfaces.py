@@ -10,6 +10,10 @@ from .ops import SCALAR, Ops
 # |Lambda2 x_e + Lambda3| falls below this fraction of Lambda3: the commands grow as the
 # inverse of that distance, so nothing sensible is computed closer than this.
 SINGULAR_FRACTION = 1e-3
+# A run "approaches" the singular region once |Lambda2 x_e + Lambda3| falls below this
+# fraction of Lambda3: the gain 1/(Lambda2 x_e + Lambda3) of (18) has then at least doubled
+# from its value on the reference (x_e = 0); x_e < -1/12 m with Table 2.
+SINGULAR_APPROACH_FRACTION = 0.5
 
 Lambda = tuple[float, float, float]
 

@@ -18,9 +18,13 @@ from .metrics import (
     high_frequency_share,
     reversals_per_second,
     rms,
+    saturated_time,
     sign_changes_per_second,
     total_variation_rate,
 )
+from .sliding_surfaces import SINGULAR_APPROACH_FRACTION
+
+_USES_18 = ("vsc", "afvsc", "vsc_boundary_layer", "super_twisting")
 
 
 def run_summary(
@@ -36,6 +40,7 @@ def run_summary(
     duration = period * len(data)
     true = "xy_e_true" in columns
     v_c, w_c, v, w = col("v_c"), col("omega_c"), col("v"), col("omega")
+    lim_v, lim_w = e.command_limits
     out: dict[str, Any] = {
         "rms_xy_e": rms(col("xy_e_true" if true else "xy_e")),
         "rms_theta_e": rms(col("theta_e_true" if true else "theta_e")),
@@ -58,7 +63,11 @@ def run_summary(
         "rms_omega_c": rms(w_c),
         "rms_tau_r": rms(col("tau_r")) if "tau_r" in columns else None,
         "rms_tau_l": rms(col("tau_l")) if "tau_l" in columns else None,
+        "command_limits": [lim_v, lim_w],
+        "saturated_time_v_c": saturated_time(v_c, lim_v, period),
+        "saturated_time_omega_c": saturated_time(w_c, lim_w, period),
     }
+    out.update(_adaptation(e, columns, data))
     out.update(
         {
             "steps": len(data),
@@ -70,4 +79,21 @@ def run_summary(
             "wall_time_s": wall_time,
         }
     )
+    return out
+
+
+def _adaptation(e: Experiment, columns: tuple[str, ...], data: np.ndarray) -> dict[str, Any]:
+    """max |beta| (AFVSC) and the closest approach to the singular region of (18)."""
+    c = e.controllers[0]
+    beta = [i for i, name in enumerate(columns) if name.startswith("beta")]
+    out: dict[str, Any] = {
+        "max_abs_beta": float(np.max(np.abs(data[:, beta]))) if beta else None,
+        "min_singular_margin": None,
+        "singular_region_approached": None,
+    }
+    if c.kind in _USES_18:
+        lam = c.lambda_
+        margin = float(np.min(np.abs(lam[1] * data[:, columns.index("x_e")] + lam[2])))
+        out["min_singular_margin"] = margin
+        out["singular_region_approached"] = margin < SINGULAR_APPROACH_FRACTION * lam[2]
     return out

@@ -120,8 +120,81 @@ def disturbances() -> None:
         print(f"| {label} | " + " | ".join(_f(s[n]["rms_xy_e"]) for n in names) + " |")
 
 
+def _settings(exp: Experiment) -> dict[str, Experiment]:
+    """The windup settings: the realistic scenario, the same with only velocity limits (the
+    set-point ramps lifted), the kinematic plant at 100 ms with one cycle of delay and no
+    limits, and the ideal scenario."""
+    fast = {k: 100.0 for k in ("trans_accel", "trans_decel", "rot_accel", "rot_decel")}
+    kinematic = _with(exp, scenario="ideal")
+    kinematic = Experiment.model_validate(kinematic.as_dict() | {"plant": {"kind": "kinematic"}})
+    return {
+        "realistic": exp,
+        "velocity limits only": _with(exp, realistic={"firmware": fast}),
+        "kinematic, 100 ms, delay 1": kinematic,
+        "ideal": _with(exp, scenario="ideal", sampling={"control_period": None,
+                                                         "command_delay": None}),
+    }  # fmt: skip
+
+
+def windup() -> None:
+    settings = {k: _summaries(e) for k, e in _settings(_load("eight-windup.yaml")).items()}
+    for label, runs in settings.items():
+        print(f"\n{label}:\n")
+        print("| controller | xy_e [m] | theta_e [rad] | TV omega_c | max abs beta | "
+              "omega_c saturated [s] | min abs(Lambda2 x_e + Lambda3) |")  # fmt: skip
+        print("|---|---|---|---|---|---|---|")
+        vsc = runs["vsc"]
+        for name, r in runs.items():
+            ratio = "" if name == "vsc" or isinstance(r, _Stopped) else (
+                f" ({r['chattering_omega_c'] / vsc['chattering_omega_c']:.3f} of VSC's)")  # fmt: skip
+            print(f"| {name} | {_f(r['rms_xy_e'])} | {_f(r['rms_theta_e'])} "
+                  f"| {_f(r['chattering_omega_c'], 3)}{ratio} | {_f(r['max_abs_beta'], 3)} "
+                  f"| {_f(r['saturated_time_omega_c'], 1)} | {_f(r['min_singular_margin'], 3)} |")  # fmt: skip
+
+
+SWEEP: list[dict[str, Any]] = (
+    [{"beta_max": b} for b in ([0.1, 0.3], [0.2, 0.6], [0.3, 0.3], [0.5, 0.5], [1.0, 1.0])]
+    + [{"leakage": v} for v in (0.5, 1.0, 2.0, 5.0, 10.0)]
+    + [{"conditional_integration": True}]
+    + [{"dead_zone": z} for z in ([0.05, 0.08], [0.1, 0.16])]
+)
+
+
+def sweep() -> None:
+    exp = _load("eight-windup.yaml")
+    settings = _settings(exp)
+    base = exp.controller("afvsc").model_dump(by_alias=True)
+    vsc = {k: _summaries(e.for_controller("vsc"))["vsc"] for k, e in settings.items()}
+    published = _summaries(settings["ideal"].for_controller("afvsc"))["afvsc"]
+    print(
+        "| AFVSC option | ideal: change of xy_e / theta_e RMS | realistic: theta_e (VSC "
+        f"{vsc['realistic']['rms_theta_e']:.3f}), TV / VSC's, max abs beta | velocity limits "
+        f"only: theta_e (VSC {vsc['velocity limits only']['rms_theta_e']:.3f}), TV / VSC's |"
+    )
+    print("|---|---|---|---|")
+    for option in SWEEP:
+        row = []
+        for label in ("ideal", "realistic", "velocity limits only"):
+            e = _with(settings[label], controllers=[base | option | {"name": "x"}])
+            row.append(_summaries(e)["x"])
+        i, a, b = row
+        print(f"| {', '.join(f'{k} {v}' for k, v in option.items())} "
+              f"| {i['rms_xy_e'] / published['rms_xy_e'] - 1:+.1%} / "
+              f"{i['rms_theta_e'] / published['rms_theta_e'] - 1:+.1%} "
+              f"| {a['rms_theta_e']:.3f}, {a['chattering_omega_c'] / vsc['realistic']['chattering_omega_c']:.3f}, "
+              f"{a['max_abs_beta']:.3g} "
+              f"| {b['rms_theta_e']:.3f}, "
+              f"{b['chattering_omega_c'] / vsc['velocity limits only']['chattering_omega_c']:.3f} |")  # fmt: skip
+
+
 def main() -> None:
-    tables = {"realistic": realistic, "compare": compare, "disturbances": disturbances}
+    tables = {
+        "realistic": realistic,
+        "compare": compare,
+        "disturbances": disturbances,
+        "windup": windup,
+        "sweep": sweep,
+    }
     for name in sys.argv[1:] or list(tables):
         print(f"\n## {name}\n")
         tables[name]()

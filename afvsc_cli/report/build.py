@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..errors import OutputError
 from ..outputs import write_text_atomic
+from .beta_figures import beta_columns, draw_beta_runs
 from .index import GroupFiles, index_markdown
 from .runs import load_runs
 from .sweep_figures import draw_sweep, find_sweep_folders
@@ -75,6 +76,11 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
             for topic, paths in figures.items():
                 written += paths
                 gf.figures[topic] = [p.relative_to(out).as_posix() for p in paths]
+        for group, gf in zip(groups, files):  # AFVSC's consequents over time (issue 7)
+            paths = _draw_beta(group, out / group.folder, formats)
+            written += paths
+            if paths:
+                gf.figures["beta"] = [p.relative_to(out).as_posix() for p in paths]
         sweeps = []
         for folder in sweep_dirs:
             rel = folder.relative_to(root).as_posix() if folder != root else folder.name
@@ -90,6 +96,15 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
         where = exc.filename or out
         raise OutputError(f"{where}: cannot write the report: {exc.strerror or exc}") from None
     return Report(out, groups, loaded.problems, written, sweeps)
+
+
+def _draw_beta(group: Group, folder: Path, formats: tuple[str, ...]) -> list[Path]:
+    """beta over time for the group's AFVSC runs, if it has any."""
+    runs = [(r.controller, r.columns, r.data) for r in group.runs]
+    if not any(beta_columns(c, 1) for _, c, _ in runs):
+        return []
+    title = f"{group.title}: AFVSC consequents beta of (31), adapted by (35)"
+    return [draw_beta_runs(runs, folder / f"beta.{ext}", title) for ext in formats]
 
 
 def _cpus() -> int:

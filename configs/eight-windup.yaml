@@ -1,0 +1,102 @@
+# AFVSC on a real control loop (issue 7): the realistic scenario of configs/eight-realistic.yaml
+# (100 ms packet cycle, one cycle of delay, the firmware's caps and ramps), the paper's gains
+# and initial error; VSC, AFVSC as published, and AFVSC with each remedy against the windup
+# of (35). README, "Adaptation windup (issue 7)"; `afvsc report` draws beta over time.
+name: eight-windup
+trajectory:
+  kind: eight
+  x_amplitude: 1.5          # (41)
+  y_amplitude: 1.5          # (41)
+  period: 50.0              # s
+  phase: 12.5               # s
+  initial_error: [0.15, 0.2, pi/6]   # q_e(0) in the robot frame (7): m, m, rad
+sampling:
+  dt: 0.005                 # s, the plant's integration step (the firmware's loop)
+  duration: 50.0            # s, one lap
+  control_period: 0.1       # s, the controller runs at the robot's packet (SIP) cycle
+  command_delay: 1          # control periods a command travels before the robot applies it
+robot:
+  model: powerbot
+  mass: 120.0               # kg (Table 6); what the velocity loop's model assumes
+  inertia: 15.0656          # kg m^2 (Table 6)
+  wheel_radius: 0.135       # m (Table 6)
+  half_wheel_separation: 0.268   # m (2 / DiffConvFactor / 2)
+  com_offset: 0.0           # m
+  max_wheel_torque: 20.45   # N m (Table 6), enforced by velocity_loop.saturate_torque
+  max_linear_velocity: 2.1  # m/s (Table 6)
+  max_angular_velocity: 5.24     # rad/s (Table 6)
+scenario: realistic
+realistic:
+  quantise_commands: true   # VEL in whole mm/s, RVEL in whole deg/s, clamped to the caps
+  feedback: odometry        # the controller sees only the reported odometry (or true_pose)
+  firmware:                 # the robot's velocity handling: AMRISim's PowerBot model
+    max_v: 2.0              # m/s, set-point cap
+    max_omega: 1.74         # rad/s, set-point cap (99 deg/s as whole protocol units)
+    trans_accel: 0.3        # m/s^2, set-point ramp speeding up
+    trans_decel: 0.6        # m/s^2, slowing down or reversing
+    rot_accel: 1.74         # rad/s^2
+    rot_decel: 1.74         # rad/s^2
+    velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps
+      kind: dynamic
+      pd_output: acceleration   # paper-notes item 5
+      kp_v: 40.0            # Table 3
+      kp_omega: 40.0
+      kd_v: 20.0
+      kd_omega: 20.0
+      eta_v: 1.0
+      eta_omega: 1.0
+      saturate_torque: true # wheel torques clipped to robot.max_wheel_torque
+      initial_velocity: [0.0, 0.0]
+    odometry:               # dead reckoning from the wheel encoders, as the SIP reports it
+      quantise: true        # whole encoder ticks, whole SIP units
+      encoder_tick: 0.0005813    # m per tick (assumed: the SIP position unit)
+      position_unit: 0.0005813   # m per SIP x/y unit (DistConvFactor 0.5813 mm)
+      angle_unit: 0.0015339807878856412  # rad per SIP heading unit (2 pi / 4096)
+      heading_random_walk: 0.0   # rad/sqrt(s) random drift of the heading (seeded)
+disturbances:               # none here; see README for what each does
+  seed: 0
+  payload_mass: 0.0         # kg, 0-100 (Table 6)
+  mass_factor: 1.0          # plant mass / robot.mass
+  inertia_factor: 1.0       # plant inertia / robot.inertia
+  slip: [0.0, 0.0]          # fraction of wheel speed lost on the ground [right, left]
+  velocity_noise: [0.0, 0.0]     # std of the velocity loop's measurement [m/s, rad/s]
+controllers:
+  - name: vsc                 # (27)
+    kind: vsc
+    lambda: [1.5, 6.0, 1.0]   # Table 2
+    k: [0.1, 0.1]             # Table 3
+    g: [0.1, 0.3]             # Table 3
+  - name: afvsc               # (30)-(35) as published: beta_dot = sigma* psi, no bound
+    kind: afvsc
+    lambda: [1.5, 6.0, 1.0]
+    k: [0.1, 0.1]
+    adaptation_rate: 1.0      # (35), paper-notes item 9
+    breakpoints:              # Table 1
+      sigma1: [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3]
+      sigma2: [-0.5, -0.33, -0.16, 0.0, 0.16, 0.33, 0.5]
+  - name: afvsc_leakage       # sigma-modification (Ioannou and Kokotovic 1983):
+    kind: afvsc               # beta_dot = rate (sigma* psi - leakage beta)
+    lambda: [1.5, 6.0, 1.0]
+    k: [0.1, 0.1]
+    adaptation_rate: 1.0
+    leakage: 1.0              # 1/s: beta forgets in about 1 s (ten packets), well inside
+                              # the windup episodes; README shows other values
+  - name: afvsc_projection    # projection onto |beta| <= beta_max (Ioannou and Sun 1996)
+    kind: afvsc
+    lambda: [1.5, 6.0, 1.0]
+    k: [0.1, 0.1]
+    adaptation_rate: 1.0
+    beta_max: [0.1, 0.3]      # the VSC's G: (23) makes g the bound of the disturbance the
+                              # switching term must cover, so the fuzzy term needs no more
+  - name: afvsc_conditional   # conditional integration (Astrom and Hagglund 1995): no
+    kind: afvsc               # adaptation while v_c or omega_c is beyond the caps and sigma*
+    lambda: [1.5, 6.0, 1.0]   # drives it further out
+    k: [0.1, 0.1]
+    adaptation_rate: 1.0
+    conditional_integration: true   # limits: the caps as sent, 2.0 m/s and 99 deg/s
+  - name: afvsc_dead_zone     # dead zone (Peterson and Narendra 1982): no adaptation while
+    kind: afvsc               # |sigma*| < dead_zone
+    lambda: [1.5, 6.0, 1.0]
+    k: [0.1, 0.1]
+    adaptation_rate: 1.0
+    dead_zone: [0.1, 0.16]    # the half-widths of Table 1's ZE set (as the boundary layer's phi)
