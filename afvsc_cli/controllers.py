@@ -26,7 +26,7 @@ from .errors import ConfigError
 from .membership import Partition
 from .ops import SCALAR, Ops
 from .rival_controllers import Kanayama, SuperTwisting, VscBoundaryLayer
-from .sliding_surfaces import Lambda, diagonalised, equivalent_control, surfaces
+from .sliding_surfaces import Lambda, sliding_terms
 
 
 @dataclass(frozen=True)
@@ -52,9 +52,7 @@ class Vsc:
         dt: float,
         ops: Ops = SCALAR,
     ) -> tuple[Command, tuple[()]]:
-        s1, s2 = surfaces(x_e, y_e, theta_e, self.lam)  # (10)
-        ss1, ss2 = diagonalised(s1, s2, x_e, y_e, self.lam)  # (24)-(25)
-        u1, u2 = equivalent_control(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)  # (16)-(18)
+        s1, s2, ss1, ss2, u1, u2 = sliding_terms(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)
         c1, c2 = self.g[0] * ops.sign(ss1), self.g[1] * ops.sign(ss2)
         v_c = u1 - c1 - self.k[0] * ss1  # (27)
         omega_c = u2 - c2 - self.k[1] * ss2
@@ -116,9 +114,7 @@ class Afvsc:
         ops: Ops = SCALAR,
     ) -> tuple[Command, AfvscState]:
         beta1, beta2 = state
-        s1, s2 = surfaces(x_e, y_e, theta_e, self.lam)  # (10)
-        ss1, ss2 = diagonalised(s1, s2, x_e, y_e, self.lam)  # (24)-(25)
-        u1, u2 = equivalent_control(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)  # (16)-(18)
+        s1, s2, ss1, ss2, u1, u2 = sliding_terms(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)
         psi1 = self.partitions[0].weights(ss1, ops)  # (29), (40)
         psi2 = self.partitions[1].weights(ss2, ops)
         f1 = _dot(beta1, psi1)  # (31)

@@ -22,7 +22,7 @@ from typing import Any
 
 from .command import Command
 from .ops import SCALAR, Ops
-from .sliding_surfaces import Lambda, diagonalised, equivalent_control, surfaces
+from .sliding_surfaces import Lambda, diagonalised, sliding_terms, surfaces
 
 
 @dataclass(frozen=True)
@@ -49,9 +49,7 @@ class VscBoundaryLayer:
         dt: float,
         ops: Ops = SCALAR,
     ) -> tuple[Command, tuple[()]]:
-        s1, s2 = surfaces(x_e, y_e, theta_e, self.lam)  # (10)
-        ss1, ss2 = diagonalised(s1, s2, x_e, y_e, self.lam)  # (24)-(25)
-        u1, u2 = equivalent_control(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)  # (16)-(18)
+        s1, s2, ss1, ss2, u1, u2 = sliding_terms(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)
         c1 = self.g[0] * ops.clip(ss1 / self.phi[0], -1.0, 1.0)
         c2 = self.g[1] * ops.clip(ss2 / self.phi[1], -1.0, 1.0)
         v_c = u1 - c1 - self.k[0] * ss1  # (27), sign -> sat
@@ -121,9 +119,7 @@ class SuperTwisting:
         ops: Ops = SCALAR,
     ) -> tuple[Command, SuperTwistingState]:
         z1, z2 = state
-        s1, s2 = surfaces(x_e, y_e, theta_e, self.lam)  # (10)
-        ss1, ss2 = diagonalised(s1, s2, x_e, y_e, self.lam)  # (24)-(25)
-        u1, u2 = equivalent_control(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)  # (16)-(18)
+        s1, s2, ss1, ss2, u1, u2 = sliding_terms(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)
         sg1, sg2 = ops.sign(ss1), ops.sign(ss2)
         c1 = self.k1[0] * ops.sqrt(abs(ss1)) * sg1 + z1
         c2 = self.k1[1] * ops.sqrt(abs(ss2)) * sg2 + z2

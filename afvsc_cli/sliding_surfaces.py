@@ -61,3 +61,14 @@ def equivalent_control(
     a1, a2 = a0s(theta_e, v_r, omega_r, lam, ops)
     (i11, i12), (_, i22) = b0s_inverse(x_e, y_e, lam, ops)
     return -(i11 * a1 + i12 * a2), -(i22 * a2)
+
+
+def sliding_terms(
+    x_e: Any, y_e: Any, theta_e: Any, v_r: Any, omega_r: Any, lam: Lambda, ops: Ops = SCALAR
+) -> tuple[Any, Any, Any, Any, Any, Any]:
+    """What every sliding-mode law needs: sigma (10), sigma* (24)-(25) and the equivalent
+    control -B_0sigma^-1 A_0sigma (16)-(18), as (s1, s2, s1*, s2*, u1, u2)."""
+    s1, s2 = surfaces(x_e, y_e, theta_e, lam)
+    ss1, ss2 = diagonalised(s1, s2, x_e, y_e, lam)
+    u1, u2 = equivalent_control(x_e, y_e, theta_e, v_r, omega_r, lam, ops)
+    return s1, s2, ss1, ss2, u1, u2
