@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 # High-frequency share: power above this frequency. The eight's reference has its content
 # below about 0.2 Hz (a 50 s lap and its first harmonics), the 100 ms packet cycle puts the
@@ -55,21 +54,6 @@ def reversals_per_second(u: np.ndarray, duration: float) -> float:
     """How often u changes direction (sign changes of its increments), per second: a
     zigzag counts whatever the signal's offset, a smooth lap only at its extrema."""
     return sign_changes_per_second(np.diff(np.asarray(u, dtype=float)), duration)
-
-
-def tracking_summary(
-    xy_e: ArrayLike, theta_e: ArrayLike, v_c: ArrayLike, omega_c: ArrayLike, duration: float
-) -> dict[str, float]:
-    """The RMS and chattering entries of summary.json, as `simulate` writes them."""
-    v_c, omega_c = np.asarray(v_c, dtype=float), np.asarray(omega_c, dtype=float)
-    return {
-        "rms_xy_e": rms(np.asarray(xy_e, dtype=float)),
-        "rms_theta_e": rms(np.asarray(theta_e, dtype=float)),
-        "chattering_v_c": total_variation_rate(v_c, duration),
-        "chattering_omega_c": total_variation_rate(omega_c, duration),
-        "max_abs_v_c": float(np.max(np.abs(v_c))),
-        "max_abs_omega_c": float(np.max(np.abs(omega_c))),
-    }
 
 
 def saturated_time(u: np.ndarray, limit: float, period: float) -> float:

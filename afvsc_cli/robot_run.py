@@ -21,7 +21,6 @@ import numpy as np
 from .config import Experiment
 from .controllers import build_controller
 from .errors import ProtocolError, RobotLinkError, SimulationError
-from .metrics import tracking_summary
 from .posture import posture_error, wrap_angle
 from .protocol import codec
 from .protocol.codec import SIP_IDS
@@ -31,6 +30,7 @@ from .robot_client import prepare_motion
 from .robot_link import Link
 from .run_log import RunLog
 from .simulator import COLUMNS
+from .summary import signal_metrics
 from .trajectory import reference
 
 ROBOT_COLUMNS = ("v_sent", "omega_sent", "latency", "battery", "stall")
@@ -79,6 +79,10 @@ class StopFlag:
     name: str = ""
 
 
+# the series summary.json's metrics are computed from (see summary.signal_metrics)
+SUMMARY_SERIES = ("xy_e", "theta_e", "v_c", "omega_c", "v", "omega")
+
+
 @dataclass
 class LoopResult:
     """How the control loop ended and what it measured."""
@@ -92,9 +96,7 @@ class LoopResult:
     bad_sips: int = 0
     periods: list[float] = field(default_factory=list)
     latencies: list[float] = field(default_factory=list)
-    series: dict[str, list[float]] = field(
-        default_factory=lambda: {k: [] for k in ("xy_e", "theta_e", "v_c", "omega_c")}
-    )
+    series: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in SUMMARY_SERIES})
 
     def abort(self, reason: str) -> None:
         self.status, self.reason = "aborted", reason
@@ -201,7 +203,7 @@ def control_loop(
                 sip.stall,
             ))  # fmt: skip
             res.rows += 1
-            for key, value in (("xy_e", xy), ("theta_e", te), ("v_c", cmd.v_c), ("omega_c", cmd.omega_c)):  # fmt: skip
+            for key, value in zip(SUMMARY_SERIES, (xy, te, cmd.v_c, cmd.omega_c, v, w)):
                 res.series[key].append(value)
             if too_far:
                 res.abort(
@@ -218,13 +220,14 @@ def control_loop(
         return res
 
 
-def loop_summary(res: LoopResult, cycle: float) -> dict[str, Any]:
-    """The metrics of summary.json: simulate's RMS and chattering, then link and timing."""
+def loop_summary(res: LoopResult, cycle: float, caps: tuple[float, float]) -> dict[str, Any]:
+    """The metrics of summary.json: simulate's RMS, chattering and effort (the same
+    `signal_metrics`, on the SIP cycle, saturation against the caps), then link and timing."""
     s = res.series
     duration = res.rows * cycle
     metrics: dict[str, Any] = {}
     if res.rows:
-        metrics = tracking_summary(s["xy_e"], s["theta_e"], s["v_c"], s["omega_c"], duration)
+        metrics = signal_metrics(lambda n: np.asarray(s[n], dtype=float), s, cycle, res.rows, caps)
     else:
         keys = ("rms_xy_e", "rms_theta_e", "chattering_v_c", "chattering_omega_c")
         metrics = dict.fromkeys((*keys, "max_abs_v_c", "max_abs_omega_c"))

@@ -147,7 +147,7 @@ def run_session(
                 note = safe_stop(link, factors, wait=moving)
                 stopped = True
                 log.close()
-            metrics = loop_summary(res, cycle)
+            metrics = loop_summary(res, cycle, caps)
             metrics["wall_time_s"] = time.perf_counter() - wall
             doc = summary_document(experiment, metrics, res.status, scenario)
             doc.update(

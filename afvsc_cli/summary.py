@@ -8,6 +8,7 @@ columns). Every sample is one row, i.e. one control period.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Collection
 from typing import Any
 
 import numpy as np
@@ -27,21 +28,20 @@ from .sliding_surfaces import SINGULAR_APPROACH_FRACTION
 _USES_18 = ("vsc", "afvsc", "vsc_boundary_layer", "super_twisting")
 
 
-def run_summary(
-    experiment: Experiment, columns: tuple[str, ...], data: np.ndarray, wall_time: float
+def signal_metrics(
+    col: Callable[[str], np.ndarray],
+    columns: Collection[str],
+    period: float,
+    rows: int,
+    command_limits: tuple[float, float],
 ) -> dict[str, Any]:
-    """Every metric of summary.json for one run (one controller)."""
-
-    def col(name: str) -> np.ndarray:
-        return data[:, columns.index(name)]
-
-    e = experiment
-    period = e.control_period if e.substeps > 1 else e.sampling.dt
-    duration = period * len(data)
+    """RMS, chattering and effort of one run's series, each row one `period` long; `col`
+    gives a column by name. Shared by `simulate` and `run-robot`."""
+    duration = period * rows
     true = "xy_e_true" in columns
     v_c, w_c, v, w = col("v_c"), col("omega_c"), col("v"), col("omega")
-    lim_v, lim_w = e.command_limits
-    out: dict[str, Any] = {
+    lim_v, lim_w = command_limits
+    return {
         "rms_xy_e": rms(col("xy_e_true" if true else "xy_e")),
         "rms_theta_e": rms(col("theta_e_true" if true else "theta_e")),
         "rms_xy_e_odometric": rms(col("xy_e")),
@@ -67,6 +67,20 @@ def run_summary(
         "saturated_time_v_c": saturated_time(v_c, lim_v, period),
         "saturated_time_omega_c": saturated_time(w_c, lim_w, period),
     }
+
+
+def run_summary(
+    experiment: Experiment, columns: tuple[str, ...], data: np.ndarray, wall_time: float
+) -> dict[str, Any]:
+    """Every metric of summary.json for one run (one controller)."""
+
+    def col(name: str) -> np.ndarray:
+        return data[:, columns.index(name)]
+
+    e = experiment
+    period = e.control_period if e.substeps > 1 else e.sampling.dt
+    duration = period * len(data)
+    out = signal_metrics(col, columns, period, len(data), e.command_limits)
     out.update(_adaptation(e, columns, data))
     out.update(
         {

@@ -7,15 +7,15 @@ import pytest
 import serial
 
 from afvsc_cli.errors import RobotLinkError
-from afvsc_cli.metrics import tracking_summary
 from afvsc_cli.posture import posture_error
 from afvsc_cli.protocol import codec
 from afvsc_cli.protocol.sip import model_factors
 from afvsc_cli.robot_client import Peer
 from afvsc_cli.robot_link import Link, port_url
-from afvsc_cli.robot_run import PlacedReference, velocity_caps
+from afvsc_cli.robot_run import SUMMARY_SERIES, PlacedReference, velocity_caps
 from afvsc_cli.robot_session import peer_factors
 from afvsc_cli.simulator import simulate
+from afvsc_cli.summary import signal_metrics
 from afvsc_cli.trajectory import reference
 
 
@@ -81,12 +81,13 @@ def test_link_over_pyserial_loopback():
     link.close()
 
 
-def test_tracking_summary_matches_simulate(eight):
+def test_robot_metrics_on_its_series_match_simulate(eight):
+    # run-robot keeps only SUMMARY_SERIES; on them it must compute simulate's figures
     result = simulate(eight.for_controller("afvsc", 2.0))
     s = result.summary()
-    got = tracking_summary(
-        *(result.column(c) for c in ("xy_e", "theta_e", "v_c", "omega_c")), s["duration"]
-    )
+    kept = {n: result.column(n) for n in SUMMARY_SERIES}
+    got = signal_metrics(kept.__getitem__, kept, s["dt"], s["steps"], tuple(s["command_limits"]))
+    assert got.pop("rms_tau_r") is None and got.pop("rms_tau_l") is None  # no torques on a robot
     assert got == {k: pytest.approx(s[k], rel=1e-12) for k in got}
 
 
