@@ -145,9 +145,19 @@ def _thin(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate([tt, t[m:]]), np.concatenate([yy, y[m:]])
 
 
+def _smooth_on_top(y: np.ndarray) -> float:
+    """A zorder above the default lines' (2) that is higher the smoother the series, so a
+    smooth command stays visible in front of a chattering one's band."""
+    swing = float(np.ptp(y)) if len(y) else 0.0
+    tv = float(np.sum(np.abs(np.diff(y)))) / swing if swing > 0 else 0.0
+    return 2.0 + 1.0 / (1.0 + tv)
+
+
 def _line(ax: Axes, run: Run, x: str, y: str, **style: Any) -> None:
     if x == "t":
-        ax.plot(*_thin(run.column("t"), run.column(y)), **style)
+        values = run.column(y)
+        style.setdefault("zorder", _smooth_on_top(values))
+        ax.plot(*_thin(run.column("t"), values), **style)
     else:
         ax.plot(run.column(x), run.column(y), **style)
 
