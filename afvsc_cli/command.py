@@ -1,4 +1,5 @@
-"""What a kinematic controller computes at one sample (shared by all controllers)."""
+"""What a kinematic controller computes at one sample, and the base of stateless laws
+(shared by all controllers)."""
 
 from __future__ import annotations
 
@@ -17,3 +18,10 @@ class Command(NamedTuple):
     comp1: Any
     comp2: Any
     extra: tuple[Any, ...] = ()
+
+
+class Memoryless:
+    """A control law without state of its own: its state is the empty tuple."""
+
+    def initial_state(self, ops: Any = None, like: Any = 0.0) -> tuple[()]:
+        return ()

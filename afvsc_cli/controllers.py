@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from operator import mul
 from typing import Any
 
-from .command import Command
+from .command import Command, Memoryless
 from .config import (
     AfvscController,
     Controller,
@@ -30,16 +30,13 @@ from .sliding_surfaces import Lambda, sliding_terms
 
 
 @dataclass(frozen=True)
-class Vsc:
+class Vsc(Memoryless):
     """v = -B0s^-1 A0s - G sign(sigma*) - K sigma* (27)."""
 
     lam: Lambda
     k: tuple[float, float]
     g: tuple[float, float]
     extra_columns: tuple[str, ...] = ()
-
-    def initial_state(self, ops: Ops = SCALAR, like: Any = 0.0) -> tuple[()]:
-        return ()
 
     def step(
         self,

@@ -20,13 +20,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .command import Command
+from .command import Command, Memoryless
 from .ops import SCALAR, Ops
 from .sliding_surfaces import Lambda, diagonalised, sliding_terms, surfaces
 
 
 @dataclass(frozen=True)
-class VscBoundaryLayer:
+class VscBoundaryLayer(Memoryless):
     """v = -B0s^-1 A0s - G sat(sigma*/phi) - K sigma*; phi -> 0 gives VSC (27)."""
 
     lam: Lambda
@@ -34,9 +34,6 @@ class VscBoundaryLayer:
     g: tuple[float, float]
     phi: tuple[float, float]
     extra_columns: tuple[str, ...] = ()
-
-    def initial_state(self, ops: Ops = SCALAR, like: Any = 0.0) -> tuple[()]:
-        return ()
 
     def step(
         self,
@@ -58,7 +55,7 @@ class VscBoundaryLayer:
 
 
 @dataclass(frozen=True)
-class Kanayama:
+class Kanayama(Memoryless):
     """Kanayama et al. (1990); sigma, sigma* are only logged, on the surfaces of `lam`."""
 
     lam: Lambda
@@ -66,9 +63,6 @@ class Kanayama:
     ky: float
     ktheta: float
     extra_columns: tuple[str, ...] = ()
-
-    def initial_state(self, ops: Ops = SCALAR, like: Any = 0.0) -> tuple[()]:
-        return ()
 
     def step(
         self,
