@@ -27,7 +27,7 @@ class ScalarOps:
 
     @staticmethod
     def sign(x: float) -> float:
-        """sign with sign(0) = 0 (paper-notes item 6)."""
+        """sign with sign(0) = 0 (docs/model.md, gap 6)."""
         return float((x > 0.0) - (x < 0.0))
 
     @staticmethod

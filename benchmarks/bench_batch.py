@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from afvsc_cli.config import load_experiment
-from afvsc_cli.executors import InProcess, ProcessPool, evaluate
-from afvsc_cli.sweep import build_spec, variants
+from afvsc_cli.studies.executors import InProcess, ProcessPool, evaluate
+from afvsc_cli.studies.sweep import build_spec, variants
 
 ROOT = Path(__file__).resolve().parents[1]
 DRAWS = [

@@ -3,7 +3,7 @@
 Run: python benchmarks/bench_peers.py [CONFIG] (needs the bench extra: pip install -e '.[bench]').
 
 The same closed loop three ways:
-- ours: afvsc_cli.simulator.simulate (forward Euler, the controller sampled every dt);
+- ours: afvsc_cli.sim.simulator.simulate (forward Euler, the controller sampled every dt);
 - python-control: the closed loop as a discrete-time NonlinearIOSystem (dt = 5 ms) whose
   update function is one step of the same controller and plant code, simulated by
   control.input_output_response with the reference as its input;
@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from afvsc_cli.batch import simulate_batch
 from afvsc_cli.config import load_experiment
-from afvsc_cli.controllers import build_controller
-from afvsc_cli.metrics import rms
-from afvsc_cli.plant import PlantState, build_plant
-from afvsc_cli.posture import pose_from_error, posture_error
-from afvsc_cli.simulator import simulate
-from afvsc_cli.trajectory import reference
+from afvsc_cli.control.controllers import build_controller
+from afvsc_cli.model.plant import PlantState, build_plant
+from afvsc_cli.model.posture import pose_from_error, posture_error
+from afvsc_cli.model.trajectory import reference
+from afvsc_cli.sim.batch import simulate_batch
+from afvsc_cli.sim.metrics import rms
+from afvsc_cli.sim.simulator import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 

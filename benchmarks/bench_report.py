@@ -18,8 +18,8 @@ import time
 from pathlib import Path
 
 from afvsc_cli.config import load_experiment
-from afvsc_cli.outputs import run_dir, summary_document, write_run
-from afvsc_cli.simulator import simulate
+from afvsc_cli.sim.run_folders import run_dir, summary_document, write_run
+from afvsc_cli.sim.simulator import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -13,8 +13,8 @@ import time
 from pathlib import Path
 
 from afvsc_cli.config import load_experiment
-from afvsc_cli.controllers import build_controller
-from afvsc_cli.simulator import simulate
+from afvsc_cli.control.controllers import build_controller
+from afvsc_cli.sim.simulator import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -37,7 +37,7 @@ realistic:
     rot_decel: 1.74         # rad/s^2
     velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps
       kind: dynamic
-      pd_output: acceleration   # paper-notes item 5
+      pd_output: acceleration   # docs/model.md, gap 5
       kp_v: 40.0            # Table 3
       kp_omega: 40.0
       kd_v: 20.0

@@ -37,7 +37,7 @@ realistic:
     rot_decel: 1.74         # rad/s^2
     velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps
       kind: dynamic
-      pd_output: acceleration   # paper-notes item 5
+      pd_output: acceleration   # docs/model.md, gap 5
       kp_v: 40.0            # Table 3
       kp_omega: 40.0
       kd_v: 20.0
@@ -69,7 +69,7 @@ controllers:
     kind: afvsc               # (35) as published: see README, "Adaptation windup"
     lambda: [1.5, 6.0, 1.0]   # Table 2
     k: [0.1, 0.1]             # Table 3
-    adaptation_rate: 1.0      # (35), paper-notes item 9
+    adaptation_rate: 1.0      # (35), docs/model.md, gap 9
     breakpoints:              # Table 1
       sigma1: [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3]
       sigma2: [-0.5, -0.33, -0.16, 0.0, 0.16, 0.33, 0.5]

@@ -1,7 +1,7 @@
-# AFVSC on a real control loop (issue 7): the realistic scenario of configs/eight-realistic.yaml
+# AFVSC on a real control loop: the realistic scenario of configs/eight-realistic.yaml
 # (100 ms packet cycle, one cycle of delay, the firmware's caps and ramps), the paper's gains
 # and initial error; VSC, AFVSC as published, and AFVSC with each remedy against the windup
-# of (35). README, "Adaptation windup (issue 7)"; `afvsc report` draws beta over time.
+# of (35). docs/windup.md; `afvsc report` draws beta over time.
 name: eight-windup
 trajectory:
   kind: eight
@@ -38,7 +38,7 @@ realistic:
     rot_decel: 1.74         # rad/s^2
     velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps
       kind: dynamic
-      pd_output: acceleration   # paper-notes item 5
+      pd_output: acceleration   # docs/model.md, gap 5
       kp_v: 40.0            # Table 3
       kp_omega: 40.0
       kd_v: 20.0
@@ -70,7 +70,7 @@ controllers:
     kind: afvsc
     lambda: [1.5, 6.0, 1.0]
     k: [0.1, 0.1]
-    adaptation_rate: 1.0      # (35), paper-notes item 9
+    adaptation_rate: 1.0      # (35), docs/model.md, gap 9
     breakpoints:              # Table 1
       sigma1: [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3]
       sigma2: [-0.5, -0.33, -0.16, 0.0, 0.16, 0.33, 0.5]

@@ -13,7 +13,7 @@ from typing import Any
 from afvsc_cli.config import Experiment, load_experiment
 from afvsc_cli.errors import SimulationError
 from afvsc_cli.paper import paper_rms
-from afvsc_cli.simulator import simulate
+from afvsc_cli.sim.simulator import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -8,10 +8,10 @@ from typing import Annotated, Any
 
 import typer
 
-from ..emulator import WATCHDOG, EmulatedRobot
-from ..emulator_io import EventLog, Stop, serve_pty, serve_tcp
 from ..errors import ProtocolError
-from ..protocol.sip import model_factors
+from ..robot.emulator import WATCHDOG, EmulatedRobot
+from ..robot.emulator_transport import EventLog, Stop, serve_pty, serve_tcp
+from ..robot.protocol.sip import model_factors
 from .common import fail, reports_errors
 
 

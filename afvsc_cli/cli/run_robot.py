@@ -10,8 +10,8 @@ import typer
 
 from ..config import load_experiment
 from ..errors import ConfigError
-from ..robot_client import Peer
-from ..robot_session import Interrupted, SessionOptions, run_session
+from ..robot.client import Peer
+from ..robot.session import Interrupted, SessionOptions, run_session
 from .common import fail, reports_errors
 
 

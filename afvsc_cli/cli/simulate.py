@@ -11,9 +11,9 @@ from rich.table import Table
 
 from ..config import load_experiment
 from ..errors import ConfigError
-from ..outputs import check_writable, run_dir, summary_document, write_run
 from ..paper import paper_rms
-from ..simulator import simulate
+from ..sim.run_folders import check_writable, run_dir, summary_document, write_run
+from ..sim.simulator import simulate
 from .common import reports_errors
 
 

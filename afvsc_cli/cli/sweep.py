@@ -11,9 +11,9 @@ from rich.console import Console
 from rich.table import Table
 
 from ..config import load_experiment
-from ..executors import Outcome, evaluate, make_executor
-from ..sweep import Variant, build_spec, variants
-from ..sweep_results import (
+from ..studies.executors import Outcome, evaluate, make_executor
+from ..studies.sweep import Variant, build_spec, variants
+from ..studies.sweep_results import (
     SweepFolder,
     aggregate,
     check_sweep_dir,

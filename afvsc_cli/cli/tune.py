@@ -12,9 +12,9 @@ from rich.table import Table
 
 from ..config import TuneSection, dump_experiment, load_experiment
 from ..errors import ConfigError, OutputError
-from ..executors import make_executor
-from ..outputs import write_text_atomic
-from ..tune import Problem, TuneResult, build_bounds, tune
+from ..sim.run_folders import write_text_atomic
+from ..studies.executors import make_executor
+from ..studies.tune import Problem, TuneResult, build_bounds, tune
 from .common import reports_errors
 
 

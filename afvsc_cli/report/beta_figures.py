@@ -1,4 +1,4 @@
-"""AFVSC's consequents beta over time (issue 7): one row of panels per run, one panel per
+"""AFVSC's consequents beta over time: one row of panels per run, one panel per
 surface, one line per fuzzy set NB..PB. matplotlib's Agg canvas, no pyplot, imported only
 when drawing; runs without beta columns (other controllers) are left out.
 """

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import OutputError
-from ..outputs import write_text_atomic
+from ..sim.run_folders import write_text_atomic
 from .beta_figures import beta_columns, draw_beta_runs
 from .index import GroupFiles, index_markdown
 from .runs import load_runs
@@ -76,7 +76,7 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
             for topic, paths in figures.items():
                 written += paths
                 gf.figures[topic] = [p.relative_to(out).as_posix() for p in paths]
-        for group, gf in zip(groups, files):  # AFVSC's consequents over time (issue 7)
+        for group, gf in zip(groups, files):  # AFVSC's consequents over time
             paths = _draw_beta(group, out / group.folder, formats)
             written += paths
             if paths:

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from ..metrics import rms, total_variation_rate
-from ..simulator import COLUMNS
+from ..sim.metrics import rms, total_variation_rate
+from ..sim.simulator import COLUMNS
 
 CSV_NAME = "timeseries.csv"
 SUMMARY_NAME = "summary.json"

@@ -1,0 +1,525 @@
+"""Typed experiment configuration (pydantic v2), loaded from YAML with yaml.safe_load."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
+
+from ..errors import ConfigError
+from .base import Angle, Model, NonNegative, Positive
+from .controllers import (  # noqa: F401 (re-exported: the controller models)
+    AfvscController,
+    Breakpoints,
+    Controller,
+    KanayamaController,
+    SuperTwistingController,
+    VscBoundaryLayerController,
+    VscController,
+)
+from .scenarios import Disturbances, Odometry
+
+# --- trajectory ------------------------------------------------------------------------
+
+
+class _TrajectoryBase(Model):
+    initial_error: tuple[float, float, Angle] = Field(
+        (0.15, 0.2, math.pi / 6),
+        description="q_e(0) = [x_e, y_e, theta_e] in the robot frame of (7), m, m, rad",
+    )
+
+
+class EightTrajectory(_TrajectoryBase):
+    """Eight shape (41): x_r = -Ax cos(2 pi (t+phase)/T), y_r = -Ay sin(4 pi (t+phase)/T)."""
+
+    kind: Literal["eight"] = "eight"
+    x_amplitude: Positive = Field(1.5, description="Ax, m (3 pi/50 = 2 pi Ax / T in (41))")
+    y_amplitude: Positive = Field(1.5, description="Ay, m (6 pi/50 = 4 pi Ay / T in (41))")
+    period: Positive = Field(50.0, description="T, s: one lap of the eight")
+    phase: float = Field(12.5, description="time offset, s (50/4 in (41))")
+
+
+class CircleTrajectory(_TrajectoryBase):
+    kind: Literal["circle"] = "circle"
+    radius: Positive = Field(1.0, description="m")
+    speed: Positive = Field(0.3, description="m/s")
+
+
+class LineTrajectory(_TrajectoryBase):
+    kind: Literal["line"] = "line"
+    speed: Positive = Field(0.3, description="m/s")
+    heading: Angle = Field(0.0, description="rad")
+
+
+Trajectory = Annotated[
+    EightTrajectory | CircleTrajectory | LineTrajectory, Field(discriminator="kind")
+]
+
+
+# --- sampling, robot, plant ------------------------------------------------------------
+
+
+def _whole_multiple(total: float, step: float) -> bool:
+    n = total / step
+    return abs(n - round(n)) <= 1e-6 * max(1.0, n) and round(n) >= 1
+
+
+class Sampling(Model):
+    """The plant's integration step, the run length and the controller's sample period."""
+
+    dt: Positive = Field(0.005, description="plant integration step, s")
+    duration: Positive = Field(50.0, description="run length, s (docs/model.md, gap 3)")
+    control_period: Positive | None = Field(
+        None,
+        description="controller sample period, s, a whole number of dt (zero-order hold in "
+        "between); null = the scenario's default: dt (ideal), 0.1 s packet cycle (realistic)",
+    )
+    command_delay: int | None = Field(
+        None,
+        ge=0,
+        description="whole control periods between computing a command and applying it; "
+        "null = the scenario's default: 0 (ideal), 1 (realistic)",
+    )
+
+    @model_validator(mode="after")
+    def _whole_steps(self) -> Sampling:
+        if not _whole_multiple(self.duration, self.dt):
+            raise ValueError("duration must be a whole number of dt steps")
+        if self.control_period is not None:
+            check_control_period(self.dt, self.duration, self.control_period)
+        return self
+
+    @property
+    def steps(self) -> int:
+        """Integration steps of the run."""
+        return int(round(self.duration / self.dt))
+
+
+def check_control_period(dt: float, duration: float, period: float) -> None:
+    """A control period must hold a whole number of dt, and the run a whole number of it."""
+    if not _whole_multiple(period, dt):
+        raise ValueError(f"control_period {period:g} s must be a whole number of dt = {dt:g} s")
+    if not _whole_multiple(duration, period):
+        raise ValueError(
+            f"duration {duration:g} s must be a whole number of control periods ({period:g} s)"
+        )
+
+
+# The robot's packet (SIP) cycle and the transport delay of the realistic scenario's
+# defaults: docs/protocol.md section 9 (100 ms), one cycle of delay.
+PACKET_CYCLE = 0.1
+TRANSPORT_DELAY = 1
+
+
+class Robot(Model):
+    """PowerBot figures (Table 6, docs/model.md, gap 5)."""
+
+    model: str = Field("powerbot", description="robot model name (ARIA's subclass)")
+    mass: Positive = Field(120.0, description="body mass, kg")
+    inertia: Positive = Field(
+        15.0656, description="moment of inertia about the axle centre, kg m^2"
+    )
+    wheel_radius: Positive = Field(0.135, description="m")
+    half_wheel_separation: Positive = Field(0.268, description="b, m (2/DiffConvFactor/2)")
+    com_offset: float = Field(0.0, description="d, centre of mass ahead of the axle, m")
+    max_wheel_torque: Positive = Field(20.45, description="motor torque limit, N m")
+    max_linear_velocity: Positive = Field(2.1, description="m/s")
+    max_angular_velocity: Positive = Field(5.24, description="rad/s")
+
+
+class KinematicPlant(Model):
+    """The robot executes the commanded velocities exactly: (1) alone."""
+
+    kind: Literal["kinematic"] = "kinematic"
+
+
+class DynamicPlant(Model):
+    """(1)-(2) driven by the firmware's PD velocity loop (4)-(5), Table 3 gains."""
+
+    kind: Literal["dynamic"] = "dynamic"
+    pd_output: Literal["acceleration", "torque"] = Field(
+        "acceleration",
+        description="acceleration: the PD gives v_dot, torque by computed torque; "
+        "torque: the PD gives body force/torque, (4) read literally (docs/model.md, gap 5)",
+    )
+    kp_v: NonNegative = 40.0
+    kp_omega: NonNegative = 40.0
+    kd_v: NonNegative = 20.0
+    kd_omega: NonNegative = 20.0
+    eta_v: Positive = 1.0
+    eta_omega: Positive = 1.0
+    saturate_torque: bool = Field(False, description="clip wheel torques to max_wheel_torque")
+    initial_velocity: tuple[float, float] = Field((0.0, 0.0), description="[v, omega] at t = 0")
+
+
+Plant = Annotated[KinematicPlant | DynamicPlant, Field(discriminator="kind")]
+
+
+class Firmware(Model):
+    """The robot controller's velocity handling between a client's commands and the wheels.
+
+    Defaults are AMRISim's PowerBot model (PioneerRobotModels.world.inc, see
+    docs/protocol.md section 6): set-points capped at 2.0 m/s and 1.74 rad/s,
+    ramped at 0.3 m/s^2 up, 0.6 m/s^2 down and 1.74 rad/s^2 until SETA/SETRA change them.
+    Underneath, the PD loop and body dynamics of `velocity_loop`, torques saturated.
+    """
+
+    max_v: Positive = Field(2.0, description="set-point cap, m/s")
+    max_omega: Positive = Field(1.74, description="set-point cap, rad/s")
+    trans_accel: Positive = Field(0.3, description="set-point ramp speeding up, m/s^2")
+    trans_decel: Positive = Field(0.6, description="set-point ramp slowing down, m/s^2")
+    rot_accel: Positive = Field(1.74, description="rad/s^2")
+    rot_decel: Positive = Field(1.74, description="rad/s^2")
+    velocity_loop: DynamicPlant = DynamicPlant(saturate_torque=True)
+    odometry: Odometry = Odometry()
+
+
+class Realistic(Model):
+    """What sits between a client and a real PowerBot (scenario: realistic, Section 5.2).
+
+    The control period and the command delay are `sampling.control_period` and
+    `sampling.command_delay` (defaults 0.1 s, the packet cycle, and 1 cycle here).
+    """
+
+    firmware: Firmware = Firmware()
+    quantise_commands: bool = Field(
+        True,
+        description="send VEL in whole mm/s and RVEL in whole deg/s, clamped to the caps",
+    )
+    feedback: Literal["odometry", "true_pose"] = Field(
+        "odometry", description="what the controller sees: the reported odometry or the truth"
+    )
+
+
+# --- studies: optional sections read by `afvsc sweep` and `afvsc tune` -------------------
+
+
+_BASE60 = "(YAML reads an unquoted 1:2:3 as a base-60 number: quote it)"
+
+
+class GridRange(Model):
+    """numpy.linspace(start, stop, count)."""
+
+    start: float
+    stop: float
+    count: int = Field(ge=1)
+
+
+class SweepSection(Model):
+    """`afvsc sweep` defaults; the CLI's --set, --seeds and --controller add to them."""
+
+    name: str | None = Field(None, pattern=r"^[A-Za-z0-9_.-]+$", description="output folder")
+    seeds: int | None = Field(None, ge=1, description="runs per grid point, seeds 0..N-1")
+    controllers: list[str] | None = Field(None, description="controllers to run (default all)")
+    set_: dict[str, list[Any] | GridRange | str] = Field(
+        default_factory=dict,
+        alias="set",
+        description="field path -> a list of values, {start, stop, count}, or a quoted "
+        "'start:stop:count' / 'v1,v2'",
+    )
+    draw: dict[str, str] = Field(
+        default_factory=dict, description="field path -> 'uniform(a, b)' or 'normal(mu, sd)'"
+    )
+
+    @field_validator("set_", mode="before")
+    @classmethod
+    def _no_bare_numbers(cls, v: Any) -> Any:
+        for path, spec in (v or {}).items() if isinstance(v, dict) else ():
+            if isinstance(spec, int | float):
+                raise ValueError(f"{path}: give a list of values or a quoted range {_BASE60}")
+        return v
+
+
+class TuneSection(Model):
+    """`afvsc tune` defaults; the CLI's options override them."""
+
+    controller: str | None = None
+    bounds: dict[str, tuple[float, float] | str] = Field(
+        default_factory=dict, description="controller field path -> [low, high], e.g. k[0]: [0, 2]"
+    )
+    chattering_weight: NonNegative = Field(0.0, description="W of the objective (README)")
+    within_limits: bool = Field(False, description="penalise commands beyond the robot's limits")
+    maxiter: int = Field(30, ge=1, description="generations of differential evolution")
+    popsize: int = Field(15, ge=1, description="population = popsize x number of gains")
+    seed: int = Field(0, ge=0)
+
+    @field_validator("bounds", mode="before")
+    @classmethod
+    def _no_bare_numbers(cls, v: Any) -> Any:
+        for path, spec in (v or {}).items() if isinstance(v, dict) else ():
+            if isinstance(spec, int | float):
+                raise ValueError(f"{path}: give [low, high] {_BASE60}")
+        return v
+
+
+# --- running on a robot (afvsc run-robot) ---------------------------------------------
+
+
+class RunRobot(Model):
+    """Limits and link settings of `afvsc run-robot`, SI units (sent as mm/s and deg/s).
+
+    The velocity caps default well below the PowerBot's maxima and may never exceed
+    `robot.max_linear_velocity` / `robot.max_angular_velocity` (checked on loading).
+    """
+
+    max_v: Positive = Field(0.8, description="cap on |v| sent to the robot, m/s")
+    max_omega: Positive = Field(1.5, description="cap on |omega| sent to the robot, rad/s")
+    trans_accel: Positive = Field(1.0, le=5.0, description="SETA acceleration, m/s^2")
+    trans_decel: Positive = Field(1.0, le=5.0, description="SETA deceleration, m/s^2")
+    rot_accel: Positive = Field(5.0, le=10.0, description="SETRA acceleration, rad/s^2")
+    rot_decel: Positive = Field(5.0, le=10.0, description="SETRA deceleration, rad/s^2")
+    max_position_error: Positive = Field(
+        1.0, description="abort when xy_e exceeds this, m (not in --dry-run)"
+    )
+    link_timeout: Positive = Field(1.0, description="abort after this long without a valid SIP, s")
+    sync_timeout: Positive = Field(1.0, description="wait per sync packet, s (ARIA: 1 s)")
+    sync_attempts: int = Field(5, ge=1, le=50, description="unanswered syncs before giving up")
+    baud: int | None = Field(
+        None, gt=0, description="serial baud rate; default the model's (ARIA: 9600)"
+    )
+
+
+# --- the experiment --------------------------------------------------------------------
+
+
+class Experiment(Model):
+    """One experiment: a trajectory, a robot and plant, a scenario and its controllers."""
+
+    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    trajectory: Trajectory = EightTrajectory()
+    sampling: Sampling = Sampling()
+    robot: Robot = Robot()
+    plant: Plant = Field(
+        DynamicPlant(), description="the ideal scenario's plant (realistic: realistic.firmware)"
+    )
+    scenario: Literal["ideal", "realistic"] = "ideal"
+    realistic: Realistic = Realistic()
+    disturbances: Disturbances = Disturbances()
+    controllers: list[Controller] = Field(min_length=1)
+    sweep: SweepSection | None = Field(None, exclude=True, description="afvsc sweep defaults")
+    tune: TuneSection | None = Field(None, exclude=True, description="afvsc tune defaults")
+    run_robot: RunRobot = Field(RunRobot(), validate_default=True)
+
+    @field_validator("controllers")
+    @classmethod
+    def _unique_names(cls, v: list[Any]) -> list[Any]:
+        names = [c.name for c in v]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"controller names must be unique, repeated: {', '.join(dup)}")
+        return v
+
+    @field_validator("run_robot")
+    @classmethod
+    def _below_robot_maxima(cls, v: RunRobot, info: ValidationInfo) -> RunRobot:
+        robot = info.data.get("robot")
+        if robot is None:
+            return v
+        for key, cap, unit in (
+            ("max_v", "max_linear_velocity", "m/s"),
+            ("max_omega", "max_angular_velocity", "rad/s"),
+        ):
+            if getattr(v, key) > getattr(robot, cap):
+                raise ValueError(
+                    f"{key} = {getattr(v, key):g} {unit} is above robot.{cap} = "
+                    f"{getattr(robot, cap):g} {unit}"
+                )
+        return v
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Experiment:
+        if self.sampling.control_period is None:
+            try:
+                check_control_period(self.sampling.dt, self.sampling.duration, self.control_period)
+            except ValueError as exc:
+                raise ValueError(f"sampling: {exc} (the {self.scenario} default)") from None
+        if self.scenario == "ideal" and isinstance(self.plant, KinematicPlant):
+            needs = self.disturbances.dynamic_fields
+            if needs:
+                raise ValueError(
+                    f"disturbances.{needs[0]}: the kinematic plant has no dynamics "
+                    "(use plant kind: dynamic or scenario: realistic)"
+                )
+        return self
+
+    @property
+    def control_period(self) -> float:
+        """The controller's sample period (sampling.control_period or the scenario's)."""
+        if self.sampling.control_period is not None:
+            return self.sampling.control_period
+        return PACKET_CYCLE if self.scenario == "realistic" else self.sampling.dt
+
+    @property
+    def command_delay(self) -> int:
+        """Whole control periods between computing a command and applying it."""
+        if self.sampling.command_delay is not None:
+            return self.sampling.command_delay
+        return TRANSPORT_DELAY if self.scenario == "realistic" else 0
+
+    @property
+    def substeps(self) -> int:
+        """Integration steps per control period."""
+        return int(round(self.control_period / self.sampling.dt))
+
+    @property
+    def control_steps(self) -> int:
+        """Control periods of the run, one output row each."""
+        return self.sampling.steps // self.substeps
+
+    @property
+    def command_limits(self) -> tuple[float, float]:
+        """|v_c|, |omega_c| beyond which a command saturates: the firmware's caps as the
+        protocol carries them (whole mm/s, deg/s) in the realistic scenario, Table 6's
+        maxima in the ideal one (where nothing clips them)."""
+        if self.scenario == "ideal":
+            return self.robot.max_linear_velocity, self.robot.max_angular_velocity
+        fw = self.realistic.firmware
+        if not self.realistic.quantise_commands:
+            return fw.max_v, fw.max_omega
+        return math.floor(fw.max_v * 1000.0) / 1000.0, math.radians(
+            math.floor(math.degrees(fw.max_omega))
+        )
+
+    def controller(self, name: str) -> Any:
+        for c in self.controllers:
+            if c.name == name:
+                return c
+        known = ", ".join(c.name for c in self.controllers)
+        raise ConfigError(f"no controller named {name!r} (configured: {known})")
+
+    def for_controller(self, name: str, duration: float | None = None) -> Experiment:
+        """This experiment reduced to one controller, with an optional new duration."""
+        sampling = self.sampling
+        if duration is not None:
+            if not duration > 0:
+                raise ConfigError(f"--duration: must be > 0, got {duration:g}")
+            try:
+                sampling = Sampling(**{**sampling.model_dump(), "duration": duration})
+                check_control_period(sampling.dt, duration, self.control_period)
+            except (ValidationError, ValueError):
+                raise ConfigError(
+                    f"--duration: {duration:g} s is not a whole number of dt = {sampling.dt:g} s"
+                    f" and of control periods ({self.control_period:g} s)"
+                ) from None
+        return self.model_copy(
+            update={"controllers": [self.controller(name)], "sampling": sampling}
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        return self.model_dump(mode="json", by_alias=True)
+
+    def sha256(self) -> str:
+        blob = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()
+
+
+# --- loading and error messages --------------------------------------------------------
+
+_MESSAGES = {
+    "greater_than": "must be > {gt}",
+    "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}",
+    "less_than_equal": "must be <= {le}",
+    "extra_forbidden": "unknown key",
+    "missing": "required field is missing",
+    "too_short": "needs at least {min_length} item(s)",
+    "too_long": "takes at most {max_length} item(s)",
+    "float_parsing": "must be a number",
+    "float_type": "must be a number",
+    "string_type": "must be a string",
+    "bool_parsing": "must be true or false",
+    "tuple_type": "must be a list",
+    "list_type": "must be a list",
+    "model_type": "must be a mapping",
+    "model_attributes_type": "must be a mapping",
+    "dict_type": "must be a mapping",
+}
+
+
+def _field_path(loc: tuple[Any, ...], data: Any) -> str:
+    """Format a pydantic location as `controllers[1].lambda[2]`, skipping union tags."""
+    parts: list[str] = []
+    node = data
+    for i, key in enumerate(loc):
+        last = i == len(loc) - 1
+        if isinstance(key, int):
+            parts.append(f"[{key}]")
+            node = node[key] if isinstance(node, list | tuple) and key < len(node) else None
+        elif isinstance(node, dict) and key in node:
+            parts.append(f".{key}" if parts else str(key))
+            node = node[key]
+        elif last or not isinstance(node, dict):
+            parts.append(f".{key}" if parts else str(key))
+            node = None
+        # else: a discriminated-union tag or validator name, not a key of the file
+    return "".join(parts) or "(top level)"
+
+
+def _message(err: Any) -> str:
+    template = _MESSAGES.get(err["type"])
+    if template:
+        try:
+            return template.format(**err.get("ctx", {}))
+        except (KeyError, IndexError):
+            pass
+    msg = str(err["msg"])
+    return msg.removeprefix("Value error, ")
+
+
+def describe_validation_error(exc: ValidationError, data: Any, source: str) -> str:
+    """One line: `source: field.path: message` for the first error (and a count of the rest)."""
+    errors = exc.errors()
+    first = errors[0]
+    more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
+    if not first["loc"]:  # a whole-experiment check names its fields in the message
+        return f"{source}: {_message(first)}{more}"
+    return f"{source}: {_field_path(tuple(first['loc']), data)}: {_message(first)}{more}"
+
+
+def _validated(model: type[Model], data: Any, source: str) -> Any:
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(describe_validation_error(exc, data, source)) from None
+
+
+def parse_experiment(data: Any, source: str) -> Experiment:
+    if not isinstance(data, dict):
+        raise ConfigError(
+            f"{source}: the file must hold a mapping of keys, not {type(data).__name__}"
+        )
+    result: Experiment = _validated(Experiment, data, source)
+    return result
+
+
+def load_experiment(path: Path | str) -> Experiment:
+    """Read and validate an experiment file; every failure is a one-line ConfigError."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot be read: {exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
+        raise ConfigError(f"{where}: YAML syntax error: {exc.problem or exc.context}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: YAML error: {exc}") from None
+    return parse_experiment(data, str(path))
+
+
+def dump_experiment(experiment: Experiment) -> str:
+    return yaml.safe_dump(experiment.as_dict(), sort_keys=False)
+
+
+def json_schema() -> dict[str, Any]:
+    return Experiment.model_json_schema(by_alias=True)

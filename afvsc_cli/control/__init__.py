@@ -1,0 +1,1 @@
+"""Kinematic control laws: sliding surfaces, memberships, VSC and AFVSC, the rivals, the command type."""

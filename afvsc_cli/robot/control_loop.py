@@ -1,0 +1,259 @@
+"""`afvsc run-robot`: one controller driving a robot along the reference, one row per SIP.
+
+Per SIP (100 ms): odometric pose -> reference at t = time since the first SIP -> error (7)
+-> the controller `simulate` uses -> clamp to run_robot's caps -> VEL (mm/s) and RVEL
+(deg/s) in one write -> one flushed row. The reference is placed rigidly (rotated and
+translated) so that the first odometric pose has exactly the configured error q_e(0).
+The controller's dt is the nominal SIP cycle times the number of cycles since the last SIP
+(1 unless SIPs were lost), not the jittery PC-side interval: the robot samples on its own
+clock, and the run stays reproducible.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..config import Experiment
+from ..control.controllers import build_controller
+from ..errors import ProtocolError, RobotLinkError, SimulationError
+from ..model.posture import posture_error, wrap_angle
+from ..model.trajectory import reference
+from ..sim.simulator import COLUMNS
+from ..sim.summary import signal_metrics
+from .client import prepare_motion
+from .port import Link
+from .protocol import codec
+from .protocol.codec import SIP_IDS
+from .protocol.sip import ModelFactors, decode_sip
+from .protocol.sip_odometry import Odometry, velocities
+from .run_log import RunLog
+
+ROBOT_COLUMNS = ("v_sent", "omega_sent", "latency", "battery", "stall")
+NOMINAL_CYCLE = 0.1  # s, when the robot's CONFIG gives none
+PULSE_EVERY = 0.5  # s of silence before a PULSE (ARIA's rhythm)
+SETTLE_CYCLES = 1.5  # SIPs read this soon after SETO may predate it: dropped
+
+
+class PlacedReference:
+    """The configured reference, moved rigidly so that pose0 has the error q_e(0) at t = 0."""
+
+    def __init__(self, experiment: Experiment, pose0: tuple[float, float, float]) -> None:
+        traj = experiment.trajectory
+        self.trajectory = traj
+        r0 = reference(traj, np.zeros(1))
+        x0, y0, th0 = pose0
+        xe, ye, te = traj.initial_error
+        c, s = math.cos(th0), math.sin(th0)
+        # the reference pose whose error (7) against pose0 is q_e(0)
+        gx, gy, gth = x0 + c * xe - s * ye, y0 + s * xe + c * ye, th0 + te
+        self.phi = gth - float(r0.theta[0])
+        cp, sp = math.cos(self.phi), math.sin(self.phi)
+        rx, ry = float(r0.x[0]), float(r0.y[0])
+        self._rot = (cp, sp)
+        self._shift = (gx - (cp * rx - sp * ry), gy - (sp * rx + cp * ry))
+
+    def at(self, t: float) -> tuple[float, float, float, float, float]:
+        """x_r, y_r, theta_r (wrapped), v_r, omega_r at time t."""
+        r = reference(self.trajectory, np.array([t]))
+        (cp, sp), (tx, ty) = self._rot, self._shift
+        x, y = float(r.x[0]), float(r.y[0])
+        return (
+            cp * x - sp * y + tx,
+            sp * x + cp * y + ty,
+            float(wrap_angle(float(r.theta[0]) + self.phi)),
+            float(r.v[0]),
+            float(r.omega[0]),
+        )
+
+
+@dataclass
+class StopFlag:
+    """Set by the signal handlers; the loop polls it (nothing is raised inside I/O)."""
+
+    signal: int | None = None
+    name: str = ""
+
+
+# the series summary.json's metrics are computed from (see summary.signal_metrics)
+SUMMARY_SERIES = ("xy_e", "theta_e", "v_c", "omega_c", "v", "omega")
+
+
+@dataclass
+class LoopResult:
+    """How the control loop ended and what it measured."""
+
+    status: str = "completed"
+    reason: str | None = None
+    link_lost: bool = False
+    interrupted: int | None = None
+    rows: int = 0
+    sips: int = 0
+    bad_sips: int = 0
+    periods: list[float] = field(default_factory=list)
+    latencies: list[float] = field(default_factory=list)
+    series: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in SUMMARY_SERIES})
+
+    def abort(self, reason: str) -> None:
+        self.status, self.reason = "aborted", reason
+
+
+def velocity_caps(
+    experiment: Experiment, factors: ModelFactors, config: dict[str, Any]
+) -> tuple[float, float]:
+    """(max v [m/s], max omega [rad/s]): run_robot's caps, never above the robot's own."""
+    rr = experiment.run_robot
+    v_caps = [rr.max_v, factors.max_velocity / 1000.0]
+    w_caps = [rr.max_omega, math.radians(factors.max_rot_velocity)]
+    top_v, top_w = config.get("trans_vel_top", 0), config.get("rot_vel_top", 0)
+    if isinstance(top_v, int) and top_v > 0:
+        v_caps.append(top_v / 1000.0)
+    if isinstance(top_w, int) and top_w > 0:
+        w_caps.append(math.radians(top_w))
+    return min(v_caps), min(w_caps)
+
+
+def control_loop(
+    link: Link,
+    experiment: Experiment,
+    factors: ModelFactors,
+    caps: tuple[float, float],
+    log: RunLog,
+    stop: StopFlag,
+    cycle: float,
+    dry_run: bool,
+) -> LoopResult:
+    """Track the reference until its duration has elapsed or something aborts the run."""
+    rr, res = experiment.run_robot, LoopResult()
+    ctrl = build_controller(experiment.controllers[0], caps)  # caps: conditional integration
+    cs: Any = ctrl.initial_state()
+    odo = Odometry(factors)
+    duration = experiment.sampling.duration
+    ref: PlacedReference | None = None
+    t0 = t_prev = None
+    try:
+        prepare_motion(link, rr, dry_run)
+        last_sip = time.monotonic()
+        settled = last_sip + SETTLE_CYCLES * cycle
+        while True:
+            if stop.signal is not None:
+                res.interrupted = stop.signal
+                res.abort(f"interrupted ({stop.name})")
+                return res
+            got = link.receive(0.05)
+            now = time.monotonic()
+            if now - last_sip > rr.link_timeout:  # nothing, or nothing but junk and bad SIPs
+                res.link_lost = True
+                res.abort(f"link lost: no valid SIP for {rr.link_timeout:g} s")
+                return res
+            if got is None or got[0].id not in SIP_IDS:
+                if dry_run and now - link.last_write >= PULSE_EVERY:
+                    link.send(codec.pulse())
+                continue
+            packet, t_rx = got
+            try:
+                sip = decode_sip(packet.data)
+            except ProtocolError:
+                res.bad_sips += 1
+                continue
+            res.sips += 1
+            last_sip = t_rx
+            if t_rx < settled:
+                continue
+            odo = odo.update(sip)
+            if t0 is None or ref is None:
+                t0, ref = t_rx, PlacedReference(experiment, (odo.x, odo.y, odo.theta))
+            t = t_rx - t0
+            if t >= duration - 0.5 * cycle:
+                return res
+            n_cycles = 1 if t_prev is None else max(1, round((t_rx - t_prev) / cycle))
+            if t_prev is not None:
+                res.periods.append(t_rx - t_prev)
+            t_prev = t_rx
+            xr, yr, thr, vr, wr = ref.at(t)
+            xe, ye, te = posture_error(odo.x, odo.y, odo.theta, xr, yr, thr)  # (7)
+            xy = math.hypot(xe, ye)
+            v, w = velocities(sip, factors)
+            try:
+                cmd, cs = ctrl.step(cs, xe, ye, te, vr, wr, n_cycles * cycle)
+            except SimulationError as exc:
+                res.abort(f"t={t:.2f} s, x_e={xe:.4g}: {exc}")
+                return res
+            if not math.isfinite(cmd.v_c + cmd.omega_c):
+                res.abort(f"t={t:.2f} s: the controller's command is not finite")
+                return res
+            too_far = not dry_run and xy > rr.max_position_error
+            v_mm = w_deg = 0
+            latency = math.nan
+            if not (dry_run or too_far):
+                v_mm = round(1000.0 * min(max(cmd.v_c, -caps[0]), caps[0]))
+                w_deg = round(math.degrees(min(max(cmd.omega_c, -caps[1]), caps[1])))
+                link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
+                latency = time.monotonic() - t_rx
+                res.latencies.append(latency)
+            log.append((
+                t, odo.x, odo.y, odo.theta, xr, yr, thr, vr, wr, xe, ye, te, xy,
+                cmd.v_c, cmd.omega_c, v, w, cmd.v_c - v, cmd.omega_c - w,
+                cmd.sigma1, cmd.sigma2, cmd.sigma1_star, cmd.sigma2_star, cmd.comp1, cmd.comp2,
+                *cmd.extra, v_mm / 1000.0, math.radians(w_deg), latency, sip.battery / 10.0,
+                sip.stall,
+            ))  # fmt: skip
+            res.rows += 1
+            for key, value in zip(SUMMARY_SERIES, (xy, te, cmd.v_c, cmd.omega_c, v, w)):
+                res.series[key].append(value)
+            if too_far:
+                res.abort(
+                    f"t={t:.2f} s: tracking error xy_e = {xy:.3f} m is above "
+                    f"run_robot.max_position_error = {rr.max_position_error:g} m"
+                )
+                return res
+    except RobotLinkError as exc:
+        res.link_lost = True
+        res.abort(str(exc))
+        return res
+    except Exception as exc:  # any other failure must still end in a safe stop
+        res.abort(f"unexpected error: {type(exc).__name__}: {exc}")
+        return res
+
+
+def loop_summary(res: LoopResult, cycle: float, caps: tuple[float, float]) -> dict[str, Any]:
+    """The metrics of summary.json: simulate's RMS, chattering and effort (the same
+    `signal_metrics`, on the SIP cycle, saturation against the caps), then link and timing."""
+    s = res.series
+    duration = res.rows * cycle
+    metrics: dict[str, Any] = {}
+    if res.rows:
+        metrics = signal_metrics(lambda n: np.asarray(s[n], dtype=float), s, cycle, res.rows, caps)
+    else:
+        keys = ("rms_xy_e", "rms_theta_e", "chattering_v_c", "chattering_omega_c")
+        metrics = dict.fromkeys((*keys, "max_abs_v_c", "max_abs_omega_c"))
+    periods, lat = np.array(res.periods), np.array(res.latencies)
+
+    def stat(a: np.ndarray, f: Any) -> float | None:
+        return float(f(a)) if a.size else None
+
+    timing: dict[str, Any] = {
+        "steps": res.rows,
+        "dt": cycle,
+        "duration": duration,
+        "bad_sips": res.bad_sips,
+        "control_period_mean_s": stat(periods, np.mean),
+        "control_period_jitter_s": stat(periods, np.std),
+        "control_period_max_s": stat(periods, np.max),
+        "latency_p50_s": stat(lat, lambda a: np.percentile(a, 50)),
+        "latency_p99_s": stat(lat, lambda a: np.percentile(a, 99)),
+        "latency_max_s": stat(lat, np.max),
+    }
+    metrics.update(timing)
+    return metrics
+
+
+def columns_for(experiment: Experiment) -> tuple[str, ...]:
+    """simulate's columns, the controller's own (AFVSC betas), then the robot's."""
+    rr = experiment.run_robot
+    ctrl = build_controller(experiment.controllers[0], (rr.max_v, rr.max_omega))
+    return COLUMNS + ctrl.extra_columns + ROBOT_COLUMNS

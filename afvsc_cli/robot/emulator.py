@@ -1,0 +1,162 @@
+"""The robot side of the protocol: a Pioneer that answers the handshake, obeys commands and
+sends SIPs. It is the codec plus the project's firmware model (`firmware.Firmware`: set-point
+capping and ramps over the PD loop and body dynamics); no I/O here (see emulator_transport).
+
+The emulator names itself `afvsc-emulator` in SYNC2 and sends serial `SIM` in CONFIG, as
+AMRISim does, so clients treat it as a simulator. Time only advances through `advance(dt)`.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..config import Firmware as FirmwareConfig
+from ..config import Robot
+from ..model.firmware import Firmware, FirmwareState
+from ..model.posture import posture_error
+from .protocol import codec
+from .protocol.codec import Cmd, Packet, frame, read_int_arg, split_vel2
+from .protocol.sip import ModelFactors, encode_config, encode_sip, identity_data, sip_from_motion
+
+EMULATOR_NAME = "afvsc-emulator"
+WATCHDOG = 2.0  # s without any packet: the robot stops (AMRISim's default period)
+SIP_PERIOD = 0.1  # s
+TEMPERATURE_NONE = -127  # what AMRISim sends without a temperature sensor
+
+
+class EmulatedRobot:
+    """Handshake state, motion commands and the firmware model of one robot."""
+
+    def __init__(
+        self,
+        factors: ModelFactors,
+        robot: Robot | None = None,
+        firmware: FirmwareConfig | None = None,
+        name: str = EMULATOR_NAME,
+        watchdog: float = WATCHDOG,
+    ) -> None:
+        self.factors = factors
+        self.name = name
+        self.watchdog = watchdog
+        self.firmware = Firmware(robot or Robot(), firmware or FirmwareConfig())
+        self._loop = self.firmware.loop
+        self.state: FirmwareState = self.firmware.initial_state(0.0, 0.0, 0.0)
+        self.origin = (0.0, 0.0, 0.0)  # true pose where odometry reads zero (SETO)
+        self.t = 0.0
+        self.events: list[str] = []  # decoded commands and notable events, for the log
+        self.reset_session()
+
+    def reset_session(self) -> None:
+        """Back to waiting for SYNC0: not open, motors off, no velocity command."""
+        self.sync_done = False
+        self.is_open = False
+        self.closed = False  # set by CLOSE: a TCP transport then drops the connection
+        self.enabled = False
+        self.v_cmd = self.omega_cmd = 0.0
+        self.last_packet = self.t
+        self.watchdog_tripped = False
+
+    # --- commands --------------------------------------------------------------------
+
+    def handle(self, packet: Packet) -> list[bytes]:
+        """React to one client packet; the packets to send back."""
+        self.last_packet = self.t
+        self.watchdog_tripped = False
+        pid = packet.id
+        if not self.is_open:
+            if pid in (codec.SYNC0, codec.SYNC1) and not (self.sync_done and pid == Cmd.OPEN):
+                self.events.append(f"SYNC{pid}")
+                self.sync_done = False
+                return [frame(pid)]
+            if pid == codec.SYNC2:
+                self.events.append("SYNC2")
+                self.sync_done = True
+                return [frame(2, identity_data(self.name, "Pioneer", self.factors.subclass))]
+            if pid == Cmd.OPEN:
+                self.events.append(codec.describe_command(packet))
+                self.is_open = True
+                return []
+            self.events.append(f"ignored before OPEN: {codec.describe_command(packet)}")
+            return []
+        self.events.append(codec.describe_command(packet))
+        return self._command(pid, read_int_arg(packet.data))
+
+    def _command(self, pid: int, arg: int) -> list[bytes]:
+        if pid == Cmd.CLOSE:
+            self.reset_session()
+            self.closed = True
+        elif pid == Cmd.ENABLE:
+            self.enabled = arg != 0
+            if not self.enabled:
+                self.v_cmd = self.omega_cmd = 0.0
+        elif pid == Cmd.SETO:
+            s = self.state.plant
+            self.origin = (s.x, s.y, s.theta)
+        elif pid in (Cmd.VEL, Cmd.RVEL, Cmd.VEL2):
+            if self.enabled:
+                self._velocity(pid, arg)
+        elif pid in (Cmd.SETA, Cmd.SETRA) and arg:
+            self._ramp(pid, arg)
+        elif pid in (Cmd.STOP, Cmd.ESTOP):
+            self.v_cmd = self.omega_cmd = 0.0
+            if pid == Cmd.ESTOP:  # maximum deceleration: the set-points drop at once
+                self.state = self.state._replace(v_set=0.0, omega_set=0.0)
+        elif pid == Cmd.CONFIG:
+            return [frame(codec.CONFIG_PACKET, self.config_data())]
+        return []  # PULSE, OPEN again, SETV/SETRV (position moves only), unknown
+
+    def _velocity(self, pid: int, arg: int) -> None:
+        if pid == Cmd.VEL:
+            self.v_cmd = arg / 1000.0
+        elif pid == Cmd.RVEL:
+            self.omega_cmd = math.radians(arg)
+        else:
+            left, right = (u * self.factors.vel2_divisor for u in split_vel2(arg))  # mm/s
+            self.v_cmd = 0.5e-3 * (left + right)
+            self.omega_cmd = 0.5 * (right - left) * self.factors.diff_conv
+
+    def _ramp(self, pid: int, arg: int) -> None:
+        if pid == Cmd.SETA:
+            key, value = ("trans_accel" if arg > 0 else "trans_decel"), abs(arg) / 1000.0
+        else:
+            key, value = ("rot_accel" if arg > 0 else "rot_decel"), math.radians(abs(arg))
+        self.firmware = self.firmware.with_accelerations(**{key: value})
+
+    # --- time and SIPs ---------------------------------------------------------------
+
+    def advance(self, dt: float) -> None:
+        """Move the robot on by dt; the watchdog stops it after `watchdog` s of silence."""
+        if self.is_open and not self.watchdog_tripped and self.t - self.last_packet > self.watchdog:
+            self.watchdog_tripped = True
+            if self.v_cmd or self.omega_cmd:
+                self.events.append(f"watchdog: no command for {self.watchdog:g} s, stopping")
+            self.v_cmd = self.omega_cmd = 0.0
+        v, w = (self.v_cmd, self.omega_cmd) if self.enabled else (0.0, 0.0)
+        _, self.state = self.firmware.step(self.state, v, w, dt, self._loop)
+        self.t += dt
+
+    def sip(self) -> bytes:
+        """The SIP for the present state: odometry relative to the last SETO."""
+        p = self.state.plant
+        x, y, th = posture_error(*self.origin, p.x, p.y, p.theta)  # pose in the SETO frame
+        f = self.factors
+        sip = sip_from_motion(
+            x, y, th, p.v, p.omega, f,
+            battery=f.battery_dv, flags=1 if self.enabled else 0, gripper=0, analog=0,
+            digital_in=0xFF, digital_out=0xFF, battery_x10=f.battery_dv, charge_state=0,
+            fault_flags=0, lat_vel=0, temperature=TEMPERATURE_NONE, state_of_charge=0,
+        )  # fmt: skip
+        return frame(*encode_sip(sip))
+
+    def config_data(self) -> bytes:
+        fw = self.firmware.config
+        return encode_config({
+            "robot_class": "Pioneer", "subclass": self.factors.subclass, "serial": "SIM",
+            "rot_vel_top": round(math.degrees(fw.max_omega)), "trans_vel_top": round(1000 * fw.max_v),
+            "name": self.name, "sip_cycle": round(1000 * SIP_PERIOD),
+            "watchdog": round(1000 * self.watchdog),
+            "rot_vel_max": round(math.degrees(fw.max_omega)), "trans_vel_max": round(1000 * fw.max_v),
+            "rot_accel": round(math.degrees(fw.rot_accel)), "rot_decel": round(math.degrees(fw.rot_decel)),
+            "trans_accel": round(1000 * fw.trans_accel), "trans_decel": round(1000 * fw.trans_decel),
+            "firmware_version": "afvsc",
+        })  # fmt: skip

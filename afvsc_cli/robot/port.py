@@ -1,0 +1,140 @@
+"""The byte link to a robot: ports opened with pyserial's serial_for_url, packets read with
+timeouts through the streaming parser.
+
+`--port` accepts a device path (/dev/ttyS0, /dev/pts/3), `tcp://HOST:PORT` (mapped to
+pyserial's `socket://`, for MobileSim/AMRISim and the emulator), or any pyserial URL
+(`socket://`, `loop://`, `spy://...` to dump the traffic).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import re
+import select
+import time
+from typing import Any
+
+import serial
+
+from ..errors import RobotLinkError
+from .protocol.codec import Packet
+from .protocol.parser import PacketParser
+
+_TCP = re.compile(r"^tcp://(?P<host>[^:/]+):(?P<port>\d+)/?$")
+WRITE_TIMEOUT = 1.0  # s: a peer that stops reading is a lost link
+POLL = 0.002  # s: sleep between polls of ports without a file descriptor
+
+
+def port_url(port: str) -> str:
+    """The pyserial URL of a --port value: tcp://HOST:PORT becomes socket://HOST:PORT."""
+    if port.startswith("tcp://"):
+        m = _TCP.match(port)
+        if not m or not 0 < int(m["port"]) < 65536:
+            raise RobotLinkError(f"{port}: expected tcp://HOST:PORT, e.g. tcp://127.0.0.1:8101")
+        return f"socket://{m['host']}:{m['port']}"
+    return port
+
+
+def open_port(port: str, baud: int) -> Any:
+    """Open --port; a device is locked for exclusive use. RobotLinkError with the reason."""
+    url = port_url(port)
+    device = "://" not in url
+    try:
+        return serial.serial_for_url(
+            url,
+            baudrate=baud,
+            timeout=0,  # non-blocking reads; Link waits with select
+            write_timeout=WRITE_TIMEOUT,
+            **({"exclusive": True} if device else {}),
+        )
+    except (serial.SerialException, OSError, ValueError) as exc:
+        raise RobotLinkError(f"{port}: cannot open: {_reason(exc)}") from None
+
+
+def _reason(exc: BaseException) -> str:
+    text = str(exc)
+    if "returned no data" in text or "disconnected" in text:  # pyserial's words for EOF
+        return "the device or connection has gone (unplugged, closed or the peer exited)"
+    if "exclusively lock" in text or "Resource temporarily unavailable" in text:
+        return "port busy (another program has it open)"
+    errnos = re.findall(r"\[Errno \d+\] ([^:\]]+)", text)
+    if errnos:  # pyserial nests the OS error in its own text: the last one is the cause
+        return str(errnos[-1]).strip().lower()
+    return text or type(exc).__name__
+
+
+class Link:
+    """Packets over an open pyserial port: `send(bytes)`, `receive(timeout)`.
+
+    Every read or write failure (unplugged adapter, closed socket, vanished pty) becomes a
+    RobotLinkError; `lost` then stays true. Counters come from the parser.
+    """
+
+    def __init__(self, port: Any, name: str = "") -> None:
+        self.port = port
+        self.name = name or str(getattr(port, "port", "") or "robot")
+        self.parser = PacketParser()
+        self._queue: list[tuple[Packet, float]] = []
+        self.lost = False
+        self.last_write = 0.0
+        self.bytes_in = 0
+        try:
+            self._fd: int | None = port.fileno()
+        except Exception:  # loop:// and other ports without a descriptor
+            self._fd = None
+
+    def send(self, data: bytes) -> None:
+        if self.lost:
+            raise RobotLinkError(f"{self.name}: link lost")
+        try:
+            self.port.write(data)
+        except (serial.SerialException, OSError) as exc:
+            self.lost = True
+            raise RobotLinkError(f"{self.name}: link lost while writing: {_reason(exc)}") from None
+        self.last_write = time.monotonic()
+
+    def receive(self, timeout: float) -> tuple[Packet, float] | None:
+        """The next packet and the monotonic time its last bytes were read, or None."""
+        deadline = time.monotonic() + timeout
+        while not self._queue:
+            self._read()
+            if self._queue:
+                break
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            self._wait(left)
+        return self._queue.pop(0)
+
+    def drain(self, duration: float) -> int:
+        """Read and drop whatever arrives for `duration` seconds; the number of packets."""
+        n, deadline = 0, time.monotonic() + duration
+        while (left := deadline - time.monotonic()) > 0:
+            n += self.receive(left) is not None
+        return n
+
+    def _wait(self, timeout: float) -> None:
+        if self._fd is None:
+            time.sleep(min(timeout, POLL))
+            return
+        try:
+            select.select([self._fd], [], [], timeout)
+        except (OSError, ValueError):
+            time.sleep(min(timeout, POLL))
+
+    def _read(self) -> None:
+        if self.lost:
+            raise RobotLinkError(f"{self.name}: link lost")
+        try:
+            data = self.port.read(4096)
+        except (serial.SerialException, OSError) as exc:
+            self.lost = True
+            raise RobotLinkError(f"{self.name}: link lost: {_reason(exc)}") from None
+        if data:
+            now = time.monotonic()
+            self.bytes_in += len(data)
+            self._queue.extend((p, now) for p in self.parser.feed(data))
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):  # a port already gone must not hide the real error
+            self.port.close()

@@ -1,0 +1,1 @@
+"""Running experiments: the single-run simulator, the batch engine, metrics, summaries and run folders."""

@@ -1,0 +1,102 @@
+"""Run folders: timeseries.csv, summary.json and config.yaml, written atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..config import Experiment, dump_experiment
+from ..errors import OutputError
+
+CSV_FORMAT = "%.10g"
+
+
+def run_dir(
+    out: Path, experiment: Experiment, controller: str, scenario: str | None = None
+) -> Path:
+    """DIR/<name>/<scenario>/<controller>/."""
+    return Path(out) / experiment.name / (scenario or experiment.scenario) / controller
+
+
+def check_writable(path: Path, force: bool) -> None:
+    """Refuse to replace an existing run folder unless forced."""
+    if path.exists() and not force:
+        raise OutputError(f"{path}: a run folder exists already (use --force to replace it)")
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{path}: exists and is not a folder")
+
+
+def summary_document(
+    experiment: Experiment, metrics: dict[str, Any], status: str, scenario: str | None = None
+) -> dict[str, Any]:
+    """summary.json: metrics plus what produced them."""
+    c = experiment.controllers[0]
+    return {
+        "experiment": experiment.name,
+        "scenario": scenario or experiment.scenario,
+        "controller": c.name,
+        "controller_kind": c.kind,
+        "trajectory": experiment.trajectory.kind,
+        "plant": "firmware" if experiment.scenario == "realistic" else experiment.plant.kind,
+        "status": status,
+        **metrics,
+        "version": __version__,
+        "config_sha256": experiment.sha256(),
+    }
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write to a temporary file beside `path`, then rename it into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o644)  # mkstemp makes it 0600; the file is for everyone to read
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_csv(path: Path, columns: tuple[str, ...], data: np.ndarray) -> None:
+    with open(path, "w", encoding="utf-8", newline="") as fh:
+        np.savetxt(fh, data, fmt=CSV_FORMAT, delimiter=",", header=",".join(columns), comments="")
+
+
+def write_run(
+    path: Path,
+    experiment: Experiment,
+    columns: tuple[str, ...],
+    data: np.ndarray,
+    summary: dict[str, Any],
+    force: bool = False,
+) -> None:
+    """Write a complete run folder: built in a temporary folder, then renamed into place, so
+    an interrupted write never leaves a folder that looks complete."""
+    check_writable(path, force)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
+    tmp.chmod(0o755)
+    try:
+        write_csv(tmp / "timeseries.csv", columns, data)
+        (tmp / "config.yaml").write_text(dump_experiment(experiment), encoding="utf-8")
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        if path.exists():
+            old = path.with_name(f".{path.name}.replaced")
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(path, old)
+            os.replace(tmp, path)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

@@ -1,0 +1,1 @@
+"""Studies over many runs: sweep specifications and results, executors, gain tuning."""

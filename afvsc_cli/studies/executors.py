@@ -1,0 +1,287 @@
+"""Where the runs of a study are computed: in this process, a local process pool, or Dask.
+
+A study is planned into chunks: runs the batch engine covers are grouped by batch_key and
+cut into chunks of at most `chunk_size` runs; every other run is a chunk of its own, for
+the single-run simulator. Every run is computed element-wise on its own, so a run gives the
+same numbers whichever chunk or executor computes it.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import queue
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..config import Experiment
+from ..errors import ConfigError, SimulationError
+from ..sim.batch import METRICS, simulate_batch, supported_key
+from ..sim.simulator import simulate
+
+CHUNK_SIZE = 2048  # runs per batch: large enough to amortise numpy's per-call cost
+CHUNK_SIZE_SERIES = 32  # when the series are kept: 10,000 steps x 40 columns x 8 B per run
+ENGINES = ("auto", "batch", "single")
+
+Progress = Callable[[float], None]  # called with a number of runs completed (may be partial)
+Done = Callable[[list["Outcome"]], None]  # called with each chunk's outcomes as it completes
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Runs computed together: by the batch engine, or one run by the single-run simulator."""
+
+    indices: tuple[int, ...]
+    experiments: tuple[Experiment, ...]
+    batch: bool
+
+
+@dataclass
+class Outcome:
+    """What one run produced."""
+
+    index: int
+    metrics: dict[str, float]
+    status: str
+    message: str
+    engine: str
+    wall_time: float
+    columns: tuple[str, ...] | None = None
+    data: np.ndarray | None = None
+
+
+def plan(
+    experiments: Sequence[Experiment],
+    engine: str = "auto",
+    parallelism: int = 1,
+    keep_series: bool = False,
+) -> tuple[list[Chunk], list[str]]:
+    """Chunks for the experiments, and why runs fall back to the single-run simulator."""
+    if engine not in ENGINES:
+        raise ConfigError(f"--engine: must be one of {', '.join(ENGINES)}, got {engine!r}")
+    groups: dict[str, list[int]] = {}
+    singles: list[int] = []
+    reasons: list[str] = []
+    for i, e in enumerate(experiments):
+        if engine == "single":
+            singles.append(i)
+            continue
+        try:
+            key = supported_key(e)
+        except ConfigError as exc:
+            if engine == "batch":
+                raise ConfigError(f"--engine batch: {exc}") from None
+            singles.append(i)
+            if str(exc) not in reasons:
+                reasons.append(str(exc))
+            continue
+        groups.setdefault(key, []).append(i)
+    cap = CHUNK_SIZE_SERIES if keep_series else CHUNK_SIZE
+    chunks: list[Chunk] = []
+    for idx in groups.values():
+        parts = max(math.ceil(len(idx) / cap), min(parallelism, len(idx)))
+        size = math.ceil(len(idx) / parts)
+        for start in range(0, len(idx), size):
+            part = tuple(idx[start : start + size])
+            chunks.append(Chunk(part, tuple(experiments[i] for i in part), True))
+    chunks.extend(Chunk((i,), (experiments[i],), False) for i in singles)
+    return chunks, reasons
+
+
+def run_chunk(
+    chunk: Chunk, keep_series: bool = False, progress: Progress | None = None
+) -> list[Outcome]:
+    """Compute one chunk (pure: no I/O); failed runs come back with status 'failed'."""
+    if chunk.batch:
+        steps = chunk.experiments[0].sampling.steps
+        reported = 0
+
+        def report(k: int) -> None:
+            nonlocal reported
+            if progress is not None:
+                progress(len(chunk.indices) * (k - reported) / steps)
+            reported = k
+
+        res = simulate_batch(chunk.experiments, keep_series, report)
+        out = []
+        for j, i in enumerate(chunk.indices):
+            summary = res.summary(j)
+            failed = bool(res.failed[j])
+            data = None if failed or res.series is None else res.result(j).data
+            out.append(
+                Outcome(
+                    i,
+                    {m: summary[m] for m in METRICS},
+                    "failed" if failed else "completed",
+                    res.messages[j],
+                    "batch",
+                    summary["wall_time_s"],
+                    res.columns,
+                    data,
+                )
+            )
+        return out
+    (i,), (e,) = chunk.indices, chunk.experiments
+    started = time.perf_counter()
+    try:
+        r = simulate(e)
+    except SimulationError as exc:
+        nan = {m: math.nan for m in METRICS}
+        outcome = Outcome(i, nan, "failed", str(exc), "single", time.perf_counter() - started)
+    else:
+        summary = r.summary()
+        data = r.data if keep_series else None
+        outcome = Outcome(
+            i,
+            {m: summary[m] for m in METRICS},
+            "completed",
+            "",
+            "single",
+            r.wall_time,
+            r.columns,
+            data,
+        )
+    if progress is not None:
+        progress(1.0)
+    return [outcome]
+
+
+class InProcess:
+    """Chunks one after another in this process (the default)."""
+
+    parallelism = 1
+
+    def map(
+        self, chunks: Sequence[Chunk], keep_series: bool, progress: Progress, done: Done
+    ) -> None:
+        for c in chunks:
+            done(run_chunk(c, keep_series, progress))
+
+
+_worker_queue: Any = None
+
+
+def _init_worker(q: Any) -> None:
+    global _worker_queue
+    _worker_queue = q
+
+
+def _run_in_worker(n: int, chunk: Chunk, keep_series: bool) -> list[Outcome]:
+    def report(runs: float) -> None:
+        _worker_queue.put((n, runs))
+
+    return run_chunk(chunk, keep_series, report)
+
+
+class ProcessPool:
+    """Chunks on K local worker processes (spawned: safe beside threads)."""
+
+    def __init__(self, workers: int) -> None:
+        if workers < 1:
+            raise ConfigError(f"--workers: must be >= 1, got {workers}")
+        self.parallelism = workers
+
+    def map(
+        self, chunks: Sequence[Chunk], keep_series: bool, progress: Progress, done: Done
+    ) -> None:
+        ctx = multiprocessing.get_context("spawn")
+        q = ctx.Queue()
+        with ProcessPoolExecutor(self.parallelism, ctx, _init_worker, (q,)) as pool:
+            pending: set[Future[list[Outcome]]] = {
+                pool.submit(_run_in_worker, n, c, keep_series) for n, c in enumerate(chunks)
+            }
+            try:
+                while pending:
+                    finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                    _drain(q, progress)
+                    for f in finished:
+                        done(f.result())
+            except BaseException:  # an error or Ctrl-C: start nothing more
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+            _drain(q, progress)
+
+
+def _drain(q: Any, progress: Progress) -> None:
+    while True:
+        try:
+            _, runs = q.get_nowait()
+        except queue.Empty:
+            return
+        progress(runs)
+
+
+class Dask:
+    """Chunks on an existing Dask cluster (`pip install 'afvsc[dask]'`); progress per chunk."""
+
+    def __init__(self, address: str) -> None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ConfigError(
+                "--scheduler needs the dask extra: pip install 'afvsc[dask]'"
+            ) from None
+        try:
+            self.client = Client(address, timeout="10s", set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConfigError(f"--scheduler {address}: cannot connect: {exc}") from None
+        self.parallelism = max(1, sum(self.client.nthreads().values()))
+
+    def map(
+        self, chunks: Sequence[Chunk], keep_series: bool, progress: Progress, done: Done
+    ) -> None:
+        from distributed import as_completed
+
+        futures = self.client.map(run_chunk, list(chunks), keep_series=keep_series, pure=False)
+        for f in as_completed(futures, loop=self.client.loop):
+            outcomes = f.result()
+            progress(len(outcomes))
+            done(outcomes)
+
+    def close(self) -> None:
+        self.client.close()
+
+
+Executor = InProcess | ProcessPool | Dask
+
+
+def make_executor(workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """In-process unless --workers K or --scheduler ADDRESS is given (not both)."""
+    if workers is not None and scheduler is not None:
+        raise ConfigError("--workers and --scheduler: choose one executor")
+    if scheduler is not None:
+        return Dask(scheduler)
+    if workers is not None and workers != 1:
+        return ProcessPool(workers)
+    return InProcess()
+
+
+def evaluate(
+    experiments: Sequence[Experiment],
+    executor: Executor,
+    engine: str = "auto",
+    keep_series: bool = False,
+    progress: Progress | None = None,
+    done: Done | None = None,
+) -> tuple[list[Outcome], list[str]]:
+    """Outcomes of every experiment in order, and why any run fell back to the single-run
+    simulator. `done` sees each chunk's outcomes first, with their series when kept; the
+    returned outcomes hold no series."""
+    chunks, reasons = plan(experiments, engine, executor.parallelism, keep_series)
+    results: list[Outcome] = []
+
+    def collect(outcomes: list[Outcome]) -> None:
+        if done is not None:
+            done(outcomes)
+        for o in outcomes:
+            o.data = None
+        results.extend(outcomes)
+
+    executor.map(chunks, keep_series, progress or (lambda runs: None), collect)
+    results.sort(key=lambda o: o.index)
+    return results, reasons

@@ -1,0 +1,343 @@
+"""Sweep specifications: grid axes and random draws over config fields, and the variants.
+
+A field path is written as in error messages: `controllers[1].k[0]`, `robot.mass`,
+`trajectory.initial_error[2]`; a controller may also be named (`controllers[afvsc]`) or be
+every controller (`controllers[*]`). `--set PATH=start:stop:count` is a grid axis
+(numpy.linspace), `PATH=v1,v2,...` a list of values, `PATH=v` one value, and
+`PATH~uniform(a,b)` or `PATH~normal(mu,sd)` a random draw. The run with seed s draws its
+values from numpy.random.default_rng(s) in the order the draws are listed, so a seed gives
+the same draws at every grid point, for every controller and on every executor.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ..config import Experiment, GridRange, SweepSection, parse_experiment
+from ..errors import ConfigError
+
+Key = str | int
+_STEP = re.compile(r"(?:^|\.)([A-Za-z_][A-Za-z0-9_]*)|\[([^\]]+)\]")
+_DRAW = re.compile(r"^\s*(uniform|normal)\s*\(\s*([^,()]+?)\s*,\s*([^,()]+?)\s*\)\s*$")
+
+
+def parse_path(path: str, what: str | None = None) -> tuple[Key, ...]:
+    """`controllers[1].k[0]` -> ('controllers', 1, 'k', 0); a name or * in brackets stays str."""
+    keys: list[Key] = []
+    pos = 0
+    for m in _STEP.finditer(path):
+        if m.start() != pos:
+            break
+        name, index = m.groups()
+        if name is not None:
+            keys.append(name)
+        else:
+            index = index.strip()
+            keys.append(int(index) if re.fullmatch(r"\d+", index) else index)
+        pos = m.end()
+    if not keys or pos != len(path) or not isinstance(keys[0], str):
+        raise ConfigError(f"{what or path}: not a field path (write e.g. controllers[1].k[0])")
+    return tuple(keys)
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ConfigError(f"{what}: {text!r} is not a number") from None
+
+
+def _scalar(text: str) -> Any:
+    """A command-line value: a number where it reads as one, else YAML (true, pi/6, names)."""
+    value = yaml.safe_load(text)
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One grid axis: a field and the values it takes."""
+
+    path: str
+    values: tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One random draw: a field and its distribution."""
+
+    path: str
+    dist: str
+    a: float
+    b: float
+
+    def sample(self, rng: np.random.Generator) -> float:
+        return float(
+            rng.uniform(self.a, self.b) if self.dist == "uniform" else rng.normal(self.a, self.b)
+        )
+
+    def __str__(self) -> str:
+        return f"{self.dist}({self.a!r}, {self.b!r})"
+
+
+def parse_values(path: str, spec: Any, what: str | None = None) -> Axis:
+    """A grid axis from 'start:stop:count', 'v1,v2,...', one value, or a YAML list; `what`
+    names the option or YAML key in error messages."""
+    what = what or f"--set {path}={spec}"
+    parse_path(path, what)
+    if isinstance(spec, GridRange):
+        spec = f"{spec.start!r}:{spec.stop!r}:{spec.count}"
+    if isinstance(spec, list):
+        values: list[Any] = spec
+    elif not isinstance(spec, str):
+        values = [spec]
+    elif re.fullmatch(r"[^,\[\]]*:[^,\[\]]*:[^,\[\]]*", spec):
+        start, stop, count = (part.strip() for part in spec.split(":"))
+        try:
+            n = int(count)
+        except ValueError:
+            raise ConfigError(f"{what}: the count {count!r} must be a whole number") from None
+        lo, hi = _number(start, what), _number(stop, what)
+        if n < 1:
+            raise ConfigError(f"{what}: empty range (the count must be >= 1)")
+        values = [float(v) for v in np.linspace(lo, hi, n)]
+    elif ":" in spec and not spec.strip().startswith("["):
+        raise ConfigError(f"{what}: a range is start:stop:count")
+    elif spec.strip().startswith("["):
+        values = [yaml.safe_load(spec)]
+    else:
+        values = [_scalar(v) if v.strip() else "" for v in spec.split(",")]
+    if not values or any(v is None or v == "" for v in values):
+        raise ConfigError(f"{what}: empty range (no values)")
+    return Axis(path, tuple(values))
+
+
+def parse_draw(path: str, spec: str, what: str | None = None) -> Draw:
+    """A random draw from 'uniform(a, b)' (a <= b) or 'normal(mu, sd)' (sd >= 0)."""
+    what = what or f"--set {path}~{spec}"
+    parse_path(path, what)
+    m = _DRAW.match(spec)
+    if not m:
+        raise ConfigError(f"{what}: write uniform(a, b) or normal(mu, sd)")
+    dist, a, b = m.group(1), _number(m.group(2), what), _number(m.group(3), what)
+    if dist == "uniform" and not a <= b:
+        raise ConfigError(f"{what}: empty range (needs a <= b)")
+    if dist == "normal" and not b >= 0:
+        raise ConfigError(f"{what}: the standard deviation must be >= 0")
+    return Draw(path, dist, a, b)
+
+
+def parse_assignment(text: str) -> Axis | Draw:
+    """One --set option: PATH=values or PATH~distribution(a, b)."""
+    m = re.match(r"^\s*([^=~\s]+)\s*([=~])(.*)$", text)
+    if not m:
+        raise ConfigError(
+            f"--set {text!r}: write PATH=start:stop:count, PATH=v1,v2 or PATH~uniform(a,b)"
+        )
+    path, op, spec = m.group(1), m.group(2), m.group(3).strip()
+    return parse_draw(path, spec) if op == "~" else parse_values(path, spec)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What to run: grid axes x seeds x controllers."""
+
+    axes: tuple[Axis, ...] = ()
+    draws: tuple[Draw, ...] = ()
+    seeds: int | None = None
+    controllers: tuple[str, ...] = ()
+    name: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "controllers": list(self.controllers),
+            "seeds": self.seeds,
+            "set": {a.path: list(a.values) for a in self.axes},
+            "draw": {d.path: str(d) for d in self.draws},
+        }
+
+    def digest(self, experiment: Experiment) -> str:
+        blob = json.dumps(
+            {"spec": self.as_dict(), "experiment": experiment.sha256()}, sort_keys=True
+        )
+        return hashlib.sha256(blob.encode()).hexdigest()
+
+    def folder_name(self, experiment: Experiment) -> str:
+        """The sweep's output folder: its name, else a digest of the spec and the config."""
+        return self.name or f"sweep-{self.digest(experiment)[:10]}"
+
+
+def build_spec(
+    source: str,
+    section: SweepSection | None,
+    assignments: Sequence[str] = (),
+    seeds: int | None = None,
+    controllers: Sequence[str] = (),
+    name: str | None = None,
+) -> SweepSpec:
+    """The YAML sweep section overlaid with the command line (same path: the CLI wins)."""
+    items: dict[str, Axis | Draw] = {}
+    if section is not None:
+        for path, spec in section.set_.items():
+            items[path] = parse_values(path, spec, f"{source}: sweep.set.{path}")
+        for path, text in section.draw.items():
+            items[path] = parse_draw(path, text, f"{source}: sweep.draw.{path}")
+    for text in assignments:
+        item = parse_assignment(text)
+        items[item.path] = item
+    n_seeds = seeds if seeds is not None else (section.seeds if section else None)
+    if n_seeds is not None and n_seeds < 1:
+        raise ConfigError(f"--seeds: must be >= 1, got {n_seeds}")
+    draws = tuple(i for i in items.values() if isinstance(i, Draw))
+    if draws and n_seeds is None:
+        raise ConfigError(
+            f"{draws[0].path}~{draws[0]}: random draws need --seeds N (or sweep.seeds)"
+        )
+    return SweepSpec(
+        axes=tuple(i for i in items.values() if isinstance(i, Axis)),
+        draws=draws,
+        seeds=n_seeds,
+        controllers=tuple(controllers or (section.controllers or () if section else ())),
+        name=name or (section.name if section else None),
+    )
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One run of a sweep: its row id, controller, parameter values, seed and experiment."""
+
+    index: int
+    controller: str
+    params: dict[str, Any]
+    seed: int | None
+    experiment: Experiment = field(repr=False)
+
+
+def resolve(data: dict[str, Any], keys: tuple[Key, ...], path: str) -> list[tuple[Key, ...]]:
+    """The concrete key paths that a path names (controller names and * resolved)."""
+    found: list[tuple[Key, ...]] = [()]
+    nodes: list[Any] = [data]
+    for depth, key in enumerate(keys):
+        last = depth == len(keys) - 1
+        nxt_found, nxt_nodes = [], []
+        for prefix, node in zip(found, nodes):
+            if isinstance(node, list):
+                where = path if last else f"{path}: {_head(path, depth + 1)}"
+                for i in _indices(node, key, where):
+                    nxt_found.append((*prefix, i))
+                    nxt_nodes.append(node[i])
+            elif isinstance(node, dict) and isinstance(key, str):
+                if key not in node and not last:
+                    raise ConfigError(f"{path}: unknown field {_head(path, depth + 1)}")
+                nxt_found.append((*prefix, key))
+                nxt_nodes.append(node.get(key))
+            else:
+                raise ConfigError(f"{path}: unknown field ({_head(path, depth)} is not a list)")
+        found, nodes = nxt_found, nxt_nodes
+    return found
+
+
+def _indices(node: list[Any], key: Key, where: str) -> list[int]:
+    if key == "*":
+        return list(range(len(node)))
+    if isinstance(key, int):
+        if key >= len(node):
+            raise ConfigError(f"{where}: index out of range (the list has {len(node)} items)")
+        return [key]
+    names = [item.get("name") if isinstance(item, dict) else None for item in node]
+    if key not in names:
+        known = ", ".join(str(n) for n in names if n is not None)
+        raise ConfigError(
+            f"{where}: no item named {key!r}" + (f" (named: {known})" if known else "")
+        )
+    return [names.index(key)]
+
+
+def _head(path: str, n: int) -> str:
+    """The first n steps of a path as written: _head('controllers[vsc].k[0]', 2) is
+    'controllers[vsc].k'."""
+    ends = [m.end() for m in _STEP.finditer(path)]
+    return path[: ends[n - 1]] if 0 < n <= len(ends) else path
+
+
+def apply_overrides(data: dict[str, Any], overrides: Iterable[tuple[str, Any]]) -> dict[str, Any]:
+    """A copy of an experiment dict with each (path, value) set; setting a `kind` first resets
+    its section to that kind's defaults, so `plant.kind=kinematic` drops the PD gains."""
+    data = copy.deepcopy(data)
+    ordered = sorted(overrides, key=lambda o: parse_path(o[0])[-1] != "kind")
+    for path, value in ordered:
+        keys = parse_path(path)
+        for concrete in resolve(data, keys, path):
+            parent: Any = data
+            for k in concrete[:-1]:
+                parent = parent[k]
+            last = concrete[-1]
+            if last == "kind" and isinstance(parent, dict):
+                keep = {k: parent[k] for k in ("name",) if k in parent}
+                parent.clear()
+                parent.update(keep)
+            parent[last] = value
+    return data
+
+
+def variants(
+    experiment: Experiment,
+    spec: SweepSpec,
+    source: str,
+    duration: float | None = None,
+) -> list[Variant]:
+    """Every run of the sweep, validated like a config file (errors name the field)."""
+    base = experiment.as_dict()
+    names = list(spec.controllers) or [c.name for c in experiment.controllers]
+    for n in names:
+        experiment.controller(n)  # a clear error for an unknown controller
+    seeds: list[int | None] = list(range(spec.seeds)) if spec.seeds else [None]
+    combos = list(itertools.product(*(a.values for a in spec.axes)))
+    draws = {s: _draw_values(spec.draws, s) for s in seeds}
+    full: dict[str, Experiment] = {}  # validated once per set of values, for every controller
+
+    def build(params: dict[str, Any], key: str) -> Experiment:
+        if key not in full:
+            try:
+                data = apply_overrides(base, params.items())
+            except ConfigError as exc:
+                raise ConfigError(f"{source}: {exc}") from None
+            where = f"{source} ({', '.join(f'{p}={v}' for p, v in params.items())})"
+            full[key] = parse_experiment(data, where if params else source)
+        return full[key]
+
+    out: list[Variant] = []
+    for name in names:
+        for combo in combos:
+            for seed in seeds:
+                params = {a.path: v for a, v in zip(spec.axes, combo)}
+                params.update(draws[seed])
+                exp = build(params, json.dumps(params, sort_keys=True, default=str))
+                try:
+                    run = exp.for_controller(name, duration)
+                except ConfigError as exc:
+                    raise ConfigError(f"{source}: {exc}") from None
+                out.append(Variant(len(out), name, params, seed, run))
+    return out
+
+
+def _draw_values(draws: Sequence[Draw], seed: int | None) -> dict[str, float]:
+    if seed is None or not draws:
+        return {}
+    rng = np.random.default_rng(seed)
+    return {d.path: d.sample(rng) for d in draws}

@@ -1,0 +1,213 @@
+"""Sweep results: sweep.csv rows, the aggregate table, and the sweep folder on disk."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .. import __version__
+from ..errors import OutputError
+from ..sim.batch import METRICS
+from ..sim.run_folders import summary_document, write_run
+from .executors import Outcome
+from .sweep import SweepSpec, Variant
+
+STATS: tuple[str, ...] = (
+    "n",
+    "failed",
+    "mean",
+    "std",
+    "ci95_low",
+    "ci95_high",
+    "p2.5",
+    "p97.5",
+    "min",
+    "max",
+)
+
+
+def _fmt(v: Any) -> str:
+    """Floats in full (repr round-trips), NaN as an empty cell."""
+    if isinstance(v, float | np.floating):
+        return "" if math.isnan(v) else repr(float(v))
+    return "" if v is None else str(v)
+
+
+def rows(
+    spec: SweepSpec, variants: Sequence[Variant], outcomes: Sequence[Outcome]
+) -> list[dict[str, Any]]:
+    """One row per run: parameters, seed, status, every summary metric."""
+    params = [a.path for a in spec.axes] + [d.path for d in spec.draws]
+    out = []
+    for v, o in zip(variants, outcomes):
+        s = v.experiment.sampling
+        row: dict[str, Any] = {"run": v.index, "controller": v.controller}
+        if spec.seeds:
+            row["seed"] = v.seed
+        row.update({p: v.params[p] for p in params})
+        row["status"] = o.status
+        row.update(o.metrics)
+        row.update(
+            steps=s.steps,
+            duration=s.dt * s.steps,
+            engine=o.engine,
+            config_sha256=v.experiment.sha256(),
+            message=o.message,
+        )
+        out.append(row)
+    return out
+
+
+def to_csv(table: Sequence[dict[str, Any]]) -> str:
+    buf = io.StringIO()
+    if table:
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(list(table[0]))
+        for r in table:
+            w.writerow([_fmt(v) for v in r.values()])
+    return buf.getvalue()
+
+
+def group_columns(spec: SweepSpec) -> list[str]:
+    """Aggregate per controller and grid point over the seeds; a sweep without seeds
+    aggregates per controller over its grid."""
+    return ["controller"] + ([a.path for a in spec.axes] if spec.seeds else [])
+
+
+def describe(values: np.ndarray, failed: int) -> dict[str, Any]:
+    """n, failed, mean, std, the t-based 95% interval of the mean, the 2.5-97.5% range."""
+    n = len(values)
+    out: dict[str, Any] = dict.fromkeys(STATS, math.nan)
+    out.update(n=n, failed=failed)
+    if n:
+        mean = float(np.mean(values))
+        out.update(mean=mean, min=float(np.min(values)), max=float(np.max(values)))
+        out["p2.5"], out["p97.5"] = (float(q) for q in np.percentile(values, [2.5, 97.5]))
+        if n > 1:
+            from scipy import stats  # slow to import: only when there is something to describe
+
+            sd = float(np.std(values, ddof=1))
+            half = float(stats.t.ppf(0.975, n - 1)) * sd / math.sqrt(n)
+            out.update(std=sd, ci95_low=mean - half, ci95_high=mean + half)
+        else:
+            out.update(std=0.0, ci95_low=mean, ci95_high=mean)
+    return out
+
+
+def aggregate(spec: SweepSpec, table: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per group and metric; failed runs are counted, never averaged."""
+    keys = group_columns(spec)
+    groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
+    for r in table:
+        groups.setdefault(tuple(_fmt(r[k]) for k in keys), []).append(r)
+    out = []
+    for gkey, members in groups.items():
+        ok = [r for r in members if r["status"] == "completed"]
+        for m in METRICS:
+            vals = np.array([r[m] for r in ok], dtype=float)
+            out.append(
+                {**dict(zip(keys, gkey)), "metric": m, **describe(vals, len(members) - len(ok))}
+            )
+    return out
+
+
+def to_markdown(spec: SweepSpec, agg: Sequence[dict[str, Any]], title: str) -> str:
+    keys = group_columns(spec)
+    head = [*keys, "metric", "n", "failed", "mean", "std", "95% CI of the mean", "2.5-97.5%"]
+    lines = [f"# {title}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in agg:
+        cells = [str(r[k]) for k in keys] + [r["metric"], str(r["n"]), str(r["failed"])]
+        cells += [f"{r[s]:.4g}" if not math.isnan(r[s]) else "-" for s in ("mean", "std")]
+        cells.append(
+            "-" if math.isnan(r["ci95_low"]) else f"[{r['ci95_low']:.4g}, {r['ci95_high']:.4g}]"
+        )
+        cells.append("-" if math.isnan(r["p2.5"]) else f"[{r['p2.5']:.4g}, {r['p97.5']:.4g}]")
+        lines.append("| " + " | ".join(cells) + " |")
+    failed = sum(r["failed"] for r in agg if r["metric"] == METRICS[0])
+    if failed:
+        lines += [
+            "",
+            f"{failed} run(s) failed and are excluded from the statistics (see sweep.csv).",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def spec_document(spec: SweepSpec, source: str, experiment: Any, n_runs: int) -> dict[str, Any]:
+    """sweep.yaml: what was swept, over which config, and how seeds map to draws."""
+    return {
+        "config": source,
+        "experiment": experiment.name,
+        "experiment_sha256": experiment.sha256(),
+        **spec.as_dict(),
+        "runs": n_runs,
+        "seed_rule": "run with seed s: numpy.random.default_rng(s), draws in the order listed",
+        "version": __version__,
+    }
+
+
+def check_sweep_dir(path: Path, force: bool) -> None:
+    if path.exists() and not force:
+        raise OutputError(f"{path}: a sweep folder exists already (use --force to replace it)")
+
+
+class SweepFolder:
+    """A sweep folder built under a temporary name and renamed into place by commit(), so an
+    interrupted sweep never leaves a folder that looks complete."""
+
+    def __init__(self, path: Path, force: bool = False) -> None:
+        check_sweep_dir(path, force)
+        self.path = path
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = Path(
+            tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+        )
+        self.tmp.chmod(0o755)
+
+    def __enter__(self) -> SweepFolder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        shutil.rmtree(self.tmp, ignore_errors=True)  # gone already after a commit
+
+    def write_text(self, name: str, text: str) -> None:
+        (self.tmp / name).write_text(text, encoding="utf-8")
+
+    def write_run(self, folder: str, v: Variant, o: Outcome) -> None:
+        """A completed run's folder in the layout of `afvsc simulate` (runs/<folder>/)."""
+        if o.data is None or o.columns is None:
+            return
+        s = v.experiment.sampling
+        metrics = {
+            **o.metrics,
+            "steps": len(o.data),
+            "dt": s.dt,
+            "duration": s.dt * len(o.data),
+            "wall_time_s": o.wall_time,
+            "engine": o.engine,
+        }
+        doc = summary_document(v.experiment, metrics, o.status)
+        write_run(self.tmp / "runs" / folder, v.experiment, o.columns, o.data, doc)
+
+    def commit(self) -> None:
+        if self.path.exists():
+            old = self.path.with_name(f".{self.path.name}.replaced")
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(self.path, old)
+            os.replace(self.tmp, self.path)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(self.tmp, self.path)
+
+
+def dump_yaml(doc: dict[str, Any]) -> str:
+    return yaml.safe_dump(doc, sort_keys=False)

@@ -1,0 +1,125 @@
+"""The report's pure parts: table text, the in-kind comparison, discovery, thinning."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from afvsc_cli.report.build import parse_formats
+from afvsc_cli.report.figures import MAX_POINTS, _thin
+from afvsc_cli.report.index import findings
+from afvsc_cli.report.runs import Run, find_run_folders
+from afvsc_cli.report.tables import Group, Table, group_runs, rms_table, to_latex, to_markdown
+from afvsc_cli.sim.simulator import COLUMNS
+
+
+def run(kind, scenario="ideal", xy=0.04, th=0.05, tv=(1.0, 1.0), status="completed", name=None):
+    name = name or kind
+    return Run(
+        path=Path(name), rel=f"e/{scenario}/{name}", summary={}, columns=COLUMNS,
+        data=np.zeros((4, len(COLUMNS))), experiment="e", scenario=scenario, controller=name,
+        kind=kind, trajectory="eight", status=status, rms_xy_e=xy, rms_theta_e=th,
+        chattering_v_c=tv[0], chattering_omega_c=tv[1], duration=0.02, label=name,
+    )  # fmt: skip
+
+
+def verdicts(*runs):
+    (group,) = group_runs(list(runs))
+    return findings(group)
+
+
+def test_who_tracks_better_comes_from_the_numbers():
+    # ideal: the paper finds VSC better
+    agree = verdicts(run("vsc", xy=0.03, th=0.04, tv=(50, 50)), run("afvsc", xy=0.04, th=0.05))
+    assert [v.startswith("Agrees") for v in agree[:3]] == [True, True, True]
+    differ = verdicts(run("vsc", xy=0.05, th=0.04, tv=(50, 50)), run("afvsc", xy=0.04, th=0.05))
+    assert (
+        differ[0].startswith("**Differs in kind:**") and "AFVSC has the lower RMS xy_e" in differ[0]
+    )
+    assert differ[1].startswith("Agrees")
+    # realistic: the paper finds AFVSC better, the same numbers read the other way
+    real = verdicts(
+        run("vsc", "realistic", xy=0.05, tv=(50, 50)), run("afvsc", "realistic", xy=0.04)
+    )
+    assert real[0].startswith("Agrees: AFVSC tracks better on xy_e")
+
+
+def test_chattering_in_kind_needs_a_factor_ten():
+    smooth_vsc = verdicts(run("vsc", tv=(5.0, 9.0)), run("afvsc", tv=(1.0, 1.0)))
+    assert smooth_vsc[2].startswith("**Differs in kind:**") and "9 times" in smooth_vsc[2]
+    rough = verdicts(run("vsc", tv=(5.0, 10.0)), run("afvsc", tv=(1.0, 1.0)))
+    assert rough[2].startswith("Agrees: VSC's commands chatter")
+
+
+def test_status_rivals_and_unknown_scenarios():
+    out = verdicts(run("afvsc", "experimental", status="aborted"), run("kanayama", "experimental"))
+    assert "status `aborted`" in out[0] and "Only AFVSC" in out[1]
+    assert any("paper ran no VSC" in v for v in out)
+    other = verdicts(run("vsc", "windy"), run("afvsc", "windy"))
+    assert other[0].startswith("The paper makes no claim")
+    circle = run("vsc", xy=0.03, th=0.04)
+    circle.trajectory = "circle"
+    assert verdicts(circle, run("afvsc"))[0].startswith("Agrees")  # one eight run suffices
+    (group,) = group_runs([circle])
+    assert findings(group)[0].startswith("The paper makes no claim") and group.paper_table is None
+    (group,) = group_runs([run("super_twisting", "windy")])
+    assert group.paper_table is None and rms_table(group).cells[0][4] == "-"
+
+
+def test_groups_put_vsc_first_and_paper_scenarios_first():
+    groups = group_runs([run("afvsc", "zzz"), run("afvsc"), run("kanayama"), run("vsc")])
+    assert [(g.scenario, [r.kind for r in g.runs]) for g in groups] == [
+        ("ideal", ["vsc", "afvsc", "kanayama"]),
+        ("zzz", ["afvsc"]),
+    ]
+
+
+TABLE = Table(
+    title="t", headers=("name", "x_e [m]", "note"), csv_headers=("name", "x", "note"),
+    cells=[("a_b & c%", "0.1", "p|q"), ("d", "-", "$#{}~^\\")], raw=[], caption="50% of x_e",
+)  # fmt: skip
+
+
+def test_markdown_escapes_pipes_and_right_aligns_numbers():
+    md = to_markdown(TABLE)
+    assert "|---|---:|---|" in md and "p\\|q" in md and md.startswith("# t\n")
+
+
+def test_latex_escapes_and_uses_booktabs():
+    tex = to_latex(TABLE, "tab:x")
+    assert (
+        r"a\_b \& c\%" in tex
+        and r"\$\#\{\}\textasciitilde{}\textasciicircum{}\textbackslash{}" in tex
+    )
+    assert r"\begin{tabular}{lrl}" in tex and r"\caption{50\% of x\_e}" in tex
+    assert tex.index(r"\toprule") < tex.index(r"\midrule") < tex.index(r"\bottomrule")
+
+
+def test_parse_formats():
+    assert parse_formats("PNG, pdf,png") == ("png", "pdf")
+    for bad in ("", "jpg", "png,,eps"):
+        with pytest.raises(ValueError, match="--format"):
+            parse_formats(bad)
+
+
+def test_discovery_skips_hidden_and_the_report_folder(tmp_path):
+    for sub in ("a/ideal/vsc", "b/x/.vsc.partial", "report/a", "c/deep/er/run"):
+        (tmp_path / sub).mkdir(parents=True)
+        (tmp_path / sub / "summary.json").write_text("{}")
+    found = find_run_folders(tmp_path, exclude=tmp_path / "report")
+    assert [p.relative_to(tmp_path).as_posix() for p in found] == ["a/ideal/vsc", "c/deep/er/run"]
+
+
+def test_thinning_keeps_every_extreme():
+    t = np.arange(100_000) * 0.005
+    y = np.sin(t) + np.where(np.arange(len(t)) % 2, 0.3, -0.3)  # chattering by +-0.3
+    tt, yy = _thin(t, y)
+    assert len(tt) <= MAX_POINTS + 50 and np.all(np.diff(tt) >= 0)
+    assert yy.max() == y.max() and yy.min() == y.min()
+    short = np.arange(10.0)
+    assert _thin(short, short)[1] is short
+
+
+def test_group_folder_is_a_safe_path():
+    g = Group("my exp/1", "ideal", [])
+    assert g.folder == "my_exp_1/ideal"

@@ -1,0 +1,147 @@
+"""The emulated robot in-process (no I/O): handshake, commands, ramps, watchdog, SIPs."""
+
+import math
+
+import pytest
+
+from afvsc_cli.robot.emulator import EmulatedRobot
+from afvsc_cli.robot.protocol import codec
+from afvsc_cli.robot.protocol.parser import PacketParser
+from afvsc_cli.robot.protocol.sip import decode_config, decode_sip, model_factors, split_strings
+from afvsc_cli.robot.protocol.sip_odometry import Odometry, velocities
+
+DT = 0.005
+
+
+def send(robot, *packets):
+    out = []
+    for raw in packets:
+        (p,) = PacketParser().feed(raw)
+        out += robot.handle(p)
+    return [q for raw in out for q in PacketParser().feed(raw)]
+
+
+def run(robot, seconds):
+    for _ in range(round(seconds / DT)):
+        robot.advance(DT)
+
+
+def opened(model="powerbot", **kw):
+    robot = EmulatedRobot(model_factors(model), **kw)
+    replies = send(robot, codec.sync(0), codec.sync(1), codec.sync(2), codec.open_())
+    assert [r.id for r in replies] == [0, 1, 2]
+    assert split_strings(replies[2].data, 3) == ("afvsc-emulator", "Pioneer", model)
+    assert robot.is_open
+    return robot
+
+
+def test_handshake_and_config_reply():
+    robot = opened("p3dx")
+    (cfg,) = send(robot, codec.config_request())
+    values = decode_config(cfg.data)
+    assert cfg.id == 0x20 and values["subclass"] == "p3dx" and values["serial"] == "SIM"
+    assert values["sip_cycle"] == 100 and values["watchdog"] == 2000
+    assert values["trans_vel_top"] == 2000 and values["rot_vel_top"] == 100  # AMRISim PowerBot caps
+
+
+def test_commands_before_open_are_ignored():
+    robot = EmulatedRobot(model_factors("powerbot"))
+    assert send(robot, codec.enable(True), codec.vel(300)) == []
+    assert not robot.is_open and not robot.enabled and robot.v_cmd == 0.0
+
+
+def test_velocity_needs_enable_and_follows_the_seta_ramp():
+    robot = opened()
+    send(robot, codec.vel(300))
+    run(robot, 0.5)
+    assert robot.state.plant.v == pytest.approx(0.0)  # motors off: VEL dropped
+    send(robot, codec.enable(True), codec.seta(500), codec.vel(300))
+    run(robot, 0.2)
+    assert robot.state.v_set == pytest.approx(0.1, abs=1e-9)  # 0.5 m/s^2 for 0.2 s
+    run(robot, 1.0)
+    assert robot.state.plant.v == pytest.approx(0.3, abs=0.01)
+    send(robot, codec.seta(-200), codec.stop())
+    run(robot, 0.5)
+    assert robot.state.v_set == pytest.approx(0.2, abs=1e-9)  # decelerating at 0.2 m/s^2
+
+
+def test_rvel_setra_and_estop():
+    robot = opened()
+    send(robot, codec.enable(True), codec.setra(90), codec.rvel(-30))
+    run(robot, 0.2)
+    assert robot.state.omega_set == pytest.approx(-math.radians(18), abs=1e-9)
+    run(robot, 1.0)
+    assert robot.state.plant.omega == pytest.approx(-math.radians(30), abs=0.01)
+    send(robot, codec.estop())
+    assert robot.state.omega_set == 0.0 and robot.omega_cmd == 0.0
+
+
+def test_vel2_sets_both_velocities():
+    robot = opened()
+    send(robot, codec.enable(True), codec.vel2(5, 10))
+    assert robot.v_cmd == pytest.approx(0.15)
+    assert robot.omega_cmd == pytest.approx((200 - 100) / 2 * 0.00373)
+
+
+def test_watchdog_stops_the_robot_after_two_seconds_of_silence():
+    robot = opened()
+    send(robot, codec.enable(True), codec.seta(2000), codec.vel(400))
+    run(robot, 1.9)
+    assert robot.v_cmd == pytest.approx(0.4)
+    run(robot, 0.2)
+    assert robot.v_cmd == 0.0 and any("watchdog" in e for e in robot.events)
+    run(robot, 2.0)
+    assert abs(robot.state.plant.v) < 0.01
+    send(robot, codec.pulse(), codec.vel(200))  # commands are obeyed again
+    assert robot.v_cmd == pytest.approx(0.2)
+
+
+def test_enable_0_and_close_stop_the_robot():
+    robot = opened()
+    send(robot, codec.enable(True), codec.vel(300))
+    send(robot, codec.enable(False))
+    assert robot.v_cmd == 0.0 and not robot.enabled
+    send(robot, codec.close())
+    assert not robot.is_open and robot.closed
+
+
+def test_sips_decode_to_the_true_motion_relative_to_seto():
+    f = model_factors("powerbot")
+    robot = opened()
+    send(
+        robot,
+        codec.enable(True),
+        codec.seta(1000),
+        codec.setra(200),
+        codec.vel(500),
+        codec.rvel(20),
+    )
+    run(robot, 2.0)
+    send(robot, codec.seto())
+    p0 = robot.state.plant
+    c, s = math.cos(p0.theta), math.sin(p0.theta)
+    odo, first = Odometry(f), None
+    for _ in range(40):
+        run(robot, 0.1)
+        send(robot, codec.pulse())
+        (packet,) = PacketParser().feed(robot.sip())
+        sip = decode_sip(packet.data)
+        odo = odo.update(sip)
+        p = robot.state.plant
+        rel = (
+            c * (p.x - p0.x) + s * (p.y - p0.y),
+            -s * (p.x - p0.x) + c * (p.y - p0.y),
+            p.theta - p0.theta,
+        )
+        # the raw SIP is the pose in the SETO frame (no wrap yet: under 2.38 m)
+        assert sip.x * f.dist_conv / 1000 == pytest.approx(rel[0], abs=1e-3)
+        assert sip.y * f.dist_conv / 1000 == pytest.approx(rel[1], abs=1e-3)
+        assert sip.th * f.angle_conv == pytest.approx(rel[2] % (2 * math.pi), abs=2e-3)
+        first = first or rel
+    # odometry counts from the first SIP, as ARIA's does
+    assert odo.x == pytest.approx(rel[0] - first[0], abs=1e-3)
+    assert odo.y == pytest.approx(rel[1] - first[1], abs=1e-3)
+    assert odo.theta == pytest.approx(rel[2] - first[2], abs=2e-3)
+    v, w = velocities(sip, f)
+    assert v == pytest.approx(p.v, abs=1e-3) and w == pytest.approx(p.omega, abs=2e-3)
+    assert sip.motors_enabled and sip.battery == 240

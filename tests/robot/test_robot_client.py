@@ -1,0 +1,115 @@
+"""Client pieces without a robot: reference placement, caps, peer identity, the link."""
+
+import math
+
+import numpy as np
+import pytest
+import serial
+
+from afvsc_cli.errors import RobotLinkError
+from afvsc_cli.model.posture import posture_error
+from afvsc_cli.model.trajectory import reference
+from afvsc_cli.robot.client import Peer
+from afvsc_cli.robot.control_loop import SUMMARY_SERIES, PlacedReference, velocity_caps
+from afvsc_cli.robot.port import Link, port_url
+from afvsc_cli.robot.protocol import codec
+from afvsc_cli.robot.protocol.sip import model_factors
+from afvsc_cli.robot.session import peer_factors
+from afvsc_cli.sim.simulator import simulate
+from afvsc_cli.sim.summary import signal_metrics
+
+
+@pytest.mark.parametrize("pose0", [(0.0, 0.0, 0.0), (3.0, -2.0, 2.5), (-1.0, 0.5, -3.0)])
+def test_reference_is_placed_so_the_first_pose_has_the_configured_error(eight, pose0):
+    ref = PlacedReference(eight, pose0)
+    err = posture_error(*pose0, *ref.at(0.0)[:3])
+    assert err == pytest.approx(eight.trajectory.initial_error, abs=1e-12)
+    # a rigid move: distances, speeds and turn rates are the configured trajectory's
+    raw = reference(eight.trajectory, np.array([0.0, 7.3]))
+    a, b = ref.at(0.0), ref.at(7.3)
+    assert math.dist(a[:2], b[:2]) == pytest.approx(math.hypot(*np.diff([raw.x, raw.y]).ravel()))
+    assert b[3:] == pytest.approx((raw.v[1], raw.omega[1]))
+
+
+def test_velocity_caps_never_exceed_the_robot(eight):
+    f = model_factors("p3at")  # 1200 mm/s, 300 deg/s
+    assert velocity_caps(eight, f, {}) == pytest.approx((0.8, 1.5))
+    capped = eight.model_copy(
+        update={"run_robot": eight.run_robot.model_copy(update={"max_v": 2.0})}
+    )
+    assert velocity_caps(capped, f, {})[0] == pytest.approx(1.2)
+    assert velocity_caps(eight, f, {"trans_vel_top": 500, "rot_vel_top": 45}) == pytest.approx(
+        (0.5, math.radians(45))
+    )
+
+
+def test_peer_identity_and_simulator_detection():
+    assert Peer("AMRISim", "Pioneer", "powerbot").is_simulator
+    assert Peer("MobileSim", "Pioneer", "p3dx").is_simulator
+    assert Peer("afvsc-emulator", "Pioneer", "powerbot").is_simulator
+    assert Peer("x", "Pioneer", "powerbot", {"serial": "SIM"}).is_simulator
+    real = Peer("PowerBot_123", "Pioneer", "powerbot", {"serial": "PB0042", "sip_cycle": 50})
+    assert not real.is_simulator and real.sip_cycle == 0.05
+    assert real.as_dict()["serial"] == "PB0042"
+
+
+def test_peer_model_mismatch_warns_and_decodes_with_the_robots_factors():
+    notes = []
+    pb = model_factors("powerbot")
+    assert peer_factors(Peer("r", "Pioneer", "p3dx-sh"), pb, notes.append).subclass == "p3dx-sh"
+    assert peer_factors(Peer("r", "Pioneer", "amigo"), pb, notes.append) is pb
+    assert peer_factors(Peer("r", "Pioneer", "PowerBot"), pb, notes.append) is pb
+    assert len(notes) == 2 and "'p3dx-sh'" in notes[0] and "not one we know" in notes[1]
+
+
+def test_port_urls():
+    assert port_url("tcp://127.0.0.1:8101") == "socket://127.0.0.1:8101"
+    assert port_url("/dev/ttyS0") == "/dev/ttyS0" and port_url("loop://") == "loop://"
+    for bad in ("tcp://host", "tcp://:80", "tcp://h:0", "tcp://h:99999"):
+        with pytest.raises(RobotLinkError, match="expected tcp://HOST:PORT"):
+            port_url(bad)
+
+
+def test_link_over_pyserial_loopback():
+    """loop:// echoes what is written: packets come back through the parser, with junk."""
+    link = Link(serial.serial_for_url("loop://", timeout=0), "loop")
+    assert link.receive(0.02) is None
+    link.send(b"junk" + codec.vel(300) + codec.rvel(-20))
+    (a, t_a), (b, _) = link.receive(0.5), link.receive(0.5)
+    assert (a.id, b.id) == (codec.Cmd.VEL, codec.Cmd.RVEL) and t_a > 0
+    assert link.parser.discarded == 4 and link.bytes_in == 22
+    link.close()
+
+
+def test_robot_metrics_on_its_series_match_simulate(eight):
+    # run-robot keeps only SUMMARY_SERIES; on them it must compute simulate's figures
+    result = simulate(eight.for_controller("afvsc", 2.0))
+    s = result.summary()
+    kept = {n: result.column(n) for n in SUMMARY_SERIES}
+    got = signal_metrics(kept.__getitem__, kept, s["dt"], s["steps"], tuple(s["command_limits"]))
+    assert got.pop("rms_tau_r") is None and got.pop("rms_tau_l") is None  # no torques on a robot
+    assert got == {k: pytest.approx(s[k], rel=1e-12) for k in got}
+
+
+@pytest.mark.parametrize(
+    ("section", "message"),
+    [
+        (
+            "  max_v: 2.5\n",
+            r"run_robot: max_v = 2.5 m/s is above robot.max_linear_velocity = 2.1 m/s",
+        ),
+        ("  max_omega: 6\n", r"run_robot: max_omega = 6 rad/s is above robot.max_angular_velocity"),
+        ("  top_speed: 1\n", r"run_robot.top_speed: unknown key"),
+        ("  link_timeout: 0\n", r"run_robot.link_timeout: must be > 0"),
+        ("  sync_attempts: 0\n", r"run_robot.sync_attempts: must be >= 1"),
+    ],
+)
+def test_run_robot_section_is_checked(tmp_path, section, message):
+    from robot_helpers import config_with
+
+    from afvsc_cli.config import load_experiment
+    from afvsc_cli.errors import ConfigError
+
+    path = config_with(tmp_path, section)
+    with pytest.raises(ConfigError, match=rf"^{path}: {message}"):
+        load_experiment(path)

@@ -1,0 +1,375 @@
+"""`afvsc run-robot` against `afvsc emulate-robot` over a real pty and over TCP loopback,
+and the fault cases: emulator killed, Ctrl-C, bad port, silence, a non-Pioneer, garbage."""
+
+import contextlib
+import json
+import os
+import pty
+import signal
+import socket
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from robot_helpers import (
+    EIGHT,
+    afvsc_cmd,
+    check_run_folder,
+    config_with,
+    emulator,
+    fake_peer,
+    recv_until_closed,
+    run_afvsc,
+    wait_for_rows,
+)
+
+from afvsc_cli.robot.protocol import codec
+from afvsc_cli.robot.protocol.parser import PacketParser
+from afvsc_cli.robot.protocol.sip import identity_data
+
+FAST_FAIL = "  sync_timeout: 0.2\n  sync_attempts: 3\n"
+
+
+def _after(lines, marker):
+    """The lines after the last one starting with marker."""
+    idx = max(i for i, line in enumerate(lines) if line.startswith(marker))
+    return lines[idx + 1 :]
+
+
+@pytest.fixture(scope="module")
+def ten_second_runs(tmp_path_factory):
+    """10 s of the eight, AFVSC over a pty and VSC over TCP, both at once (saves 12 s)."""
+    tmp = tmp_path_factory.mktemp("ten")
+    runs = {}
+    with emulator(tmp / "p", "--pty") as pty_emu, emulator(tmp / "t", "--tcp", "0") as tcp_emu:
+        clients = {
+            kind: (emu, subprocess.Popen(
+                afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--controller", ctrl,
+                          "--duration", 10, "--out", tmp / "out"),
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+            for kind, emu, ctrl in (("pty", pty_emu, "afvsc"), ("tcp", tcp_emu, "vsc"))
+        }  # fmt: skip
+        for kind, (emu, proc) in clients.items():
+            out, err = proc.communicate(timeout=60)
+            runs[kind] = {"code": proc.returncode, "stdout": out, "stderr": err, "where": emu.where}
+        time.sleep(0.3)
+        for kind, (emu, _) in clients.items():
+            runs[kind]["lines"] = emu.lines()
+    runs["out"] = tmp / "out"
+    return runs
+
+
+def test_ten_seconds_of_the_eight_over_a_pty(ten_second_runs):
+    r = ten_second_runs["pty"]
+    assert r["code"] == 0, r["stderr"]
+    assert r["where"].startswith("/dev/")
+    assert "realistic scenario" in r["stdout"] and "completed: 100 rows" in r["stdout"]
+    run = ten_second_runs["out"] / "eight" / "realistic" / "afvsc"
+    assert sorted(p.name for p in run.iterdir()) == ["config.yaml", "summary.json", "timeseries.csv"]  # fmt: skip
+    summary, columns, data = check_run_folder(run)
+    assert summary["status"] == "completed" and summary["abort_reason"] is None
+    assert summary["scenario"] == "realistic" and summary["peer"]["name"] == "afvsc-emulator"
+    assert 99 <= summary["steps"] <= 101 and summary["checksum_errors"] == 0
+    assert summary["packets_received"] >= summary["steps"]
+    assert summary["control_period_mean_s"] == pytest.approx(0.1, abs=0.01)
+    assert summary["latency_p99_s"] < 0.05
+    assert "beta2_7" in columns and columns[-5:] == ["v_sent", "omega_sent", "latency", "battery", "stall"]  # fmt: skip
+    assert summary["rms_xy_e"] < 0.15  # it tracks: starts at 0.25 m and converges
+    # the client's session as the robot saw it, in order
+    lines = r["lines"]
+    start = ["SYNC0", "SYNC1", "SYNC2", "OPEN 1", "CONFIG 1", "SETO", "ENABLE 1", "SETA 1000",
+             "SETA -1000", "SETRA 286", "SETRA -286"]  # fmt: skip
+    assert lines[: len(start)] == start
+    assert lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+    assert sum(line.startswith("VEL ") for line in lines) == summary["steps"]
+
+
+def test_ten_seconds_of_the_eight_over_tcp(ten_second_runs):
+    r = ten_second_runs["tcp"]
+    assert r["code"] == 0, r["stderr"]
+    assert r["where"].startswith("tcp://127.0.0.1:")
+    summary, _, _ = check_run_folder(ten_second_runs["out"] / "eight" / "realistic" / "vsc")
+    assert summary["status"] == "completed" and 99 <= summary["steps"] <= 101
+    assert summary["rms_xy_e"] < 0.15 and summary["checksum_errors"] == 0
+    assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+
+
+def test_report_accepts_the_run_folders(ten_second_runs, tmp_path):
+    if run_afvsc("report", "--help").returncode != 0:
+        pytest.skip("afvsc report is not on this branch yet")
+    rep = run_afvsc("report", ten_second_runs["out"], "--out", tmp_path / "report")
+    assert rep.returncode == 0, rep.stderr
+    assert "afvsc:" not in rep.stderr  # no run folder was refused
+
+
+def test_emulator_killed_mid_run_aborts_and_keeps_the_rows(tmp_path):
+    out = tmp_path / "out"
+    with emulator(tmp_path, "--pty") as emu:
+        client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+        csv = out / "eight" / "realistic" / "vsc" / "timeseries.csv"
+        wait_for_rows(csv, 8)
+        emu.proc.kill()  # SIGKILL: no goodbye
+        _, err = client.communicate(timeout=15)
+    assert client.returncode == 1, err
+    assert "run aborted: " in err and "link lost" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    summary, _, _ = check_run_folder(csv.parent)
+    assert summary["status"] == "aborted" and "link lost" in summary["abort_reason"]
+    assert summary["steps"] >= 8
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_stops_the_robot(tmp_path, sig, code):
+    out = tmp_path / "out"
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+        csv = out / "eight" / "realistic" / "vsc" / "timeseries.csv"
+        wait_for_rows(csv, 8)
+        client.send_signal(sig)
+        _, err = client.communicate(timeout=15)
+        time.sleep(0.3)
+        after = _after(emu.lines(), "VEL ")
+    name = signal.Signals(sig).name
+    assert client.returncode == code, err
+    assert f"interrupted ({name})" in err and "Traceback" not in err
+    assert after[0].startswith("RVEL ") and after[1:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+    summary, _, _ = check_run_folder(csv.parent)
+    assert summary["status"] == "aborted" and summary["abort_reason"] == f"interrupted ({name})"
+
+
+def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp_path):
+    """SIGKILL leaves the robot open and sending SIPs; the next client CLOSEs it and syncs."""
+    with emulator(tmp_path, "--pty") as emu:
+        client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--out", tmp_path / "a"),
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+        csv = tmp_path / "a" / "eight" / "realistic" / "vsc" / "timeseries.csv"
+        wait_for_rows(csv, 10)
+        client.kill()
+        client.wait(5)
+        r = run_afvsc(
+            "run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--out", tmp_path / "b"
+        )
+        time.sleep(0.3)
+        lines = emu.lines()
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in csv.parent.iterdir()) == ["config.yaml", "timeseries.csv"]
+    rows = csv.read_text().splitlines()
+    assert len(rows) > 10 and all(len(row.split(",")) == len(rows[0].split(",")) for row in rows)
+    assert lines.count("OPEN 1") == 2 and "CLOSE 1" in lines[: lines.index("OPEN 1", 4)]
+    # the robot had moved: odometry restarts at SETO, with no jump from a stale SIP
+    _, columns, data = check_run_folder(tmp_path / "b" / "eight" / "realistic" / "vsc")
+    x, y = data[:, columns.index("x")], data[:, columns.index("y")]
+    assert data[0, columns.index("xy_e")] == pytest.approx(0.25)
+    assert x[0] == y[0] == 0.0 and np.hypot(np.diff(x), np.diff(y)).max() < 0.1
+
+
+def test_dry_run_never_enables_the_motors(tmp_path):
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        r = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--dry-run", "--out", tmp_path / "o")  # fmt: skip
+        time.sleep(0.3)
+        lines = emu.lines()
+    assert r.returncode == 0, r.stderr
+    assert "dry run" in r.stdout
+    assert "ENABLE 1" not in lines and not any(
+        line.startswith(("VEL", "RVEL", "SETA")) for line in lines
+    )
+    assert "PULSE" in lines and lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+    summary, _, data = check_run_folder(tmp_path / "o" / "eight" / "realistic" / "vsc")
+    assert summary["dry_run"] is True and summary["steps"] >= 9
+
+
+def test_tracking_error_bound_aborts(tmp_path):
+    config = config_with(tmp_path, "  max_position_error: 0.1\n")  # q_e(0) is 0.25 m away
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        r = run_afvsc("run-robot", config, "--port", emu.where, "--out", tmp_path / "o")
+        time.sleep(0.3)
+        lines = emu.lines()
+    assert r.returncode == 1
+    assert "tracking error xy_e = 0.250 m is above run_robot.max_position_error = 0.1 m" in r.stderr
+    assert not any(line.startswith("VEL") for line in lines) and lines[-3:] == [
+        "STOP",
+        "ENABLE 0",
+        "CLOSE 1",
+    ]
+    summary, _, _ = check_run_folder(tmp_path / "o" / "eight" / "realistic" / "vsc")
+    assert summary["status"] == "aborted" and summary["steps"] == 1
+
+
+def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
+    """A TCP proxy that corrupts every 7th robot packet and adds junk between packets."""
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        host, port = emu.where.removeprefix("tcp://").split(":")
+
+        def serve(conn: socket.socket) -> None:
+            upstream = socket.create_connection((host, int(port)))
+            upstream.settimeout(0.05)
+            parser, n = PacketParser(), 0
+            with upstream:
+                end = time.monotonic() + 20
+                while time.monotonic() < end:
+                    with contextlib.suppress(TimeoutError):
+                        data = conn.recv(4096)
+                        if not data:
+                            return
+                        upstream.sendall(data)
+                    with contextlib.suppress(TimeoutError):
+                        data = upstream.recv(4096)
+                        if not data:
+                            return
+                        for p in parser.feed(data):
+                            raw = bytearray(p.encode())
+                            n += 1
+                            if n % 7 == 0:
+                                raw[-1] ^= 0xFF
+                            conn.sendall(b"\x00junk\xfa\xfb\x09" + bytes(raw))
+
+        with fake_peer(serve) as url:
+            r = run_afvsc(
+                "run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o"
+            )
+    assert r.returncode == 0, r.stderr
+    summary, _, _ = check_run_folder(tmp_path / "o" / "eight" / "realistic" / "vsc")
+    assert summary["checksum_errors"] >= 3 and summary["bytes_discarded"] > 100
+    assert summary["status"] == "completed" and summary["steps"] >= 15
+
+
+def _one_line_exit_2(r, *fragments):
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    for f in fragments:
+        assert f in lines[0], lines[0]
+
+
+def test_missing_port(tmp_path):
+    r = run_afvsc("run-robot", EIGHT, "--port", "/dev/nonexistent", "--out", tmp_path / "o")
+    _one_line_exit_2(r, "/dev/nonexistent: cannot open: no such file or directory")
+    assert not (tmp_path / "o").exists()
+
+
+def test_refused_and_malformed_tcp_ports(tmp_path):
+    with socket.create_server(("127.0.0.1", 0)) as s:
+        free = s.getsockname()[1]  # closed again below: nobody listens there
+    r = run_afvsc("run-robot", EIGHT, "--port", f"tcp://127.0.0.1:{free}", "--out", tmp_path)
+    _one_line_exit_2(r, "cannot open: connection refused")
+    r = run_afvsc("run-robot", EIGHT, "--port", "tcp://localhost", "--out", tmp_path)
+    _one_line_exit_2(r, "expected tcp://HOST:PORT")
+
+
+def test_busy_port(tmp_path):
+    import fcntl
+
+    master, slave = pty.openpty()
+    holder = os.open(os.ttyname(slave), os.O_RDWR | os.O_NOCTTY)
+    try:
+        fcntl.flock(holder, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as another pyserial user would
+        r = run_afvsc("run-robot", EIGHT, "--port", os.ttyname(slave), "--out", tmp_path / "o")
+    finally:
+        for fd in (holder, slave, master):
+            os.close(fd)
+    _one_line_exit_2(r, "port busy")
+
+
+def test_nobody_answers_on_a_pty(tmp_path):
+    master, slave = pty.openpty()
+    try:
+        config = config_with(tmp_path, FAST_FAIL)
+        r = run_afvsc("run-robot", config, "--port", os.ttyname(slave), "--out", tmp_path / "o")
+    finally:
+        os.close(slave)
+        os.close(master)
+    _one_line_exit_2(r, "no answer to sync after 3 tries")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_silent_tcp_peer(tmp_path):
+    with fake_peer(lambda conn: recv_until_closed(conn, 5, lambda _: b"")) as url:
+        r = run_afvsc(
+            "run-robot", config_with(tmp_path, FAST_FAIL), "--port", url, "--out", tmp_path
+        )
+    _one_line_exit_2(r, "no answer to sync")
+
+
+def test_a_peer_that_is_not_a_pioneer(tmp_path):
+    config = config_with(tmp_path, FAST_FAIL)
+    with fake_peer(lambda conn: recv_until_closed(conn, 5, lambda _: b"220 smtp ready\r\n")) as url:
+        r = run_afvsc("run-robot", config, "--port", url, "--out", tmp_path)
+    _one_line_exit_2(r, "not in the ARCOS protocol", "Pioneer-family")
+
+    def roomba(data: bytes) -> bytes:  # speaks ARCOS, but is something else
+        out = b""
+        for p in PacketParser().feed(data):
+            if p.id in (0, 1):
+                out += codec.frame(p.id)
+            elif p.id == 2:
+                out += codec.frame(2, identity_data("Rosie", "Roomba", "vacuum"))
+        return out
+
+    with fake_peer(lambda conn: recv_until_closed(conn, 5, roomba)) as url:
+        r = run_afvsc("run-robot", config, "--port", url, "--out", tmp_path)
+    _one_line_exit_2(r, "the peer is a 'Roomba' robot (Rosie, vacuum), not a Pioneer")
+
+
+@pytest.mark.parametrize(
+    "after_open", [b"", codec.frame(0x32, b"\x01\x02\x03")], ids=["silent", "broken-sips"]
+)
+def test_no_valid_sip_after_open_is_a_lost_link(tmp_path, after_open):
+    """A peer that completes the handshake, then is silent or sends only broken SIPs."""
+
+    def serve(conn: socket.socket) -> None:
+        parser, is_open, end = PacketParser(), False, time.monotonic() + 10
+        conn.settimeout(0.1)
+        while time.monotonic() < end:
+            try:
+                data = conn.recv(4096)
+            except TimeoutError:
+                data = None
+            except OSError:
+                return
+            if data == b"":
+                return
+            out = after_open if is_open else b""
+            for p in parser.feed(data or b""):
+                if p.id in (0, 1) and not p.data:
+                    out += codec.frame(p.id)
+                elif p.id == 2 and not p.data:
+                    out += codec.frame(2, identity_data("AMRISim", "Pioneer", "powerbot"))
+                is_open = is_open or p.id == 1 and bool(p.data)
+            with contextlib.suppress(OSError):
+                conn.sendall(out)
+
+    config = config_with(tmp_path, "  link_timeout: 0.5\n")
+    with fake_peer(serve) as url:
+        r = run_afvsc("run-robot", config, "--port", url, "--out", tmp_path / "o")
+    assert r.returncode == 1 and "link lost: no valid SIP for 0.5 s" in r.stderr, r.stderr
+    summary = json.loads(
+        (tmp_path / "o" / "eight" / "realistic" / "vsc" / "summary.json").read_text()
+    )
+    assert summary["status"] == "aborted" and summary["steps"] == 0
+    assert (summary["bad_sips"] > 3) == bool(after_open)
+
+
+def test_existing_run_folder_is_kept_without_force(tmp_path):
+    run = tmp_path / "o" / "eight" / "realistic" / "vsc"
+    run.mkdir(parents=True)
+    (run / "keep.txt").write_text("earlier run")
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        args = ("run-robot", EIGHT, "--port", emu.where, "--duration", 0.5, "--out", tmp_path / "o")
+        r = run_afvsc(*args)
+        _one_line_exit_2(r, "--force")
+        assert (run / "keep.txt").exists()
+        assert run_afvsc(*args, "--force").returncode == 0
+        time.sleep(0.3)
+        lines = emu.lines()
+    assert not (run / "keep.txt").exists() and (run / "summary.json").exists()
+    assert "ENABLE 1" in lines and lines.count("CLOSE 1") == 2  # the refused run moved nothing
+
+
+def test_emulator_bad_options(tmp_path):
+    r = run_afvsc("emulate-robot")
+    _one_line_exit_2(r, "exactly one of --pty and --tcp")
+    r = run_afvsc("emulate-robot", "--pty", "--model", "amigo")
+    _one_line_exit_2(r, "unknown robot model 'amigo'")

@@ -1,0 +1,185 @@
+import csv
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from afvsc_cli.config import load_experiment
+from afvsc_cli.report.sweep_figures import draw_sweep
+from afvsc_cli.sim.simulator import simulate
+from afvsc_cli.studies.sweep import SweepSpec, build_spec, variants
+
+ROOT = Path(__file__).resolve().parents[2]
+EIGHT = ROOT / "configs" / "eight.yaml"
+TINY = ["--set", "controllers[*].k[0]=0.05:0.2:2", "--set", "trajectory.initial_error[0]~uniform(0.1, 0.2)",
+        "--set", "robot.mass~normal(150, 10)", "--seeds", "2", "--duration", "2"]  # fmt: skip
+
+
+def afvsc(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "afvsc_cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=180)  # fmt: skip
+
+
+def _rows(folder, name="sweep.csv"):
+    with open(folder / name, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep")
+    r = afvsc("sweep", EIGHT, *TINY, "--name", "tiny", "--out", out, "--keep-runs")
+    assert r.returncode == 0, r.stderr
+    return out / "eight" / "sweep" / "tiny", r
+
+
+def test_tiny_sweep_end_to_end(tiny):
+    folder, r = tiny
+    assert sorted(p.name for p in folder.iterdir()) == [
+        "aggregate.csv",
+        "aggregate.md",
+        "runs",
+        "sweep.csv",
+        "sweep.yaml",
+    ]
+    rows = _rows(folder)
+    assert len(rows) == 8  # 2 controllers x 2 grid values x 2 seeds
+    assert list(rows[0])[:7] == ["run", "controller", "seed", "controllers[*].k[0]",
+                                 "trajectory.initial_error[0]", "robot.mass", "status"]  # fmt: skip
+    assert {row["status"] for row in rows} == {"completed"} and {row["engine"] for row in rows} == {
+        "batch"
+    }
+    # the same seed draws the same values at every grid point and for every controller
+    draws = {(row["seed"], row["trajectory.initial_error[0]"], row["robot.mass"]) for row in rows}
+    assert len(draws) == 2
+    spec = yaml.safe_load((folder / "sweep.yaml").read_text())
+    assert spec["seeds"] == 2 and spec["runs"] == 8 and "default_rng" in spec["seed_rule"]
+    # every kept run folder reruns through the single-run simulator to the same RMS
+    runs = sorted((folder / "runs").iterdir())
+    assert len(runs) == 8
+    for row, run in zip(rows, runs):
+        assert sorted(p.name for p in run.iterdir()) == [
+            "config.yaml",
+            "summary.json",
+            "timeseries.csv",
+        ]
+        single = simulate(load_experiment(run / "config.yaml")).summary()
+        assert float(row["rms_xy_e"]) == pytest.approx(single["rms_xy_e"], abs=1e-9, rel=0)
+        assert json.loads((run / "summary.json").read_text())["rms_theta_e"] == pytest.approx(
+            single["rms_theta_e"], abs=1e-9
+        )
+    agg = _rows(folder, "aggregate.csv")
+    assert len(agg) == 2 * 2 * 6 and {a["n"] for a in agg} == {"2"}
+    assert "95% CI of the mean" in (folder / "aggregate.md").read_text()
+    assert "8 runs" in r.stdout
+
+
+def test_sweep_refuses_to_overwrite_without_force(tiny, tmp_path):
+    folder, _ = tiny
+    out = folder.parents[2]
+    r = afvsc("sweep", EIGHT, *TINY, "--name", "tiny", "--out", out)
+    assert r.returncode == 2 and "--force" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_draw_sweep_writes_metric_and_box_figures(tiny, tmp_path):
+    folder, _ = tiny
+    paths = draw_sweep(folder, tmp_path / "fig", ("png",))
+    assert [p.name for p in paths] == ["sweep-tiny-vs-controllers_k_0.png", "sweep-tiny-boxes.png"]
+    assert all(p.stat().st_size > 10_000 for p in paths)
+
+
+def test_executors_agree_in_process_pool_and_dask(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    args = ("sweep", EIGHT, "--set", "controllers[*].lambda[0]=1:2:3", "--set", "plant.kind=kinematic,dynamic",
+            "--duration", "1", "--name", "x")  # fmt: skip
+    outs = {}
+    for label, extra in (("inline", ()), ("pool", ("--workers", "2"))):
+        r = afvsc(*args, "--out", tmp_path / label, *extra)
+        assert r.returncode == 0, r.stderr
+        outs[label] = (tmp_path / label / "eight" / "sweep" / "x" / "sweep.csv").read_text()
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:  # fmt: skip
+        r = afvsc(*args, "--out", tmp_path / "dask", "--scheduler", cluster.scheduler_address)
+        assert r.returncode == 0, r.stderr
+    outs["dask"] = (tmp_path / "dask" / "eight" / "sweep" / "x" / "sweep.csv").read_text()
+    assert outs["inline"] == outs["pool"] == outs["dask"]
+    assert len(outs["inline"].splitlines()) == 1 + 2 * 3 * 2
+
+
+@pytest.mark.parametrize(("option", "message"), [
+    ("robot.colour=1,2", "robot.colour: unknown key"),
+    ("robt.mass=100", "robt.mass: unknown field"),
+    ("controllers[pid].k[0]=0.1", "controllers[pid]: no item named 'pid'"),
+    ("controllers[1].k[0]=0.05:0.5:0", "controllers[1].k[0]=0.05:0.5:0: empty range"),
+    ("robot.mass~uniform(200, 100)", "robot.mass~uniform(200, 100): empty range"),
+    ("robot.mass=", "robot.mass=: empty range"),
+    ("robot.mass=heavy,light", "robot.mass: must be a number"),
+    ("controllers[1].k[0]=0:1:ten", "controllers[1].k[0]=0:1:ten: the count 'ten' must be a whole number"),
+    ("controllers[1].k[0]=-1:1:3", "controllers[1].k[0]: must be >= 0"),
+])  # fmt: skip
+def test_bad_sweep_specifications_exit_2_with_one_line(tmp_path, option, message):
+    r = afvsc("sweep", EIGHT, "--set", option, "--out", tmp_path / "o")
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and message in lines[0], r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_sweep_section_in_yaml_and_simulate_ignores_it(tmp_path, eight):
+    text = EIGHT.read_text() + (
+        "sweep:\n  name: fromyaml\n  seeds: 3\n  controllers: [afvsc]\n"
+        "  set:\n    controllers[afvsc].adaptation_rate: [0.5, 2.0]\n"
+        "  draw:\n    trajectory.initial_error[1]: uniform(0.1, 0.3)\n"
+    )
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    exp = load_experiment(path)
+    assert exp.sha256() == eight.sha256()  # study sections are not part of the experiment
+    runs = variants(exp, build_spec(str(path), exp.sweep, (), None, (), None), str(path), 1.0)
+    assert len(runs) == 6 and {v.controller for v in runs} == {"afvsc"}
+    assert {v.experiment.controllers[0].adaptation_rate for v in runs} == {0.5, 2.0}
+    r = afvsc("simulate", path, "--out", tmp_path / "o", "--duration", "0.5", "--controller", "vsc")
+    assert r.returncode == 0, r.stderr
+
+
+def test_failed_runs_are_reported_per_run_not_averaged(tmp_path):
+    r = afvsc("sweep", EIGHT, "--controller", "vsc", "--set", "trajectory.initial_error[0]=0.1,-0.16666666666666666",
+              "--set", "trajectory.initial_error[2]=0", "--duration", "1", "--name", "f", "--out", tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    folder = tmp_path / "eight" / "sweep" / "f"
+    rows = _rows(folder)
+    assert [row["status"] for row in rows] == ["completed", "failed"]
+    assert rows[1]["rms_xy_e"] == "" and "singular" in rows[1]["message"]
+    agg = {a["metric"]: a for a in _rows(folder, "aggregate.csv")}
+    assert agg["rms_xy_e"]["n"] == "1" and agg["rms_xy_e"]["failed"] == "1"
+    assert float(agg["rms_xy_e"]["mean"]) == pytest.approx(float(rows[0]["rms_xy_e"]))
+    assert "1 of 2 run(s) failed" in r.stdout
+
+
+def test_single_engine_and_batch_engine_agree(eight):
+    spec = SweepSpec(controllers=("vsc", "afvsc"))
+    from afvsc_cli.studies.executors import InProcess, evaluate
+
+    runs = [v.experiment for v in variants(eight, spec, "eight.yaml", 3.0)]
+    batch, _ = evaluate(runs, InProcess(), "batch")
+    single, _ = evaluate(runs, InProcess(), "single")
+    for b, s in zip(batch, single):
+        assert (b.engine, s.engine) == ("batch", "single")
+        assert all(
+            math.isclose(b.metrics[m], s.metrics[m], abs_tol=1e-9, rel_tol=0) for m in b.metrics
+        )
+
+
+def test_afvsc_report_draws_sweeps_and_leaves_their_kept_runs_to_them(tiny, tmp_path):
+    folder, _ = tiny
+    results = folder.parents[2]  # holds only this sweep (with its kept runs)
+    r = afvsc("report", results, "--out", tmp_path / "report")
+    assert r.returncode == 0, r.stderr
+    index = (tmp_path / "report" / "index.md").read_text()
+    assert "## Sweeps" in index and "eight/sweep/tiny" in index
+    assert "0 run(s)" in index  # the 8 kept runs are the sweep's, not report groups
+    figures = sorted(p.name for p in (tmp_path / "report" / "sweeps").rglob("*.png"))
+    assert figures == ["sweep-tiny-boxes.png", "sweep-tiny-vs-controllers_k_0.png"]

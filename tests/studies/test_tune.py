@@ -1,0 +1,120 @@
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from afvsc_cli.config import load_experiment
+from afvsc_cli.studies.tune import (
+    FAILED_J,
+    LIMIT_PENALTY,
+    Bound,
+    Problem,
+    build_bounds,
+    objective,
+    parse_bound,
+    tune,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+EIGHT = ROOT / "configs" / "eight.yaml"
+
+
+def afvsc(*args):
+    return subprocess.run([sys.executable, "-m", "afvsc_cli", *map(str, args)],
+                          capture_output=True, text=True, timeout=180)  # fmt: skip
+
+
+def test_tiny_tune_end_to_end_writes_a_config_that_simulates(tmp_path):
+    r = afvsc("tune", EIGHT, "--controller", "afvsc", "--bound", "lambda[0]=1:3", "--bound", "k[0]=0.05:0.5",
+              "--maxiter", "2", "--popsize", "3", "--duration", "2", "--out", tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "gen   1" in r.stderr and "tuned afvsc" in r.stdout
+    folder = tmp_path / "eight" / "tune" / "afvsc"
+    doc = json.loads((folder / "tune.json").read_text())
+    assert doc["tuned"]["j"] <= doc["configured"]["j"]  # the configured gains are in the population
+    assert doc["runs"] == 1 + 6 * 3 + 1 and len(doc["history"]) == doc["generations"]
+    tuned = load_experiment(folder / "config.yaml")
+    c = tuned.controller("afvsc")
+    assert (c.lambda_[0], c.k[0]) == pytest.approx(
+        (doc["tuned"]["gains"]["lambda[0]"], doc["tuned"]["gains"]["k[0]"])
+    )
+    assert tuned.controller("vsc") == load_experiment(EIGHT).controller("vsc")
+    assert (folder / "config.yaml").read_text().startswith("# afvsc tune")
+    r = afvsc(
+        "simulate",
+        folder / "config.yaml",
+        "--controller",
+        "afvsc",
+        "--duration",
+        "2",
+        "--out",
+        tmp_path / "sim",
+    )
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(
+        (tmp_path / "sim" / "eight" / "ideal" / "afvsc" / "summary.json").read_text()
+    )
+    assert summary["rms_xy_e"] == pytest.approx(doc["tuned"]["rms_xy_e"], abs=1e-9)
+    r = afvsc(
+        "tune",
+        EIGHT,
+        "--controller",
+        "afvsc",
+        "--bound",
+        "k[0]=0:1",
+        "--maxiter",
+        "1",
+        "--out",
+        tmp_path,
+    )
+    assert r.returncode == 2 and "--force" in r.stderr
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (("--bound", "lambda[0]=0:1"), "controllers[1].lambda[0]: must be > 0"),
+    (("--bound", "lambda[0]=2:1"), "lambda[0]=2:1: empty range"),
+    (("--bound", "colour=0:1"), "colour: unknown field of afvsc"),
+    (("--bound", "breakpoints=0:1"), "breakpoints: not a number"),
+    (("--bound", "k[0]=0.1"), "write PATH=low:high"),
+    ((), "no gains to tune"),
+])  # fmt: skip
+def test_bad_bounds_exit_2_with_one_line(tmp_path, args, message):
+    r = afvsc("tune", EIGHT, "--controller", "afvsc", *args, "--out", tmp_path / "o")
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and message in lines[0], r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_objective_scales_and_prices_failures():
+    j = objective({"rms_xy_e": np.array([0.02, math.nan]), "rms_theta_e": np.array([0.03, 0.1]),
+                   "chattering_omega_c": np.array([10.0, 1.0])}, weight=0.1)  # fmt: skip
+    assert j[0] == pytest.approx(2.0 + 3.0 + 1.0) and j[1] == FAILED_J
+    within = {"rms_xy_e": 0.01, "rms_theta_e": 0.01, "chattering_omega_c": 0.0,
+              "max_abs_v_c": 3.0, "max_abs_omega_c": 1.0}  # fmt: skip
+    assert objective(within, limits=(2.0, 5.0)) == pytest.approx(2.0 + LIMIT_PENALTY * 0.5)
+    assert objective(within, limits=(4.0, 5.0)) == pytest.approx(2.0)
+
+
+def test_tune_section_and_library_use(tmp_path, eight):
+    path = tmp_path / "t.yaml"
+    path.write_text(
+        EIGHT.read_text()
+        + "tune:\n  controller: vsc\n  bounds:\n    g[1]: [0, 0.5]\n  maxiter: 1\n  popsize: 2\n"
+    )
+    exp = load_experiment(path)
+    assert build_bounds(str(path), exp.tune, ()) == [Bound("g[1]", 0.0, 0.5)]
+    assert build_bounds(str(path), exp.tune, ["g[1]=0.1:0.2"]) == [Bound("g[1]", 0.1, 0.2)]
+    problem = Problem(exp, "vsc", [parse_bound("g[1]=0:0.5")], str(path), duration=1.0)
+    result = tune(problem, maxiter=1, popsize=2, seed=1)
+    assert 0.0 <= result.x[0] <= 0.5 and result.j <= result.j0 and result.x0 == [0.3]
+
+
+def test_unquoted_base60_ranges_in_yaml_are_refused(tmp_path):
+    path = tmp_path / "t.yaml"
+    path.write_text(EIGHT.read_text() + "tune:\n  bounds:\n    k[0]: 0:0.5\n")
+    r = afvsc("tune", path, "--controller", "afvsc")
+    assert r.returncode == 2 and "tune.bounds" in r.stderr and "base-60" in r.stderr
