@@ -1,12 +1,20 @@
-"""Print the README's result tables (markdown) from fresh runs of the experiment files.
+"""Write the result tables of README.md and docs/ from fresh runs of the experiment files.
 
-Run: python scripts/readme_tables.py [realistic|compare|disturbances|windup|sweep]...
-Every number is measured here; nothing is typed into the README by hand.
+Run: python scripts/readme_tables.py [--check] [REGION]...
+Each table sits in its page between `<!-- tables:NAME begin -->` and `<!-- tables:NAME end -->`;
+the script recomputes every region (or the ones named) and rewrites its page atomically
+(temporary file + rename). With --check nothing is written: it exits 1 naming each page and
+region whose text differs from a fresh run. Every number is measured here; nothing in these
+tables is typed by hand.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import sys
+import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -33,9 +41,14 @@ def _merge(a: Any, b: Any) -> Any:
     return b
 
 
+def _ideal(exp: Experiment) -> Experiment:
+    """The same experiment in the ideal scenario at its default sampling (5 ms, no delay)."""
+    return _with(exp, scenario="ideal", sampling={"control_period": None, "command_delay": None})
+
+
 def _summaries(exp: Experiment) -> dict[str, dict[str, Any]]:
     """name -> summary; a run stopped by the singular region of (18) gives a summary whose
-    numbers are None and whose `stopped` says when."""
+    numbers read as `stopped at T s`."""
     out: dict[str, dict[str, Any]] = {}
     for c in exp.controllers:
         try:
@@ -67,36 +80,95 @@ def _f(x: Any, digits: int = 4) -> str:
     return f"{x:.{digits}f}" if abs(x) < 100 else f"{x:.0f}"
 
 
-def realistic() -> None:
-    exp = _load("eight-realistic.yaml")
-    ideal = _summaries(_with(exp, scenario="ideal", sampling={"control_period": None,
-                                                               "command_delay": None}))  # fmt: skip
-    print("| controller | xy_e [m] ideal / realistic (odometric) | theta_e [rad] ideal / "
-          "realistic (odometric) | TV omega_c [rad/s²] | TV executed omega [rad/s²] | "
-          "paper (Table 5) xy_e / theta_e |")  # fmt: skip
-    print("|---|---|---|---|---|---|")
-    for c in exp.controllers:
-        s, i = _summaries(exp.for_controller(c.name))[c.name], ideal[c.name]
-        paper = paper_rms("realistic", c.kind, exp.trajectory.kind)
-        ref = f"{paper[1]:.4f} / {paper[2]:.4f}" if paper else "-"
-        print(f"| {c.name} | {_f(i['rms_xy_e'])} / {_f(s['rms_xy_e'])} ({_f(s['rms_xy_e_odometric'])}) "
-              f"| {_f(i['rms_theta_e'])} / {_f(s['rms_theta_e'])} ({_f(s['rms_theta_e_odometric'])}) "
-              f"| {_f(s['chattering_omega_c'], 3)} | {_f(s['chattering_omega'], 3)} | {ref} |")  # fmt: skip
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
 
 
-def compare() -> None:
-    exp = _load("eight-compare.yaml")
-    ideal = _summaries(_with(exp, scenario="ideal", sampling={"control_period": None,
-                                                               "command_delay": None}))  # fmt: skip
-    print("| controller | ideal xy_e / theta_e | realistic xy_e / theta_e | TV omega_c | "
-          "HF share omega_c | sign changes omega_c /s | RMS v_c, omega_c | RMS tau_r |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|")
+def ideal() -> str:
+    """The paper's Table 4 beside ours: configs/eight.yaml, one 50 s lap per controller."""
+    exp = _load("eight.yaml")
+    rows = []
     for name, s in _summaries(exp).items():
-        i = ideal[name]
-        print(f"| {name} | {_f(i['rms_xy_e'])} / {_f(i['rms_theta_e'])} "
-              f"| {_f(s['rms_xy_e'])} / {_f(s['rms_theta_e'])} | {_f(s['chattering_omega_c'], 3)} "
-              f"| {_f(s['hf_power_share_omega_c'], 3)} | {_f(s['sign_changes_omega_c_per_s'], 2)} "
-              f"| {_f(s['rms_v_c'], 3)}, {_f(s['rms_omega_c'], 3)} | {_f(s['rms_tau_r'], 2)} |")  # fmt: skip
+        paper = paper_rms("ideal", exp.controller(name).kind, exp.trajectory.kind)
+        xy, th = (f"{paper[1]:.4f}", f"{paper[2]:.4f}") if paper else ("-", "-")
+        rows.append(
+            [
+                name.upper() if name in ("vsc", "afvsc") else name,
+                f"{_f(s['rms_xy_e'])} / {xy}",
+                f"{_f(s['rms_theta_e'])} / {th}",
+                f"{s['chattering_omega_c']:.3g}" if not isinstance(s, _Stopped) else s.reason,
+            ]
+        )
+    header = [
+        "controller",
+        "RMS xy_e [m] ours / paper",
+        "RMS theta_e [rad] ours / paper",
+        "chattering omega_c [rad/s²]",
+    ]
+    return _table(header, rows)
+
+
+def realistic() -> str:
+    exp = _load("eight-realistic.yaml")
+    ideal_runs = _summaries(_ideal(exp))
+    rows = []
+    for name, s in _summaries(exp).items():
+        i = ideal_runs[name]
+        paper = paper_rms("realistic", exp.controller(name).kind, exp.trajectory.kind)
+        ref = f"{paper[1]:.4f} / {paper[2]:.4f}" if paper else "-"
+        rows.append(
+            [
+                name,
+                f"{_f(i['rms_xy_e'])} / {_f(s['rms_xy_e'])} ({_f(s['rms_xy_e_odometric'])})",
+                f"{_f(i['rms_theta_e'])} / {_f(s['rms_theta_e'])} "
+                f"({_f(s['rms_theta_e_odometric'])})",
+                _f(s["chattering_omega_c"], 3),
+                _f(s["chattering_omega"], 3),
+                ref,
+            ]
+        )
+    header = [
+        "controller",
+        "xy_e [m] ideal / realistic (odometric)",
+        "theta_e [rad] ideal / realistic (odometric)",
+        "TV omega_c [rad/s²]",
+        "TV executed omega [rad/s²]",
+        "paper (Table 5) xy_e / theta_e",
+    ]
+    return _table(header, rows)
+
+
+def compare() -> str:
+    exp = _load("eight-compare.yaml")
+    ideal_runs = _summaries(_ideal(exp))
+    rows = []
+    for name, s in _summaries(exp).items():
+        i = ideal_runs[name]
+        rows.append(
+            [
+                name,
+                f"{_f(i['rms_xy_e'])} / {_f(i['rms_theta_e'])}",
+                f"{_f(s['rms_xy_e'])} / {_f(s['rms_theta_e'])}",
+                _f(s["chattering_omega_c"], 3),
+                _f(s["hf_power_share_omega_c"], 3),
+                _f(s["sign_changes_omega_c_per_s"], 2),
+                f"{_f(s['rms_v_c'], 3)}, {_f(s['rms_omega_c'], 3)}",
+                _f(s["rms_tau_r"], 2),
+            ]
+        )
+    header = [
+        "controller",
+        "ideal xy_e / theta_e",
+        "realistic xy_e / theta_e",
+        "TV omega_c",
+        "HF share omega_c",
+        "sign changes omega_c /s",
+        "RMS v_c, omega_c",
+        "RMS tau_r",
+    ]
+    return _table(header, rows)
 
 
 DISTURBANCES: list[tuple[str, dict[str, Any]]] = [
@@ -110,14 +182,25 @@ DISTURBANCES: list[tuple[str, dict[str, Any]]] = [
 ]
 
 
-def disturbances() -> None:
+def disturbances() -> str:
     exp = _load("eight-compare.yaml")
     names = [c.name for c in exp.controllers]
-    print("| realistic, xy_e [m] (true) | " + " | ".join(names) + " |")
-    print("|---|" + "---|" * len(names))
+    rows = []
     for label, d in DISTURBANCES:
         s = _summaries(_with(exp, disturbances=d))
-        print(f"| {label} | " + " | ".join(_f(s[n]["rms_xy_e"]) for n in names) + " |")
+        rows.append([label] + [_f(s[n]["rms_xy_e"]) for n in names])
+    return _table(["realistic, xy_e [m] (true)", *names], rows)
+
+
+SETTING_LABELS = {
+    "realistic": "Realistic scenario (`afvsc simulate configs/eight-windup.yaml`):",
+    "velocity limits only": "The same loop with only the velocity limits (100 ms, one cycle "
+    "of delay, the firmware's caps, its set-point ramps lifted to 100 m/s² and rad/s²; the "
+    "motors' torque limits stay):",
+    "kinematic, 100 ms, delay 1": "The kinematic plant at 100 ms with one cycle of delay and "
+    "nothing limiting the velocities:",
+    "ideal": "The ideal scenario (`configs/eight.yaml`'s setting: 5 ms, no delay):",
+}
 
 
 def _settings(exp: Experiment) -> dict[str, Experiment]:
@@ -131,25 +214,44 @@ def _settings(exp: Experiment) -> dict[str, Experiment]:
         "realistic": exp,
         "velocity limits only": _with(exp, realistic={"firmware": fast}),
         "kinematic, 100 ms, delay 1": kinematic,
-        "ideal": _with(exp, scenario="ideal", sampling={"control_period": None,
-                                                         "command_delay": None}),
-    }  # fmt: skip
+        "ideal": _ideal(exp),
+    }
 
 
-def windup() -> None:
-    settings = {k: _summaries(e) for k, e in _settings(_load("eight-windup.yaml")).items()}
-    for label, runs in settings.items():
-        print(f"\n{label}:\n")
-        print("| controller | xy_e [m] | theta_e [rad] | TV omega_c | max abs beta | "
-              "omega_c saturated [s] | min abs(Lambda2 x_e + Lambda3) |")  # fmt: skip
-        print("|---|---|---|---|---|---|---|")
+def windup() -> str:
+    parts = []
+    header = [
+        "controller",
+        "xy_e [m]",
+        "theta_e [rad]",
+        "TV omega_c",
+        "max abs beta",
+        "omega_c saturated [s]",
+        "min abs(Lambda2 x_e + Lambda3)",
+    ]
+    for label, exp in _settings(_load("eight-windup.yaml")).items():
+        runs = _summaries(exp)
         vsc = runs["vsc"]
+        rows = []
         for name, r in runs.items():
-            ratio = "" if name == "vsc" or isinstance(r, _Stopped) else (
-                f" ({r['chattering_omega_c'] / vsc['chattering_omega_c']:.3f} of VSC's)")  # fmt: skip
-            print(f"| {name} | {_f(r['rms_xy_e'])} | {_f(r['rms_theta_e'])} "
-                  f"| {_f(r['chattering_omega_c'], 3)}{ratio} | {_f(r['max_abs_beta'], 3)} "
-                  f"| {_f(r['saturated_time_omega_c'], 1)} | {_f(r['min_singular_margin'], 3)} |")  # fmt: skip
+            ratio = (
+                ""
+                if name == "vsc" or isinstance(r, _Stopped)
+                else f" ({r['chattering_omega_c'] / vsc['chattering_omega_c']:.3f} of VSC's)"
+            )
+            rows.append(
+                [
+                    name,
+                    _f(r["rms_xy_e"]),
+                    _f(r["rms_theta_e"]),
+                    _f(r["chattering_omega_c"], 3) + ratio,
+                    _f(r["max_abs_beta"], 3),
+                    _f(r["saturated_time_omega_c"], 1),
+                    _f(r["min_singular_margin"], 3),
+                ]
+            )
+        parts.append(SETTING_LABELS[label] + "\n\n" + _table(header, rows))
+    return "\n\n".join(parts)
 
 
 SWEEP: list[dict[str, Any]] = (
@@ -160,45 +262,126 @@ SWEEP: list[dict[str, Any]] = (
 )
 
 
-def sweep() -> None:
+def sweep() -> str:
     exp = _load("eight-windup.yaml")
     settings = _settings(exp)
     base = exp.controller("afvsc").model_dump(by_alias=True)
     vsc = {k: _summaries(e.for_controller("vsc"))["vsc"] for k, e in settings.items()}
     published = _summaries(settings["ideal"].for_controller("afvsc"))["afvsc"]
-    print(
-        "| AFVSC option | ideal: change of xy_e / theta_e RMS | realistic: theta_e (VSC "
-        f"{vsc['realistic']['rms_theta_e']:.3f}), TV / VSC's, max abs beta | velocity limits "
-        f"only: theta_e (VSC {vsc['velocity limits only']['rms_theta_e']:.3f}), TV / VSC's |"
-    )
-    print("|---|---|---|---|")
+    tv_real = vsc["realistic"]["chattering_omega_c"]
+    tv_limits = vsc["velocity limits only"]["chattering_omega_c"]
+    rows = []
     for option in SWEEP:
-        row = []
+        runs = []
         for label in ("ideal", "realistic", "velocity limits only"):
             e = _with(settings[label], controllers=[base | option | {"name": "x"}])
-            row.append(_summaries(e)["x"])
-        i, a, b = row
-        print(f"| {', '.join(f'{k} {v}' for k, v in option.items())} "
-              f"| {i['rms_xy_e'] / published['rms_xy_e'] - 1:+.1%} / "
-              f"{i['rms_theta_e'] / published['rms_theta_e'] - 1:+.1%} "
-              f"| {a['rms_theta_e']:.3f}, {a['chattering_omega_c'] / vsc['realistic']['chattering_omega_c']:.3f}, "
-              f"{a['max_abs_beta']:.3g} "
-              f"| {b['rms_theta_e']:.3f}, "
-              f"{b['chattering_omega_c'] / vsc['velocity limits only']['chattering_omega_c']:.3f} |")  # fmt: skip
+            runs.append(_summaries(e)["x"])
+        i, a, b = runs
+        rows.append(
+            [
+                ", ".join(f"{k} {v}" for k, v in option.items()),
+                f"{i['rms_xy_e'] / published['rms_xy_e'] - 1:+.1%} / "
+                f"{i['rms_theta_e'] / published['rms_theta_e'] - 1:+.1%}",
+                f"{a['rms_theta_e']:.3f}, {a['chattering_omega_c'] / tv_real:.3f}, "
+                f"{a['max_abs_beta']:.3g}",
+                f"{b['rms_theta_e']:.3f}, {b['chattering_omega_c'] / tv_limits:.3f}",
+            ]
+        )
+    header = [
+        "AFVSC option",
+        "ideal: change of xy_e / theta_e RMS",
+        f"realistic: theta_e (VSC {vsc['realistic']['rms_theta_e']:.3f}), TV / VSC's, max abs beta",
+        f"velocity limits only: theta_e (VSC {vsc['velocity limits only']['rms_theta_e']:.3f}), "
+        "TV / VSC's",
+    ]
+    return _table(header, rows)
 
 
-def main() -> None:
-    tables = {
-        "realistic": realistic,
-        "compare": compare,
-        "disturbances": disturbances,
-        "windup": windup,
-        "sweep": sweep,
-    }
-    for name in sys.argv[1:] or list(tables):
-        print(f"\n## {name}\n")
-        tables[name]()
+# region name -> (page relative to the repository, the function that writes its text)
+REGIONS: dict[str, tuple[str, Callable[[], str]]] = {
+    "ideal": ("README.md", ideal),
+    "realistic": ("docs/realistic.md", realistic),
+    "disturbances": ("docs/realistic.md", disturbances),
+    "compare": ("docs/rivals.md", compare),
+    "windup": ("docs/windup.md", windup),
+    "sweep": ("docs/windup.md", sweep),
+}
+
+
+class RegionError(Exception):
+    """A page lacks a region's markers, or has them more than once or out of order."""
+
+
+def _pattern(name: str) -> re.Pattern[str]:
+    return re.compile(
+        rf"(<!-- tables:{re.escape(name)} begin -->\n)(.*?)(<!-- tables:{re.escape(name)} end -->)",
+        re.DOTALL,
+    )
+
+
+def region_text(page_text: str, name: str, page: str = "page") -> str:
+    """The text between a region's markers (without the blank lines around the table)."""
+    found = _pattern(name).findall(page_text)
+    if len(found) != 1:
+        raise RegionError(
+            f"{page}: region {name}: expected one pair of markers, found {len(found)}"
+        )
+    return str(found[0][1]).strip("\n")
+
+
+def replace_region(page_text: str, name: str, body: str, page: str = "page") -> str:
+    """The page with the region's text replaced by body (a blank line on either side)."""
+    region_text(page_text, name, page)  # exactly one pair, or RegionError
+    return _pattern(name).sub(lambda m: f"{m.group(1)}\n{body}\n\n{m.group(3)}", page_text)
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def main(argv: list[str]) -> int:
+    check = "--check" in argv
+    names = [a for a in argv if a != "--check"]
+    unknown = [n for n in names if n not in REGIONS]
+    if unknown:
+        print(f"readme_tables: unknown region {unknown[0]!r}; regions: {', '.join(REGIONS)}",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    names = names or list(REGIONS)
+    pages: dict[str, str] = {}
+    try:
+        for name in names:  # check every marker before any run
+            page = REGIONS[name][0]
+            pages.setdefault(page, (ROOT / page).read_text(encoding="utf-8"))
+            region_text(pages[page], name, page)
+    except (OSError, RegionError) as exc:
+        print(f"readme_tables: {exc}", file=sys.stderr)
+        return 2
+    differ = []
+    for name in names:
+        page, table = REGIONS[name]
+        body = table()
+        if region_text(pages[page], name, page) != body:
+            differ.append(f"{page}: region {name}")
+        pages[page] = replace_region(pages[page], name, body, page)
+    if check:
+        for d in differ:
+            print(f"readme_tables: out of date: {d}", file=sys.stderr)
+        return 1 if differ else 0
+    for page, text in pages.items():
+        if text != (ROOT / page).read_text(encoding="utf-8"):
+            _write_atomically(ROOT / page, text)
+    for d in differ:
+        print(f"rewrote {d}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main(sys.argv[1:]))
