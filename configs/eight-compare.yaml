@@ -1,6 +1,6 @@
-# The paper's controllers against the other known chattering remedies (README, "Rival
-# controllers"), in the realistic scenario of configs/eight-realistic.yaml. Switch on the
-# disturbances below (or set scenario: ideal) to ask under which conditions each one wins.
+# The paper's controllers against the other known chattering remedies (docs/rivals.md), in
+# the realistic scenario of configs/eight-realistic.yaml. Switch on the disturbances below
+# (or set scenario: ideal) to ask under which conditions each one wins.
 name: eight-compare
 trajectory:
   kind: eight

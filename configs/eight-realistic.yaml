@@ -1,6 +1,5 @@
 # The paper's realistic scenario (Section 5.2, Table 5) inside the tool: the paper ran it on
-# MobileSim over ARIA; here the robot's limitations are modelled instead (README, "Realistic
-# scenario and disturbances"). Same trajectory, initial error and gains as configs/eight.yaml.
+# MobileSim over ARIA; here the robot's limitations are modelled instead (docs/realistic.md). Same trajectory, initial error and gains as configs/eight.yaml.
 name: eight
 trajectory:
   kind: eight
@@ -52,7 +51,7 @@ realistic:
       position_unit: 0.0005813   # m per SIP x/y unit (DistConvFactor 0.5813 mm)
       angle_unit: 0.0015339807878856412  # rad per SIP heading unit (2 pi / 4096)
       heading_random_walk: 0.0   # rad/sqrt(s) random drift of the heading (seeded)
-disturbances:               # none here; see README for what each does
+disturbances:               # none here; docs/realistic.md says what each does
   seed: 0
   payload_mass: 0.0         # kg, 0-100 (Table 6)
   mass_factor: 1.0          # plant mass / robot.mass
@@ -66,7 +65,7 @@ controllers:
     k: [0.1, 0.1]             # Table 3
     g: [0.1, 0.3]             # Table 3
   - name: afvsc
-    kind: afvsc               # (35) as published: see README, "Adaptation windup"
+    kind: afvsc               # (35) as published: see docs/windup.md
     lambda: [1.5, 6.0, 1.0]   # Table 2
     k: [0.1, 0.1]             # Table 3
     adaptation_rate: 1.0      # (35), docs/model.md, gap 9

@@ -53,7 +53,7 @@ realistic:
       position_unit: 0.0005813   # m per SIP x/y unit (DistConvFactor 0.5813 mm)
       angle_unit: 0.0015339807878856412  # rad per SIP heading unit (2 pi / 4096)
       heading_random_walk: 0.0   # rad/sqrt(s) random drift of the heading (seeded)
-disturbances:               # none here; see README for what each does
+disturbances:               # none here; docs/realistic.md says what each does
   seed: 0
   payload_mass: 0.0         # kg, 0-100 (Table 6)
   mass_factor: 1.0          # plant mass / robot.mass
@@ -80,7 +80,7 @@ controllers:
     k: [0.1, 0.1]
     adaptation_rate: 1.0
     leakage: 1.0              # 1/s: beta forgets in about 1 s (ten packets), well inside
-                              # the windup episodes; README shows other values
+                              # the windup episodes; docs/windup.md shows other values
   - name: afvsc_projection    # projection onto |beta| <= beta_max (Ioannou and Sun 1996)
     kind: afvsc
     lambda: [1.5, 6.0, 1.0]

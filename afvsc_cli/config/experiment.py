@@ -242,7 +242,7 @@ class TuneSection(Model):
     bounds: dict[str, tuple[float, float] | str] = Field(
         default_factory=dict, description="controller field path -> [low, high], e.g. k[0]: [0, 2]"
     )
-    chattering_weight: NonNegative = Field(0.0, description="W of the objective (README)")
+    chattering_weight: NonNegative = Field(0.0, description="W of the objective (docs/studies.md)")
     within_limits: bool = Field(False, description="penalise commands beyond the robot's limits")
     maxiter: int = Field(30, ge=1, description="generations of differential evolution")
     popsize: int = Field(15, ge=1, description="population = popsize x number of gains")
