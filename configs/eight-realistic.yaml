@@ -1,5 +1,6 @@
 # The paper's realistic scenario (Section 5.2, Table 5) inside the tool: the paper ran it on
-# MobileSim over ARIA; here the robot's limitations are modelled instead (docs/realistic.md). Same trajectory, initial error and gains as configs/eight.yaml.
+# MobileSim over ARIA; here the robot's limitations are modelled instead (docs/realistic.md).
+# Same trajectory, initial error and gains as configs/eight.yaml.
 name: eight
 trajectory:
   kind: eight
