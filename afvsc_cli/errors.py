@@ -23,3 +23,7 @@ class RobotLinkError(AfvscError):
 
 class OutputError(AfvscError):
     """An output folder that cannot be written as asked."""
+
+
+class RunFolderError(AfvscError):
+    """A run folder that cannot be read: a file missing, truncated or inconsistent."""

@@ -18,7 +18,10 @@ LAYERS = {
     "robot": 4,
     "report": 5,
     "cli": 6,
+    "api": 6,  # the Python API (afvsc_cli.api), beside the CLI: neither imports the other
 }
+# The package root re-exports the API, imported on first use (module __getattr__).
+ROOT_REEXPORTS = ("afvsc_cli.api",)
 
 
 def _folder(module: str) -> str:
@@ -66,6 +69,8 @@ def test_every_import_runs_downward() -> None:
         here = _folder(module)
         for target in _imports(path):
             there = _folder(target)
+            if module == "afvsc_cli" and target in ROOT_REEXPORTS:
+                continue
             if there != here and LAYERS[there] >= LAYERS[here]:
                 upward.append(f"{module} ({here or 'top'}) imports {target} ({there or 'top'})")
     assert upward == []

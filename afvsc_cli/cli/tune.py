@@ -10,11 +10,11 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from ..config import TuneSection, dump_experiment, load_experiment
+from ..config import dump_experiment, load_experiment
 from ..errors import ConfigError, OutputError
 from ..sim.run_folders import write_text_atomic
 from ..studies.executors import make_executor
-from ..studies.tune import Problem, TuneResult, build_bounds, tune
+from ..studies.tune import Problem, TuneResult, tune, tune_settings
 from .common import reports_errors
 
 
@@ -49,22 +49,9 @@ def tune_command(
     """Minimise J = rms_xy_e/0.01 m + rms_theta_e/0.01 rad (+ W chattering_omega_c) over the
     bounded gains; write the best gains as a ready-to-run config.yaml and tune.json."""
     experiment = load_experiment(config)
-    sec = experiment.tune or TuneSection()
-    name = controller or sec.controller
-    if name is None:
-        raise ConfigError(f"{config}: name the controller to tune: --controller NAME")
-    bounds = build_bounds(str(config), experiment.tune, bound or ())
-    weight = sec.chattering_weight if chattering_weight is None else chattering_weight
-    settings = {
-        "maxiter": sec.maxiter if maxiter is None else maxiter,
-        "popsize": sec.popsize if popsize is None else popsize,
-        "seed": sec.seed if seed is None else seed,
-    }
-    checks = {"chattering-weight": (weight, 0), "maxiter": (settings["maxiter"], 1),
-              "popsize": (settings["popsize"], 1), "seed": (settings["seed"], 0)}  # fmt: skip
-    for option, (value, least) in checks.items():
-        if value < least:
-            raise ConfigError(f"--{option}: must be >= {least}, got {value:g}")
+    chosen = tune_settings(experiment, str(config), controller, bound or (), chattering_weight,
+                           maxiter, popsize, seed, within_limits)  # fmt: skip
+    name, bounds, settings = chosen.controller, chosen.bounds, chosen.optimiser
     try:
         experiment.for_controller(name, duration)
     except ConfigError as exc:
@@ -72,8 +59,8 @@ def tune_command(
     target = out / experiment.name / "tune" / name
     if target.exists() and not force:
         raise OutputError(f"{target}: a tune folder exists already (use --force to replace it)")
-    limits = within_limits or sec.within_limits
     executor = make_executor(workers)
+    weight, limits = chosen.weight, chosen.within_limits
     problem = Problem(experiment, name, bounds, str(config), duration, weight, executor, limits)
     log = Console(stderr=True, soft_wrap=True)
     members = settings["popsize"] * len(bounds)

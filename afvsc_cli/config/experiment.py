@@ -386,6 +386,7 @@ class Experiment(Model):
         )
 
     def controller(self, name: str) -> Any:
+        """The controller named `name`; ConfigError listing the configured ones if none."""
         for c in self.controllers:
             if c.name == name:
                 return c
@@ -411,9 +412,11 @@ class Experiment(Model):
         )
 
     def as_dict(self) -> dict[str, Any]:
+        """The experiment as plain data (JSON types, the file's key names)."""
         return self.model_dump(mode="json", by_alias=True)
 
     def sha256(self) -> str:
+        """Digest of as_dict(): summary.json's config_sha256."""
         blob = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
 

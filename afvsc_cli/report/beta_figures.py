@@ -47,7 +47,7 @@ def draw_beta_runs(
     shown = [r for r in runs if beta_columns(r[1], 1) or beta_columns(r[1], 2)]
     if not shown:
         raise OutputError(f"{out_path}: no run has AFVSC consequents (beta columns) to draw")
-    fig = _figure(shown, title)
+    fig = beta_figure(shown, title)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     tmp = out_path.with_name(f".{out_path.name}.partial")
     try:
@@ -58,7 +58,8 @@ def draw_beta_runs(
     return out_path
 
 
-def _figure(runs: Sequence[tuple[str, Sequence[str], np.ndarray]], title: str) -> Figure:
+def beta_figure(runs: Sequence[tuple[str, Sequence[str], np.ndarray]], title: str = "") -> Figure:
+    """The figure of draw_beta_runs, not saved: one row of panels per run (each with beta)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

@@ -1,6 +1,9 @@
 """The paper's figure set for one group of runs (Figs 4, 6-9, 11-14, 16-19), drawn with Agg.
 
-matplotlib is imported here and nowhere else in the project.
+Drawing (draw_figure, the draw_* functions) returns a matplotlib Figure, or draws into a
+Figure or SubFigure one passes; saving (render_figure, render_all) is apart. No pyplot and
+no backend selection: a figure gets its own Agg canvas, so importing this module leaves a
+notebook's or script's matplotlib backend alone.
 """
 
 from __future__ import annotations
@@ -13,16 +16,14 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure, SubFigure
 
-matplotlib.use("Agg")  # no display needed; must precede any other matplotlib import
-
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from ..paper import paper_figure  # noqa: E402
-from .runs import Run  # noqa: E402
-from .tables import Group  # noqa: E402
+from ..paper import paper_figure
+from .runs import Run
+from .tables import Group
 
 DPI = 120
 MAX_POINTS = 4000  # per line, for drawing only (tables use every row)
@@ -44,6 +45,7 @@ CAPTIONS = {
 }
 TOPICS = tuple(CAPTIONS)
 # The scenarios' figure numbers when a group's scenario is not one of the paper's.
+Into = Figure | SubFigure | None  # draw into one's own figure or subfigure, or a new one
 GENERIC = {"tracking": "6/11/16", "velocities": "7/12/17", "surfaces": "8/13/18",
            "compensation": "9/14/19"}  # fmt: skip
 
@@ -60,12 +62,21 @@ def figure_title(group: Group, topic: str) -> str:
     return f"{group.title}: {CAPTIONS[topic]} ({ref})"
 
 
+def draw_figure(group: Group, topic: str, fig: Into = None) -> Figure | SubFigure:
+    """One figure of the group, titled as in the report: a new Figure, or drawn into `fig`
+    (a Figure or SubFigure of one's own, laid out in its size) and returned."""
+    with matplotlib.rc_context(RC):
+        drawn = DRAW[topic](group, fig)
+        drawn.suptitle(figure_title(group, topic), fontsize=11)
+    return drawn
+
+
 def render_figure(group: Group, topic: str, folder: Path, formats: tuple[str, ...]) -> list[Path]:
     """Draw one figure of the group and save it in every format; return the files."""
     paths = [folder / f"{figure_stem(group, topic)}.{ext}" for ext in formats]
+    fig = draw_figure(group, topic)
+    assert isinstance(fig, Figure)
     with matplotlib.rc_context(RC):
-        fig = DRAW[topic](group)
-        fig.suptitle(figure_title(group, topic), fontsize=11)
         for path, ext in zip(paths, formats):
             save_atomic(fig, path, ext)
     return paths
@@ -169,16 +180,26 @@ def _colours(group: Group) -> list[Any]:
     return [matplotlib.colormaps["viridis"](i / (n - 1)) for i in range(n)]
 
 
-def _figure(width: float, height: float, legend_entries: int) -> tuple[Figure, dict[str, float]]:
+def _figure(
+    width: float, height: float, legend_entries: int, into: Into = None
+) -> tuple[Figure | SubFigure, dict[str, float]]:
     """A figure, taller by one legend row per LEGEND_COLUMNS entries past the first row, and
-    fixed margins in inches for its gridspec (tight_layout would draw every figure twice)."""
+    fixed margins in inches for its gridspec (tight_layout would draw every figure twice);
+    given `into`, that figure or subfigure at its own size instead."""
     rows = -(-legend_entries // LEGEND_COLUMNS)
-    height += LEGEND_ROW * max(rows - 1, 0)
+    if into is not None:
+        width, height = into.bbox.width / into.dpi, into.bbox.height / into.dpi
+    else:
+        height += LEGEND_ROW * max(rows - 1, 0)
     margins = {
         "left": 0.95 / width, "right": 1 - 0.25 / width, "bottom": (0.75 + LEGEND_ROW * rows) / height,
         "top": 1 - 0.8 / height, "wspace": 0.22, "hspace": 0.38,
     }  # fmt: skip
-    return Figure(figsize=(width, height)), margins
+    if into is not None:
+        return into, margins
+    fig = Figure(figsize=(width, height))
+    FigureCanvasAgg(fig)
+    return fig, margins
 
 
 def _path(ax: Axes, group: Group, with_runs: bool) -> None:
@@ -194,7 +215,7 @@ def _path(ax: Axes, group: Group, with_runs: bool) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def _finish(fig: Figure, axes: list[Axes], ncol: int) -> Figure:
+def _finish(fig: Figure | SubFigure, axes: list[Axes], ncol: int) -> Figure | SubFigure:
     for ax in axes:
         ax.grid(True, alpha=0.3)
     handles, labels = axes[0].get_legend_handles_labels()
@@ -203,7 +224,7 @@ def _finish(fig: Figure, axes: list[Axes], ncol: int) -> Figure:
     return fig
 
 
-def _time_axes(fig: Figure, spec: object, labels: list[str]) -> list[Axes]:
+def _time_axes(fig: Figure | SubFigure, spec: object, labels: list[str]) -> list[Axes]:
     axes: list[Axes] = []
     for i, label in enumerate(labels):
         ax = fig.add_subplot(spec[i], sharex=axes[0] if axes else None)  # type: ignore[index]
@@ -215,9 +236,9 @@ def _time_axes(fig: Figure, spec: object, labels: list[str]) -> list[Axes]:
     return axes
 
 
-def draw_reference(group: Group) -> Figure:
+def draw_reference(group: Group, into: Into = None) -> Figure | SubFigure:
     """Fig 4: the reference path (a) and v_r, omega_r (b)."""
-    fig, margins = _figure(11, 5.5, 1)
+    fig, margins = _figure(11, 5.5, 1, into)
     gs = fig.add_gridspec(2, 2, width_ratios=(1.1, 1), **margins)
     ax = fig.add_subplot(gs[:, 0])
     _path(ax, group, with_runs=False)
@@ -230,9 +251,9 @@ def draw_reference(group: Group) -> Figure:
     return _finish(fig, [ax, *axes], 1)
 
 
-def draw_tracking(group: Group) -> Figure:
+def draw_tracking(group: Group, into: Into = None) -> Figure | SubFigure:
     """Figs 6/11/16: path vs reference (a), posture errors x_e, y_e, theta_e (b)."""
-    fig, margins = _figure(12, 6.5, len(group.runs) + 1)
+    fig, margins = _figure(12, 6.5, len(group.runs) + 1, into)
     gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1), **margins)
     ax = fig.add_subplot(gs[:, 0])
     _path(ax, group, with_runs=True)
@@ -246,9 +267,9 @@ def draw_tracking(group: Group) -> Figure:
     return _finish(fig, [ax, *axes], len(group.runs) + 1)
 
 
-def draw_velocities(group: Group) -> Figure:
+def draw_velocities(group: Group, into: Into = None) -> Figure | SubFigure:
     """Figs 7/12/17: control velocities (a), executed velocities vs reference (b)."""
-    fig, margins = _figure(12, 6.5, len(group.runs) + 1)
+    fig, margins = _figure(12, 6.5, len(group.runs) + 1, into)
     gs = fig.add_gridspec(2, 2, **margins)
     left = _time_axes(fig, [gs[0, 0], gs[1, 0]], ["v_c [m/s]", "omega_c [rad/s]"])
     right = _time_axes(fig, [gs[0, 1], gs[1, 1]], ["v [m/s]", "omega [rad/s]"])
@@ -266,9 +287,9 @@ def draw_velocities(group: Group) -> Figure:
     return _finish(fig, [*left, *right], len(group.runs) + 1)
 
 
-def draw_surfaces(group: Group) -> Figure:
+def draw_surfaces(group: Group, into: Into = None) -> Figure | SubFigure:
     """Figs 8/13/18: sigma1, sigma1* (a) and sigma2, sigma2* (b); sigma solid, sigma* dashed."""
-    fig, margins = _figure(11, 6.5, len(group.runs) + 2)
+    fig, margins = _figure(11, 6.5, len(group.runs) + 2, into)
     gs = fig.add_gridspec(2, 1, **margins)
     axes = _time_axes(fig, [gs[0], gs[1]], ["sigma1, sigma1* [m]", "sigma2, sigma2* [m & rad]"])
     for run, c in zip(group.runs, _colours(group)):
@@ -282,11 +303,11 @@ def draw_surfaces(group: Group) -> Figure:
     return _finish(fig, axes, len(group.runs) + 2)
 
 
-def draw_compensation(group: Group) -> Figure:
+def draw_compensation(group: Group, into: Into = None) -> Figure | SubFigure:
     """Figs 9/14/19: v_e = v_c - v and the compensation terms, one column per controller."""
     n = len(group.runs)
     cols, rows = min(n, PANELS_PER_ROW), -(-n // PANELS_PER_ROW)
-    fig, margins = _figure(max(6.0, 4.2 * cols), 1.6 + 4.9 * rows, 2)
+    fig, margins = _figure(max(6.0, 4.2 * cols), 1.6 + 4.9 * rows, 2, into)
     gs = fig.add_gridspec(2 * rows, cols, **margins)
     axes: list[Axes] = []
     for j, run in enumerate(group.runs):
@@ -311,7 +332,7 @@ def _letter(j: int) -> str:
     return _letter(j // 26 - 1) + chr(ord("a") + j % 26) if j >= 26 else chr(ord("a") + j)
 
 
-DRAW: dict[str, Callable[[Group], Figure]] = {
+DRAW: dict[str, Callable[[Group, Into], Figure | SubFigure]] = {
     "reference": draw_reference,
     "tracking": draw_tracking,
     "velocities": draw_velocities,

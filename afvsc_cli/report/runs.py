@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import RunFolderError
 from ..sim.metrics import rms, total_variation_rate
 from ..sim.simulator import COLUMNS
 
@@ -62,7 +63,7 @@ class Loaded:
     problems: list[str]
 
 
-class BadRun(Exception):
+class BadRun(RunFolderError):
     """A run folder that cannot be reported; the message names the file."""
 
 
@@ -96,7 +97,7 @@ def load_runs(root: Path, exclude: Path | None = None) -> Loaded:
             runs.append(load_run(folder, root))
         except BadRun as exc:
             problems.append(str(exc))
-    _label(runs)
+    label_runs(runs)
     return Loaded(runs, problems)
 
 
@@ -110,17 +111,26 @@ def load_run(folder: Path, root: Path) -> Run:
         raise BadRun(
             f"{folder / SUMMARY_NAME}: steps is {steps} but {csv_path} has {len(data)} rows"
         )
-    # summary.json's RMS is of the true errors: the realistic scenario logs them apart from
-    # the odometric ones the controller saw (xy_e_true, theta_e_true)
-    true = "xy_e_true" in columns and "theta_e_true" in columns
-    xy = rms(data[:, columns.index("xy_e_true" if true else "xy_e")])
-    th = rms(data[:, columns.index("theta_e_true" if true else "theta_e")])
-    for key, ours in (("rms_xy_e", xy), ("rms_theta_e", th)):
+    rel = folder.relative_to(root).as_posix() if folder != root else "."
+    run = make_run(folder, rel, summary, columns, data)
+    for key, ours in (("rms_xy_e", run.rms_xy_e), ("rms_theta_e", run.rms_theta_e)):
         theirs = _number(summary, key, folder / SUMMARY_NAME)
         if not math.isclose(ours, theirs, rel_tol=RMS_RTOL, abs_tol=RMS_ATOL):
             raise BadRun(
                 f"{folder / SUMMARY_NAME}: {key} is {theirs:.10g} but {csv_path} gives {ours:.10g}"
             )
+    return run
+
+
+def make_run(
+    folder: Path, rel: str, summary: dict[str, Any], columns: tuple[str, ...], data: np.ndarray
+) -> Run:
+    """A Run from a summary document and its time series (RMS recomputed from the series)."""
+    # summary.json's RMS is of the true errors: the realistic scenario logs them apart from
+    # the odometric ones the controller saw (xy_e_true, theta_e_true)
+    true = "xy_e_true" in columns and "theta_e_true" in columns
+    xy = rms(data[:, columns.index("xy_e_true" if true else "xy_e")])
+    th = rms(data[:, columns.index("theta_e_true" if true else "theta_e")])
     t = data[:, columns.index("t")]
     dt = _optional(summary, "dt")
     if dt is None:
@@ -134,7 +144,6 @@ def load_run(folder: Path, root: Path) -> Run:
         if value is None:
             value = total_variation_rate(data[:, columns.index(key)], duration or 1.0)
         chatter[key] = value
-    rel = folder.relative_to(root).as_posix() if folder != root else "."
     parts = Path(rel).parts
     return Run(
         path=folder,
@@ -233,7 +242,7 @@ def _text(summary: dict[str, Any], key: str, default: str) -> str:
     return value if isinstance(value, str) and value else default
 
 
-def _label(runs: list[Run]) -> None:
+def label_runs(runs: list[Run]) -> None:
     """Legend label: the controller name, or its folder where a group has it twice."""
     seen: dict[tuple[str, str, str], int] = {}
     for r in runs:

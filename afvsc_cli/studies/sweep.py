@@ -185,20 +185,21 @@ class SweepSpec:
 def build_spec(
     source: str,
     section: SweepSection | None,
-    assignments: Sequence[str] = (),
+    assignments: Sequence[str | Axis | Draw] = (),
     seeds: int | None = None,
     controllers: Sequence[str] = (),
     name: str | None = None,
 ) -> SweepSpec:
-    """The YAML sweep section overlaid with the command line (same path: the CLI wins)."""
+    """The YAML sweep section overlaid with the command line (same path: the CLI wins);
+    an assignment is a --set text or an already parsed Axis or Draw."""
     items: dict[str, Axis | Draw] = {}
     if section is not None:
         for path, spec in section.set_.items():
             items[path] = parse_values(path, spec, f"{source}: sweep.set.{path}")
         for path, text in section.draw.items():
             items[path] = parse_draw(path, text, f"{source}: sweep.draw.{path}")
-    for text in assignments:
-        item = parse_assignment(text)
+    for given in assignments:
+        item = parse_assignment(given) if isinstance(given, str) else given
         items[item.path] = item
     n_seeds = seeds if seeds is not None else (section.seeds if section else None)
     if n_seeds is not None and n_seeds < 1:
@@ -295,6 +296,17 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[tuple[str, Any]]) 
     return data
 
 
+def overridden(base: dict[str, Any], params: dict[str, Any], source: str) -> Experiment:
+    """The experiment dict `base` with each field path of `params` set, validated like a
+    config file; errors read `source (path=value, ...): field: message`."""
+    try:
+        data = apply_overrides(base, params.items())
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    where = f"{source} ({', '.join(f'{p}={v}' for p, v in params.items())})"
+    return parse_experiment(data, where if params else source)
+
+
 def variants(
     experiment: Experiment,
     spec: SweepSpec,
@@ -313,12 +325,7 @@ def variants(
 
     def build(params: dict[str, Any], key: str) -> Experiment:
         if key not in full:
-            try:
-                data = apply_overrides(base, params.items())
-            except ConfigError as exc:
-                raise ConfigError(f"{source}: {exc}") from None
-            where = f"{source} ({', '.join(f'{p}={v}' for p, v in params.items())})"
-            full[key] = parse_experiment(data, where if params else source)
+            full[key] = overridden(base, params, source)
         return full[key]
 
     out: list[Variant] = []

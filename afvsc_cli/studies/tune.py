@@ -93,6 +93,58 @@ def build_bounds(source: str, section: TuneSection | None, options: Sequence[str
     return list(found.values())
 
 
+@dataclass(frozen=True)
+class TuneSettings:
+    """A tuning run's choices: the experiment's tune section overlaid with the options."""
+
+    controller: str
+    bounds: list[Bound]
+    weight: float
+    within_limits: bool
+    maxiter: int
+    popsize: int
+    seed: int
+
+    @property
+    def optimiser(self) -> dict[str, int]:
+        """The keyword arguments of `tune` (maxiter, popsize, seed)."""
+        return {"maxiter": self.maxiter, "popsize": self.popsize, "seed": self.seed}
+
+
+def tune_settings(
+    experiment: Experiment,
+    source: str,
+    controller: str | None = None,
+    bounds: Sequence[str] = (),
+    chattering_weight: float | None = None,
+    maxiter: int | None = None,
+    popsize: int | None = None,
+    seed: int | None = None,
+    within_limits: bool = False,
+) -> TuneSettings:
+    """The options (None: not given) over the experiment's tune section, checked."""
+    sec = experiment.tune or TuneSection()
+    name = controller or sec.controller
+    if name is None:
+        raise ConfigError(f"{source}: name the controller to tune: --controller NAME")
+    found = build_bounds(source, experiment.tune, bounds)
+    settings = TuneSettings(
+        controller=name,
+        bounds=found,
+        weight=sec.chattering_weight if chattering_weight is None else chattering_weight,
+        within_limits=within_limits or sec.within_limits,
+        maxiter=sec.maxiter if maxiter is None else maxiter,
+        popsize=sec.popsize if popsize is None else popsize,
+        seed=sec.seed if seed is None else seed,
+    )
+    checks = {"chattering-weight": (settings.weight, 0), "maxiter": (settings.maxiter, 1),
+              "popsize": (settings.popsize, 1), "seed": (settings.seed, 0)}  # fmt: skip
+    for option, (value, least) in checks.items():
+        if value < least:
+            raise ConfigError(f"--{option}: must be >= {least}, got {value:g}")
+    return settings
+
+
 @dataclass
 class TuneResult:
     """The best gains found, the configured gains' score, and the history per generation."""

@@ -1,0 +1,421 @@
+"""The Python API: load an experiment, override fields, simulate, sweep, tune, read run
+folders and draw the report's figures (docs/api.md).
+
+The public names are re-exported from `afvsc_cli` and listed in its `__all__`; the rest of
+the package is internal. The functions are the commands' own code: a result equals the
+run folder `afvsc simulate` writes, an override is validated as `afvsc sweep --set` does.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .config import Experiment, parse_experiment
+from .config import load_experiment as _load_file
+from .errors import ConfigError, RunFolderError, SimulationError
+from .report.runs import Run, label_runs, load_run, make_run
+from .report.tables import Group
+from .sim.run_folders import summary_document, write_csv
+from .sim.simulator import simulate as _simulate_run
+from .studies.executors import evaluate, make_executor
+from .studies.sweep import Axis, Draw, build_spec, overridden, parse_draw, parse_values, variants
+from .studies.sweep_results import aggregate, rows, to_csv
+from .studies.tune import Problem, TuneResult, tune_settings
+from .studies.tune import tune as _tune
+
+if TYPE_CHECKING:
+    import pandas
+    from matplotlib.figure import Figure, SubFigure
+
+PathLike = str | os.PathLike[str]
+Source = Experiment | PathLike | Mapping[str, Any]
+MAPPING_SOURCE = "<mapping>"  # how errors name an experiment given as a mapping
+
+
+# --- experiments -----------------------------------------------------------------------
+
+
+def _source(experiment: Source) -> tuple[Experiment, str]:
+    """The experiment and how error messages name it: its file, or its name."""
+    if isinstance(experiment, Experiment):
+        return experiment, experiment.name
+    if isinstance(experiment, Mapping):
+        return parse_experiment(dict(experiment), MAPPING_SOURCE), MAPPING_SOURCE
+    return _load_file(Path(experiment)), str(experiment)
+
+
+def load_experiment(source: Source) -> Experiment:
+    """An experiment from a YAML file's path or from a mapping of the same keys, validated
+    as `afvsc simulate` validates a file; any fault raises ConfigError naming the field."""
+    return _source(source)[0]
+
+
+def _overridden(
+    experiment: Experiment, source: str, overrides: Mapping[str, Any] | None, more: dict[str, Any]
+) -> Experiment:
+    params = {**(overrides or {}), **more}
+    if not params:
+        return experiment
+    result = overridden(experiment.as_dict(), params, source)
+    # the sweep and tune sections are defaults of those commands, outside the field paths
+    return result.model_copy(update={"sweep": experiment.sweep, "tune": experiment.tune})
+
+
+def with_overrides(
+    experiment: Source, overrides: Mapping[str, Any] | None = None, **more: Any
+) -> Experiment:
+    """A copy of the experiment with fields set by path, as `afvsc sweep --set` writes them
+    (`robot.mass`, `controllers[afvsc].k[0]`, `controllers[*].lambda[1]`), from a mapping
+    and/or keywords (`**{"robot.mass": 150}`). The result is validated like a config file:
+    a bad path or value raises ConfigError with the message a config file would give."""
+    exp, source = _source(experiment)
+    return _overridden(exp, source, overrides, more)
+
+
+# --- results ---------------------------------------------------------------------------
+
+
+class Result:
+    """One run: its time series by column name (`result["xy_e"]`, `result.t`), its
+    summary (the dict summary.json holds) and the experiment that produced it."""
+
+    def __init__(
+        self,
+        columns: Sequence[str],
+        data: np.ndarray,
+        summary: dict[str, Any],
+        experiment: Experiment | None = None,
+        path: Path | None = None,
+        error: str | None = None,
+    ) -> None:
+        self.columns: tuple[str, ...] = tuple(columns)
+        self.data = data
+        self.summary = summary
+        self.path = path
+        self.error = error
+        self._experiment = experiment
+
+    @property
+    def controller(self) -> str:
+        """The controller's name."""
+        return str(self.summary.get("controller", ""))
+
+    @property
+    def status(self) -> str:
+        """completed, failed, or what run-robot recorded (aborted, interrupted, ...)."""
+        return str(self.summary.get("status", "unknown"))
+
+    @property
+    def experiment(self) -> Experiment | None:
+        """The experiment of this run (one controller); from config.yaml for a run folder,
+        None if the folder has none."""
+        if self._experiment is None and self.path is not None:
+            config = self.path / "config.yaml"
+            if config.is_file():
+                self._experiment = _load_file(config)
+        return self._experiment
+
+    def column(self, name: str) -> np.ndarray:
+        """One column of the time series (a view of `data`)."""
+        if self.error is not None:
+            raise SimulationError(self.error)
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise KeyError(f"no column {name!r} (columns: {', '.join(self.columns)})") from None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.column(name)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        if name.startswith("_") or name not in self.__dict__.get("columns", ()):
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        return self.column(name)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.columns
+
+    def __len__(self) -> int:
+        return len(self.data)
+
+    def __repr__(self) -> str:
+        rows = "failed" if self.error is not None else f"{len(self.data)} rows"
+        return f"<Result {self.controller} ({self.status}, {rows})>"
+
+    def keys(self) -> tuple[str, ...]:
+        """The column names, in the order of timeseries.csv."""
+        return self.columns
+
+    def to_csv(self, path: PathLike) -> Path:
+        """Write the time series as timeseries.csv (the same bytes `afvsc simulate` writes),
+        under a temporary name renamed into place; return the path."""
+        if self.error is not None:
+            raise SimulationError(self.error)
+        target = Path(path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent)
+        os.close(fd)
+        try:
+            write_csv(Path(tmp), self.columns, self.data)
+            os.chmod(tmp, 0o644)
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return target
+
+    def to_pandas(self) -> pandas.DataFrame:
+        """The time series as a pandas DataFrame, one column per name (needs pandas, which
+        afvsc does not install)."""
+        try:
+            import pandas
+        except ImportError:
+            raise ImportError("Result.to_pandas needs pandas: pip install pandas") from None
+        if self.error is not None:
+            raise SimulationError(self.error)
+        return pandas.DataFrame(self.data, columns=list(self.columns))
+
+
+def simulate(
+    experiment: Source,
+    controller: str | Sequence[str] | None = None,
+    *,
+    duration: float | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    keep_failed: bool = False,
+    **more: Any,
+) -> dict[str, Result]:
+    """Simulate each controller of the experiment (or the ones named), as `afvsc simulate`
+    does: {controller name: Result}, in the experiment's order. `duration` is --duration;
+    `overrides` and keywords set fields by path (see `with_overrides`).
+
+    A run that fails (the singular region of (18), a non-finite state) raises
+    SimulationError naming the experiment and the controller; with `keep_failed` the
+    others are returned and the failed one is a Result with status "failed", its message
+    in `error` and no time series."""
+    exp, source = _source(experiment)
+    exp = _overridden(exp, source, overrides, more)
+    if isinstance(controller, str):
+        names = [controller]
+    else:
+        names = list(controller or [c.name for c in exp.controllers])
+    try:
+        runs = [exp.for_controller(n, duration) for n in names]
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    out: dict[str, Result] = {}
+    for run in runs:
+        name = run.controllers[0].name
+        try:
+            sim = _simulate_run(run)
+        except SimulationError as exc:
+            message = f"{source}: controller {name}: {exc}"
+            if not keep_failed:
+                raise SimulationError(message) from None
+            summary = summary_document(run, {"error": message}, "failed")
+            out[name] = Result((), np.empty((0, 0)), summary, run, error=message)
+            continue
+        summary = summary_document(run, sim.summary(), sim.status)
+        out[name] = Result(sim.columns, sim.data, summary, run)
+    return out
+
+
+def read_run(folder: PathLike) -> Result:
+    """A run folder as any command writes it (timeseries.csv, summary.json, config.yaml),
+    checked as `afvsc report` checks it; a fault raises RunFolderError naming the file."""
+    path = Path(folder)
+    if not path.is_dir():
+        raise RunFolderError(f"{path}: {'not a folder' if path.exists() else 'no such folder'}")
+    run = load_run(path, path.parent)
+    return Result(run.columns, run.data, run.summary, path=path)
+
+
+# --- studies ---------------------------------------------------------------------------
+
+
+@dataclass
+class SweepResult:
+    """A sweep's runs as the rows of sweep.csv and its statistics as those of aggregate.csv."""
+
+    rows: list[dict[str, Any]]
+    aggregate: list[dict[str, Any]]
+    fallbacks: list[str] = field(default_factory=list)  # why runs left the batch engine
+
+    def to_csv(self, path: PathLike, table: str = "rows") -> Path:
+        """Write sweep.csv (table="rows") or aggregate.csv (table="aggregate"), the bytes
+        `afvsc sweep` writes; return the path."""
+        from .sim.run_folders import write_text_atomic
+
+        target = Path(path)
+        write_text_atomic(target, to_csv(self._table(table)))
+        return target
+
+    def to_pandas(self, table: str = "rows") -> pandas.DataFrame:
+        """The rows (or the aggregate) as a pandas DataFrame (needs pandas)."""
+        try:
+            import pandas
+        except ImportError:
+            raise ImportError("SweepResult.to_pandas needs pandas: pip install pandas") from None
+        return pandas.DataFrame(self._table(table))
+
+    def _table(self, table: str) -> list[dict[str, Any]]:
+        if table not in ("rows", "aggregate"):
+            raise ValueError(f"table: 'rows' or 'aggregate', got {table!r}")
+        return self.rows if table == "rows" else self.aggregate
+
+
+def sweep(
+    experiment: Source,
+    grid: Mapping[str, Any] | None = None,
+    *,
+    draw: Mapping[str, str] | None = None,
+    seeds: int | None = None,
+    controllers: Sequence[str] | None = None,
+    duration: float | None = None,
+    workers: int | None = None,
+    engine: str = "auto",
+) -> SweepResult:
+    """Run a sweep as `afvsc sweep` does, without writing a folder. `grid` maps a field path
+    to its values (a list, one value, or 'start:stop:count') like --set PATH=...; `draw` to
+    'uniform(a, b)' or 'normal(mu, sd)' like --set PATH~...; both add to the experiment's
+    sweep section. seeds, controllers, duration, workers and engine are the options."""
+    exp, source = _source(experiment)
+    items: list[str | Axis | Draw] = [
+        parse_values(path, spec, f"grid[{path!r}]") for path, spec in (grid or {}).items()
+    ]
+    items += [parse_draw(path, spec, f"draw[{path!r}]") for path, spec in (draw or {}).items()]
+    spec = build_spec(source, exp.sweep, items, seeds, controllers or ())
+    runs = variants(exp, spec, source, duration)
+    executor = make_executor(workers)
+    try:
+        outcomes, reasons = evaluate([v.experiment for v in runs], executor, engine)
+    finally:
+        close = getattr(executor, "close", None)
+        if close is not None:
+            close()
+    table = rows(spec, runs, outcomes)
+    return SweepResult(table, aggregate(spec, table), reasons)
+
+
+def tune(
+    experiment: Source,
+    controller: str | None = None,
+    bounds: Mapping[str, tuple[float, float]] | Sequence[str] | None = None,
+    *,
+    chattering_weight: float | None = None,
+    within_limits: bool = False,
+    maxiter: int | None = None,
+    popsize: int | None = None,
+    seed: int | None = None,
+    duration: float | None = None,
+    workers: int | None = None,
+) -> TuneResult:
+    """Tune a controller's gains by differential evolution, as `afvsc tune` does, without
+    writing a folder: `bounds` maps a path relative to the controller to (low, high), e.g.
+    {"lambda[0]": (0.5, 5)}, or is a list of --bound texts; the other options default to
+    the experiment's tune section. TuneResult.best is the tuned experiment."""
+    exp, source = _source(experiment)
+    if isinstance(bounds, Mapping):
+        texts = [f"{path}={lo!r}:{hi!r}" for path, (lo, hi) in bounds.items()]
+    else:
+        texts = list(bounds or ())
+    chosen = tune_settings(exp, source, controller, texts, chattering_weight, maxiter, popsize,
+                           seed, within_limits)  # fmt: skip
+    try:
+        exp.for_controller(chosen.controller, duration)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    problem = Problem(exp, chosen.controller, chosen.bounds, source, duration, chosen.weight,
+                      make_executor(workers), chosen.within_limits)  # fmt: skip
+    return _tune(problem, chosen.maxiter, chosen.popsize, chosen.seed)
+
+
+# --- figures ---------------------------------------------------------------------------
+
+Results = Result | Sequence[Result] | Mapping[str, Result]
+
+
+def _group(results: Results) -> Group:
+    """The results as one report group; a mapping's keys are the legend labels."""
+    if isinstance(results, Result):
+        items: list[tuple[str | None, Result]] = [(None, results)]
+    elif isinstance(results, Mapping):
+        items = list(results.items())
+    else:
+        items = [(None, r) for r in results]
+    if not items:
+        raise ValueError("no results to draw")
+    runs: list[Run] = []
+    for _, r in items:
+        if r.error is not None:
+            raise SimulationError(r.error)
+        rel = str(r.path) if r.path is not None else r.controller
+        runs.append(make_run(r.path or Path(rel), rel, r.summary, r.columns, r.data))
+    label_runs(runs)
+    for (label, _), run in zip(items, runs):
+        run.label = label if label is not None else run.label
+    return Group(
+        ", ".join(dict.fromkeys(r.experiment for r in runs)),
+        ", ".join(dict.fromkeys(r.scenario for r in runs)),
+        runs,
+    )
+
+
+def _draw(topic: str, results: Results, fig: Figure | SubFigure | None) -> Figure | SubFigure:
+    from .report.figures import draw_figure  # matplotlib only when drawing
+
+    return draw_figure(_group(results), topic, fig)
+
+
+def reference_figure(results: Results, fig: Figure | SubFigure | None = None) -> Figure | SubFigure:
+    """The report's Fig 4: the reference path and velocities of the first result. A new
+    Figure, or drawn into `fig`, a Figure or SubFigure of one's own (returned)."""
+    return _draw("reference", results, fig)
+
+
+def tracking_figure(results: Results, fig: Figure | SubFigure | None = None) -> Figure | SubFigure:
+    """The report's Figs 6/11/16: each result's path against the reference and its posture
+    errors x_e, y_e, theta_e. A new Figure, or drawn into `fig` (returned)."""
+    return _draw("tracking", results, fig)
+
+
+def velocities_figure(
+    results: Results, fig: Figure | SubFigure | None = None
+) -> Figure | SubFigure:
+    """The report's Figs 7/12/17: control velocities v_c, omega_c and executed velocities
+    v, omega against the reference. A new Figure, or drawn into `fig` (returned)."""
+    return _draw("velocities", results, fig)
+
+
+def surfaces_figure(results: Results, fig: Figure | SubFigure | None = None) -> Figure | SubFigure:
+    """The report's Figs 8/13/18: sliding surfaces sigma (10) and sigma* (24). A new Figure,
+    or drawn into `fig` (returned)."""
+    return _draw("surfaces", results, fig)
+
+
+def compensation_figure(
+    results: Results, fig: Figure | SubFigure | None = None
+) -> Figure | SubFigure:
+    """The report's Figs 9/14/19: auxiliary velocity errors v_e, omega_e and the
+    compensation terms, one column per result. A new Figure, or drawn into `fig`."""
+    return _draw("compensation", results, fig)
+
+
+def beta_figure(results: Results, title: str = "") -> Figure:
+    """The report's beta figure: AFVSC's consequents over time, one row per result that has
+    them (a new Figure)."""
+    from .report.beta_figures import beta_columns
+    from .report.beta_figures import beta_figure as draw_beta
+
+    shown = [
+        (r.label, r.columns, r.data) for r in _group(results).runs if beta_columns(r.columns, 1)
+    ]
+    if not shown:
+        raise ValueError("no result has AFVSC consequents (beta columns) to draw")
+    return draw_beta(shown, title)
