@@ -30,9 +30,10 @@ from .studies.sweep_results import aggregate, rows, to_csv
 from .studies.tune import Problem, TuneResult, tune_settings
 from .studies.tune import tune as _tune
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # matplotlib is imported by the report's figure modules alone
     import pandas
-    from matplotlib.figure import Figure, SubFigure
+
+    from .report.figures import Figure, SubFigure
 
 PathLike = str | os.PathLike[str]
 Source = Experiment | PathLike | Mapping[str, Any]
@@ -63,6 +64,9 @@ def _overridden(
     params = {**(overrides or {}), **more}
     if not params:
         return experiment
+    for path in params:
+        if not isinstance(path, str):
+            raise ConfigError(f"{source}: {path!r}: a field path is a string, e.g. 'robot.mass'")
     result = overridden(experiment.as_dict(), params, source)
     # the sweep and tune sections are defaults of those commands, outside the field paths
     return result.model_copy(update={"sweep": experiment.sweep, "tune": experiment.tune})

@@ -146,6 +146,8 @@ def test_a_bad_experiment_mapping_names_the_field():
     data["robot"]["mass"] = 0
     with pytest.raises(afvsc.ConfigError, match=r"^<mapping>: robot.mass: must be > 0"):
         afvsc.load_experiment(data)
+    with pytest.raises(afvsc.ConfigError, match=r"^eight: 3: a field path is a string"):
+        afvsc.with_overrides(afvsc.load_experiment(EIGHT), {3: 1.0})
     with pytest.raises(afvsc.ConfigError, match=r"no such file"):
         afvsc.simulate("no/such.yaml")
     with pytest.raises(afvsc.ConfigError, match=r"^eight: no controller named 'x'"):
