@@ -13,12 +13,13 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ..config import Experiment
+from ..config import Experiment, RunRobot
 from ..control.controllers import build_controller
 from ..errors import ProtocolError, RobotLinkError, SimulationError
 from ..model.posture import posture_error, wrap_angle
@@ -29,7 +30,7 @@ from .client import prepare_motion
 from .port import Link
 from .protocol import codec
 from .protocol.codec import SIP_IDS
-from .protocol.sip import ModelFactors, decode_sip
+from .protocol.sip import ModelFactors, Sip, decode_sip
 from .protocol.sip_odometry import Odometry, velocities
 from .run_log import RunLog
 
@@ -117,6 +118,43 @@ def velocity_caps(
     return min(v_caps), min(w_caps)
 
 
+def settled_sips(
+    link: Link, rr: RunRobot, stop: StopFlag, res: LoopResult, cycle: float, dry_run: bool
+) -> Iterator[tuple[Sip, float]]:
+    """Each valid SIP and the time it was read, from SETTLE_CYCLES after the first call on.
+
+    Ends on a signal or after `link_timeout` without a valid SIP, saying which in `res`;
+    counts SIPs and bad SIPs in `res`; in a dry run sends PULSEs to keep the link open.
+    """
+    last_sip = time.monotonic()
+    settled = last_sip + SETTLE_CYCLES * cycle
+    while True:
+        if stop.signal is not None:
+            res.interrupted = stop.signal
+            res.abort(f"interrupted ({stop.name})")
+            return
+        got = link.receive(0.05)
+        now = time.monotonic()
+        if now - last_sip > rr.link_timeout:  # nothing, or nothing but junk and bad SIPs
+            res.link_lost = True
+            res.abort(f"link lost: no valid SIP for {rr.link_timeout:g} s")
+            return
+        if got is None or got[0].id not in SIP_IDS:
+            if dry_run and now - link.last_write >= PULSE_EVERY:
+                link.send(codec.pulse())
+            continue
+        packet, t_rx = got
+        try:
+            sip = decode_sip(packet.data)
+        except ProtocolError:
+            res.bad_sips += 1
+            continue
+        res.sips += 1
+        last_sip = t_rx
+        if t_rx >= settled:
+            yield sip, t_rx
+
+
 def control_loop(
     link: Link,
     experiment: Experiment,
@@ -137,33 +175,7 @@ def control_loop(
     t0 = t_prev = None
     try:
         prepare_motion(link, rr, dry_run)
-        last_sip = time.monotonic()
-        settled = last_sip + SETTLE_CYCLES * cycle
-        while True:
-            if stop.signal is not None:
-                res.interrupted = stop.signal
-                res.abort(f"interrupted ({stop.name})")
-                return res
-            got = link.receive(0.05)
-            now = time.monotonic()
-            if now - last_sip > rr.link_timeout:  # nothing, or nothing but junk and bad SIPs
-                res.link_lost = True
-                res.abort(f"link lost: no valid SIP for {rr.link_timeout:g} s")
-                return res
-            if got is None or got[0].id not in SIP_IDS:
-                if dry_run and now - link.last_write >= PULSE_EVERY:
-                    link.send(codec.pulse())
-                continue
-            packet, t_rx = got
-            try:
-                sip = decode_sip(packet.data)
-            except ProtocolError:
-                res.bad_sips += 1
-                continue
-            res.sips += 1
-            last_sip = t_rx
-            if t_rx < settled:
-                continue
+        for sip, t_rx in settled_sips(link, rr, stop, res, cycle, dry_run):
             odo = odo.update(sip)
             if t0 is None or ref is None:
                 t0, ref = t_rx, PlacedReference(experiment, (odo.x, odo.y, odo.theta))
@@ -211,6 +223,7 @@ def control_loop(
                     f"run_robot.max_position_error = {rr.max_position_error:g} m"
                 )
                 return res
+        return res  # interrupted or the link lost (settled_sips said which)
     except RobotLinkError as exc:
         res.link_lost = True
         res.abort(str(exc))
@@ -224,22 +237,27 @@ def loop_summary(res: LoopResult, cycle: float, caps: tuple[float, float]) -> di
     """The metrics of summary.json: simulate's RMS, chattering and effort (the same
     `signal_metrics`, on the SIP cycle, saturation against the caps), then link and timing."""
     s = res.series
-    duration = res.rows * cycle
     metrics: dict[str, Any] = {}
     if res.rows:
         metrics = signal_metrics(lambda n: np.asarray(s[n], dtype=float), s, cycle, res.rows, caps)
     else:
         keys = ("rms_xy_e", "rms_theta_e", "chattering_v_c", "chattering_omega_c")
         metrics = dict.fromkeys((*keys, "max_abs_v_c", "max_abs_omega_c"))
+    metrics.update(loop_timing(res, cycle))
+    return metrics
+
+
+def loop_timing(res: LoopResult, cycle: float) -> dict[str, Any]:
+    """Rows, cycle and run length; the period between SIPs and the latency of the replies."""
     periods, lat = np.array(res.periods), np.array(res.latencies)
 
     def stat(a: np.ndarray, f: Any) -> float | None:
         return float(f(a)) if a.size else None
 
-    timing: dict[str, Any] = {
+    return {
         "steps": res.rows,
         "dt": cycle,
-        "duration": duration,
+        "duration": res.rows * cycle,
         "bad_sips": res.bad_sips,
         "control_period_mean_s": stat(periods, np.mean),
         "control_period_jitter_s": stat(periods, np.std),
@@ -248,8 +266,6 @@ def loop_summary(res: LoopResult, cycle: float, caps: tuple[float, float]) -> di
         "latency_p99_s": stat(lat, lambda a: np.percentile(a, 99)),
         "latency_max_s": stat(lat, np.max),
     }
-    metrics.update(timing)
-    return metrics
 
 
 def columns_for(experiment: Experiment) -> tuple[str, ...]:

@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from ..config import Experiment
 from ..errors import ConfigError, ProtocolError
@@ -22,6 +22,7 @@ from ..sim.run_folders import run_dir, summary_document
 from .client import Peer, handshake, open_session, safe_stop
 from .control_loop import (
     NOMINAL_CYCLE,
+    LoopResult,
     StopFlag,
     columns_for,
     control_loop,
@@ -113,13 +114,68 @@ def peer_factors(peer: Peer, configured: ModelFactors, warn: Callable[[str], Non
     return configured
 
 
+class Drive(Protocol):
+    """What one kind of robot run does between the set-up and the safe stop of run_session."""
+
+    def folder(self, peer: Peer, scenario: str) -> Path: ...
+
+    def columns(self) -> tuple[str, ...]: ...
+
+    def caps(self, factors: ModelFactors, config: dict[str, Any]) -> tuple[float, float]: ...
+
+    def loop(
+        self, link: Link, factors: ModelFactors, caps: tuple[float, float], log: RunLog,
+        stop: StopFlag, cycle: float,
+    ) -> LoopResult: ...  # fmt: skip
+
+    def summary(
+        self, res: LoopResult, cycle: float, caps: tuple[float, float], scenario: str
+    ) -> dict[str, Any]: ...
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """`afvsc run-robot`: the experiment's only controller tracks its reference."""
+
+    experiment: Experiment
+    opts: SessionOptions
+
+    def folder(self, peer: Peer, scenario: str) -> Path:
+        return run_dir(
+            self.opts.out, self.experiment, self.experiment.controllers[0].name, scenario
+        )
+
+    def columns(self) -> tuple[str, ...]:
+        return columns_for(self.experiment)
+
+    def caps(self, factors: ModelFactors, config: dict[str, Any]) -> tuple[float, float]:
+        return velocity_caps(self.experiment, factors, config)
+
+    def loop(
+        self, link: Link, factors: ModelFactors, caps: tuple[float, float], log: RunLog,
+        stop: StopFlag, cycle: float,
+    ) -> LoopResult:  # fmt: skip
+        return control_loop(
+            link, self.experiment, factors, caps, log, stop, cycle, self.opts.dry_run
+        )
+
+    def summary(
+        self, res: LoopResult, cycle: float, caps: tuple[float, float], scenario: str
+    ) -> dict[str, Any]:
+        metrics = loop_summary(res, cycle, caps)
+        return summary_document(self.experiment, metrics, res.status, scenario)
+
+
 def run_session(
     experiment: Experiment,
     opts: SessionOptions,
     warn: Callable[[str], None],
     started: Callable[[Peer, str, Path], None] = lambda *_: None,
+    drive: Drive | None = None,
 ) -> SessionResult:
-    """Drive the robot on opts.port with the experiment's only controller."""
+    """Drive the robot on opts.port: by default (Tracking) with the experiment's only
+    controller; every drive shares the connection, the set-up and every stop path."""
+    drive = drive or Tracking(experiment, opts)
     configured = configured_factors(experiment)
     rr = experiment.run_robot
     link = Link(open_port(opts.port, opts.baud or rr.baud or configured.baud), opts.port)
@@ -131,25 +187,23 @@ def run_session(
             opened = True
             factors = peer_factors(peer, configured, warn)
             scenario = "realistic" if peer.is_simulator else "experimental"
-            name = experiment.controllers[0].name
-            path = run_dir(opts.out, experiment, name, scenario)
-            log = RunLog(path, experiment, columns_for(experiment), opts.force)
+            path = drive.folder(peer, scenario)
+            log = RunLog(path, experiment, drive.columns(), opts.force)
             started(peer, scenario, path)
             cycle = peer.sip_cycle or NOMINAL_CYCLE
-            caps = velocity_caps(experiment, factors, peer.config)
+            caps = drive.caps(factors, peer.config)
             arm(True)  # from here a signal only ends the loop: the stop below always runs
             wall = time.perf_counter()
             res = None
             try:
-                res = control_loop(link, experiment, factors, caps, log, flag, cycle, opts.dry_run)
+                res = drive.loop(link, factors, caps, log, flag, cycle)
             finally:
                 moving = res is not None and not res.link_lost and not link.lost
                 note = safe_stop(link, factors, wait=moving)
                 stopped = True
                 log.close()
-            metrics = loop_summary(res, cycle, caps)
-            metrics["wall_time_s"] = time.perf_counter() - wall
-            doc = summary_document(experiment, metrics, res.status, scenario)
+            doc = drive.summary(res, cycle, caps, scenario)
+            doc["wall_time_s"] = time.perf_counter() - wall
             doc.update(
                 plant="robot",
                 abort_reason=res.reason,
