@@ -6,6 +6,7 @@ import typer
 
 from .. import __version__
 from .emulate_robot import emulate_robot_command
+from .probe import probe_command
 from .report import report_command
 from .run_robot import run_robot_command
 from .schema import schema_command
@@ -25,6 +26,7 @@ app.command("schema")(schema_command)
 app.command("report")(report_command)
 app.command("run-robot")(run_robot_command)
 app.command("emulate-robot")(emulate_robot_command)
+app.command("probe")(probe_command)
 app.command("sweep")(sweep_command)
 app.command("tune")(tune_command)
 

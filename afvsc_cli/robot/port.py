@@ -78,6 +78,7 @@ class Link:
         self.lost = False
         self.last_write = 0.0
         self.bytes_in = 0
+        self.recording: list[bytes] | None = None  # a list: every write is kept in it
         try:
             self._fd: int | None = port.fileno()
         except Exception:  # loop:// and other ports without a descriptor
@@ -92,6 +93,8 @@ class Link:
             self.lost = True
             raise RobotLinkError(f"{self.name}: link lost while writing: {_reason(exc)}") from None
         self.last_write = time.monotonic()
+        if self.recording is not None:
+            self.recording.append(data)
 
     def receive(self, timeout: float) -> tuple[Packet, float] | None:
         """The next packet and the monotonic time its last bytes were read, or None."""

@@ -1,0 +1,74 @@
+"""`afvsc probe CONFIG --port PORT`: a scripted excitation of a robot's velocity handling."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..config import load_experiment
+from ..robot.client import Peer
+from ..robot.excitation import PARTS, parse_parts
+from ..robot.probe import DEFAULT_MAX_DISTANCE, Probe
+from ..robot.session import Interrupted, SessionOptions, run_session
+from .common import fail, reports_errors
+from .run_robot import warn
+
+
+@reports_errors
+def probe_command(
+    config: Annotated[Path, typer.Argument(help="experiment YAML file (robot and run_robot)")],
+    port: Annotated[
+        str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
+    ],
+    seed: Annotated[int, typer.Option("--seed", help="seed of the random part")] = 0,
+    schedule: Annotated[
+        str,
+        typer.Option(
+            "--schedule", help=f"parts to run, comma-separated: all, or {', '.join(PARTS)}"
+        ),
+    ] = "all",
+    max_distance: Annotated[
+        float,
+        typer.Option(
+            "--max-distance", min=0.1, help="stop if the robot gets this far from its start, m"
+        ),
+    ] = DEFAULT_MAX_DISTANCE,
+    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
+    baud: Annotated[
+        int | None,
+        typer.Option("--baud", min=1, help="serial baud rate (default: run_robot.baud, else 9600)"),
+    ] = None,
+) -> None:
+    """Drive the robot through steps up and down, reversals, chatter, a rotation above its
+    cap and a random schedule (about a minute, in place or within about a metre), and log
+    every SIP beside the command sent after it: a run folder for `afvsc identify`.
+
+    Set-up and every stop path are run-robot's (SETA/SETRA from run_robot). Exit code 0
+    completed, 1 aborted (distance bound, link lost, error), 2 bad input or no connection,
+    128+N on signal N.
+    """
+    try:
+        parts = parse_parts(schedule)
+    except ValueError as exc:
+        raise fail(str(exc)) from None
+    experiment = load_experiment(config)
+    drive = Probe(experiment, out, parts, seed, max_distance)
+
+    def started(peer: Peer, scenario: str, path: Path) -> None:
+        print(f"connected to {peer.name} ({peer.robot_class} {peer.subclass}) on {port}: "
+              f"probing {', '.join(parts)} (seed {seed}); writing {path}", flush=True)  # fmt: skip
+
+    opts = SessionOptions(port=port, out=out, baud=baud)
+    try:
+        result = run_session(experiment, opts, warn, started, drive)
+    except Interrupted as exc:
+        raise fail(f"interrupted ({exc}) before the probe started", 128 + exc.signum) from None
+    s = result.summary
+    if result.status == "completed":
+        print(f"completed: {s['steps']} rows over {s['duration']:.1f} s, at most "
+              f"{s['farthest_m']:.2f} m from the start; {result.path}", flush=True)  # fmt: skip
+        return
+    raise fail(f"probe aborted: {s['abort_reason']}; robot: {s['stop']}; {s['steps']} rows "
+               f"kept in {result.path}", result.exit_code)  # fmt: skip
