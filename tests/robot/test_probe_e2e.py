@@ -1,0 +1,182 @@
+"""`afvsc probe` against `afvsc emulate-robot` over a real pty and over TCP loopback: the
+run folder `afvsc identify` reads, the commands as the robot received them, every stop path."""
+
+import json
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from robot_helpers import EIGHT, afvsc_cmd, emulator, run_afvsc, wait_for_rows
+
+from afvsc_cli.robot.excitation import PARTS
+from afvsc_cli.robot.probe import probe_dir
+
+# what `afvsc identify` reads (the agreed probe format)
+REQUIRED = ("t", "cmd_vel_mm_s", "cmd_rvel_deg_s", "x_mm", "y_mm", "th_rad", "lvel_mm_s",
+            "rvel_mm_s", "v", "omega", "v_sent", "omega_sent")  # fmt: skip
+EMULATOR_CAP = np.radians(100)  # the emulator's firmware caps omega at 1.74 rad/s (CONFIG 100)
+
+
+def read_probe(folder):
+    summary = json.loads((folder / "summary.json").read_text())
+    text = (folder / "timeseries.csv").read_text()
+    assert text.endswith("\n")
+    header, *body = text.splitlines()
+    columns = header.split(",")
+    data = np.array([[float(v) for v in line.split(",")] for line in body], ndmin=2)
+    return summary, {c: data[:, i] for i, c in enumerate(columns)}
+
+
+def only_folder(out):
+    folders = sorted((out / "eight" / "probe").iterdir())
+    assert len(folders) == 1, folders
+    return folders[0]
+
+
+def sent(lines, name):
+    return [int(line.split()[1]) for line in lines if line.startswith(name + " ")]
+
+
+@pytest.fixture(scope="module")
+def probes(tmp_path_factory):
+    """The whole schedule over a pty and the chatter alone over TCP, both at once."""
+    tmp = tmp_path_factory.mktemp("probe")
+    runs = {}
+    with emulator(tmp / "p", "--pty") as pty_emu, emulator(tmp / "t", "--tcp", "0") as tcp_emu:
+        clients = {
+            kind: (emu, subprocess.Popen(
+                afvsc_cmd("probe", EIGHT, "--port", emu.where, "--seed", seed, *extra,
+                          "--out", tmp / kind),
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+            for kind, emu, seed, extra in (("pty", pty_emu, 3, ()),
+                                           ("tcp", tcp_emu, 5, ("--schedule", "chatter")))
+        }  # fmt: skip
+        for kind, (emu, proc) in clients.items():
+            out, err = proc.communicate(timeout=120)
+            runs[kind] = {"code": proc.returncode, "stdout": out, "stderr": err, "out": tmp / kind}
+        time.sleep(0.3)
+        for kind, (emu, _) in clients.items():
+            runs[kind]["lines"] = emu.lines()
+    return runs
+
+
+def test_the_whole_schedule_over_a_pty(probes):
+    r = probes["pty"]
+    assert r["code"] == 0, r["stderr"]
+    assert "completed: " in r["stdout"]
+    folder = only_folder(r["out"])
+    assert folder.name.endswith("-seed3")
+    assert sorted(p.name for p in folder.iterdir()) == ["config.yaml", "summary.json", "timeseries.csv"]  # fmt: skip
+    summary, col = read_probe(folder)
+    assert all(c in col for c in REQUIRED)
+    assert summary["source"] == "probe" and summary["plant"] == "robot"
+    assert summary["status"] == "completed" and summary["schedule"]["parts"] == list(PARTS)
+    assert abs(summary["steps"] - summary["schedule"]["cycles"]) <= 2
+    assert len(col["t"]) == summary["steps"] and 40 < col["t"][-1] < 65
+    assert summary["farthest_m"] < 1.5 and summary["stop"] == "STOP, ENABLE 0 and CLOSE sent"
+    assert summary["settings_sent"]["commands"][2:] == ["SETA 1000", "SETA -1000", "SETRA 286", "SETRA -286"]  # fmt: skip
+    assert summary["settings_sent"]["trans_accel"] == 1.0
+    # the commands in the log are the ones the robot received, in order
+    lines = r["lines"]
+    assert sent(lines, "VEL") == list(col["cmd_vel_mm_s"].astype(int))
+    assert sent(lines, "RVEL") == list(col["cmd_rvel_deg_s"].astype(int))
+    assert lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+    assert np.allclose(col["v_sent"], col["cmd_vel_mm_s"] / 1000.0)
+    # what the robot did: the rotation above its cap plateaus at the cap ...
+    part = col["part"].astype(int)
+    cap = part == PARTS.index("rotation-cap")
+    asked = np.radians(col["cmd_rvel_deg_s"][cap]).max()
+    assert asked > 1.2 * EMULATOR_CAP
+    assert col["omega"][cap].max() == pytest.approx(EMULATOR_CAP, rel=0.02)
+    # ... a rotation step is reached, the wheels agree with omega, and it ends at rest
+    steps = part == PARTS.index("rotation-steps")
+    top = np.radians(col["cmd_rvel_deg_s"][steps]).max()
+    assert col["omega"][steps].max() == pytest.approx(top, rel=0.03)
+    half = (col["rvel_mm_s"] - col["lvel_mm_s"]) / 2 * 0.00373
+    assert np.abs(half - col["omega"]).max() < 0.02
+    assert np.abs(col["v"][-5:]).max() < 0.01 and np.abs(col["omega"][-5:]).max() < 0.02
+    # translation shows in the odometry: forward and back again
+    away = np.hypot(col["x_mm"], col["y_mm"])
+    assert away.max() > 300 and away[-1] < 300
+
+
+def test_chatter_alone_over_tcp(probes):
+    r = probes["tcp"]
+    assert r["code"] == 0, r["stderr"]
+    summary, col = read_probe(only_folder(r["out"]))
+    assert summary["schedule"]["parts"] == ["chatter"] and summary["status"] == "completed"
+    w = col["cmd_rvel_deg_s"][col["cmd_rvel_deg_s"] != 0]
+    assert len(w) >= 25 and np.all(w[1:] * w[:-1] < 0)
+    assert sent(r["lines"], "RVEL") == list(col["cmd_rvel_deg_s"].astype(int))
+    assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+
+
+def test_a_signal_stops_the_probe(tmp_path):
+    out = tmp_path / "out"
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+        end = time.monotonic() + 10
+        while not (out / "eight" / "probe").exists() and time.monotonic() < end:
+            time.sleep(0.05)
+        csv = only_folder(out) / "timeseries.csv"
+        wait_for_rows(csv, 15)
+        client.send_signal(signal.SIGINT)
+        _, err = client.communicate(timeout=15)
+        time.sleep(0.3)
+        lines = emu.lines()
+    assert client.returncode == 130, err
+    assert "probe aborted: interrupted (SIGINT)" in err and "Traceback" not in err
+    last_vel = max(i for i, line in enumerate(lines) if line.startswith("VEL "))
+    assert lines[last_vel + 1].startswith("RVEL ") and lines[last_vel + 2 :] == ["STOP", "ENABLE 0", "CLOSE 1"]  # fmt: skip
+    summary, col = read_probe(csv.parent)
+    assert summary["status"] == "aborted" and len(col["t"]) == summary["steps"] >= 15
+
+
+def test_leaving_the_area_stops_the_probe(tmp_path):
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        r = run_afvsc("probe", EIGHT, "--port", emu.where, "--schedule", "translation-steps",
+                      "--max-distance", 0.2, "--out", tmp_path / "o")  # fmt: skip
+        time.sleep(0.3)
+        lines = emu.lines()
+    assert r.returncode == 1, r.stderr
+    assert "farther than --max-distance 0.2 m" in r.stderr and len(r.stderr.splitlines()) == 1
+    assert lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
+    summary, col = read_probe(only_folder(tmp_path / "o"))
+    assert summary["status"] == "aborted" and 0.2 < summary["farthest_m"] < 0.3
+    assert col["cmd_vel_mm_s"][-1] == 0  # nothing sent on the row that found it too far
+
+
+def test_a_lost_link_ends_the_probe(tmp_path):
+    out = tmp_path / "out"
+    with emulator(tmp_path, "--pty") as emu:
+        client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+        end = time.monotonic() + 10
+        while not (out / "eight" / "probe").exists() and time.monotonic() < end:
+            time.sleep(0.05)
+        wait_for_rows(only_folder(out) / "timeseries.csv", 8)
+        emu.proc.kill()
+        _, err = client.communicate(timeout=15)
+    assert client.returncode == 1 and "link lost" in err and "Traceback" not in err, err
+    summary, _ = read_probe(only_folder(out))
+    assert summary["status"] == "aborted" and summary["steps"] >= 8
+
+
+def test_bad_schedule_is_refused_before_connecting(tmp_path):
+    r = run_afvsc("probe", EIGHT, "--port", "/dev/nonexistent", "--schedule", "spin", "--out", tmp_path / "o")  # fmt: skip
+    assert r.returncode == 2 and "--schedule: unknown part 'spin'" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
+
+
+def test_probe_folders_never_collide(tmp_path):
+    from afvsc_cli.config import load_experiment
+
+    experiment = load_experiment(EIGHT)
+    first = probe_dir(tmp_path, experiment, 1, stamp="20260101T000000Z")
+    first.mkdir(parents=True)
+    second = probe_dir(tmp_path, experiment, 1, stamp="20260101T000000Z")
+    assert first.name == "20260101T000000Z-seed1" and second.name == "20260101T000000Z-seed1-2"
+    assert probe_dir(tmp_path, experiment, 2, stamp="20260101T000000Z").name.endswith("-seed2")
