@@ -12,6 +12,7 @@ from rich.markup import escape
 from rich.table import Table as RichTable
 
 from ..report.build import build_report, parse_formats
+from ..report.comparison import comparison_table
 from ..report.tables import Table, rms_table
 from .common import fail, reports_errors
 
@@ -47,6 +48,9 @@ def report_command(
         console = Console(width=120)
     for group in report.groups:
         console.print(_rich(rms_table(group)))
+    for experiment in dict.fromkeys(c.experiment for c in report.comparisons):
+        pairs = [c for c in report.comparisons if c.experiment == experiment]
+        console.print(_rich(comparison_table(experiment, pairs), every_column=True))
     for where, paths in report.sweeps:
         console.print(f"sweep {where}: {len(paths)} figure(s)", highlight=False)
     console.print(f"report: {target / 'index.md'} ({len(report.files)} files)", highlight=False)
@@ -58,11 +62,12 @@ SHORT = {"controller": "controller", "status": "status", "RMS xy_e [m]": "xy_e [
          "paper [rad]": "paper", "run length [s]": "length [s]"}  # fmt: skip
 
 
-def _rich(table: Table) -> RichTable:
-    shown = [i for i, h in enumerate(table.headers) if h in SHORT]
+def _rich(table: Table, every_column: bool = False) -> RichTable:
+    shown = [i for i, h in enumerate(table.headers) if every_column or h in SHORT]
     rt = RichTable(title=escape(table.title), caption=escape(table.caption))
     for i in shown:
-        rt.add_column(escape(SHORT[table.headers[i]]), justify="left" if i < 3 else "right")
+        head = table.headers[i] if every_column else SHORT[table.headers[i]]
+        rt.add_column(escape(head), justify="left" if i < 3 else "right")
     for cells in table.cells:
         rt.add_row(*(escape(cells[i]) for i in shown))
     return rt

@@ -9,9 +9,10 @@ from pathlib import Path
 from ..errors import OutputError
 from ..sim.run_folders import write_text_atomic
 from .beta_figures import beta_columns, draw_beta_runs
-from .index import GroupFiles, index_markdown
+from .comparison import Comparison, comparison_table, pair_runs
+from .index import GroupFiles, comparison_section, index_markdown
 from .runs import load_runs
-from .sweep_figures import draw_sweep, find_sweep_folders
+from .sweep_figures import draw_sweep, find_sweep_folders, sweep_samples
 from .tables import (
     Group,
     Table,
@@ -36,6 +37,7 @@ class Report:
     problems: list[str]
     files: list[Path]
     sweeps: list[tuple[str, list[Path]]] = field(default_factory=list)  # folder, figures
+    comparisons: list[Comparison] = field(default_factory=list)  # the model beside the robot
 
 
 def parse_formats(text: str) -> tuple[str, ...]:
@@ -58,6 +60,8 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
     loaded = load_runs(root, exclude=out)
     groups = group_runs(loaded.runs)
     sweep_dirs = find_sweep_folders(root, exclude=out)
+    samples = [s for folder in sweep_dirs for s in sweep_samples(folder, root)]
+    comparisons = pair_runs(loaded.runs, samples)
     written: list[Path] = []
     if not groups and not sweep_dirs:
         return Report(out, groups, loaded.problems, written)
@@ -81,6 +85,13 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
             written += paths
             if paths:
                 gf.figures["beta"] = [p.relative_to(out).as_posix() for p in paths]
+        sections = []
+        for experiment in dict.fromkeys(c.experiment for c in comparisons):
+            paths, section = _draw_comparisons(
+                out, experiment, [c for c in comparisons if c.experiment == experiment], formats
+            )
+            written += paths
+            sections.append(section)
         sweeps = []
         for folder in sweep_dirs:
             rel = folder.relative_to(root).as_posix() if folder != root else folder.name
@@ -89,13 +100,32 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
             sweeps.append((rel, paths))
         index = out / "index.md"
         listed = [(rel, [p.relative_to(out).as_posix() for p in paths]) for rel, paths in sweeps]
-        text = index_markdown(str(root), groups, files, loaded.problems, listed)
+        text = index_markdown(str(root), groups, files, loaded.problems, listed, sections)
         write_text_atomic(index, text)
         written.append(index)
     except OSError as exc:
         where = exc.filename or out
         raise OutputError(f"{where}: cannot write the report: {exc.strerror or exc}") from None
-    return Report(out, groups, loaded.problems, written, sweeps)
+    return Report(out, groups, loaded.problems, written, sweeps, comparisons)
+
+
+def _draw_comparisons(
+    out: Path, experiment: str, comparisons: list[Comparison], formats: tuple[str, ...]
+) -> tuple[list[Path], list[str]]:
+    """The model-beside-robot table and figures of one experiment; its index.md section."""
+    from .comparison_figures import draw_comparison
+
+    folder = out / safe_name(experiment) / "model-vs-robot"
+    table = comparison_table(experiment, comparisons)
+    paths = _write_table(table, folder, "rms", f"tab:{safe_name(experiment)}-model-vs-robot")
+    figures = []
+    for c in comparisons:
+        drawn = draw_comparison(c, folder / safe_name(c.controller), formats)
+        figures.append((c.controller, {t: [p.relative_to(out).as_posix() for p in ps]
+                                       for t, ps in drawn.items()}))  # fmt: skip
+        paths += [p for ps in drawn.values() for p in ps]
+    tables = [p.relative_to(out).as_posix() for p in paths[:3]]
+    return paths, comparison_section(experiment, comparisons, table, tables, figures)
 
 
 def _draw_beta(group: Group, folder: Path, formats: tuple[str, ...]) -> list[Path]:

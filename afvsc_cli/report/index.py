@@ -8,8 +8,9 @@ from dataclasses import dataclass, field
 
 from .. import __version__
 from ..paper import Claim, paper_figure
+from .comparison import Comparison
 from .runs import Run
-from .tables import Group, chattering_table, rms_table, to_markdown
+from .tables import Group, Table, chattering_table, rms_table, to_markdown
 
 # "Chatters" in kind: the chattering controller's index is at least this many times the
 # smooth one's on v_c or omega_c (a command switching every sample scores hundreds of times
@@ -136,6 +137,7 @@ def index_markdown(
     files: list[GroupFiles],
     problems: list[str],
     sweeps: Sequence[tuple[str, list[str]]] = (),
+    comparisons: Sequence[list[str]] = (),
 ) -> str:
     """The report's front page."""
     n_runs = sum(len(g.runs) for g in groups)
@@ -158,6 +160,8 @@ def index_markdown(
         lines.append("")
     for group, gf in zip(groups, files):
         lines += _group_section(group, gf)
+    for section in comparisons:  # the model beside the robot, per experiment
+        lines += section
     if sweeps:  # afvsc sweep folders: metrics against each grid axis, box plots over seeds
         lines += ["## Sweeps", ""]
         for folder, paths in sweeps:
@@ -208,4 +212,29 @@ def _group_section(group: Group, gf: GroupFiles) -> list[str]:
         lines.append("")
         lines += [f"![{p}]({p})" for p in images]
     lines.append("")
+    return lines
+
+
+def comparison_section(
+    experiment: str,
+    comparisons: Sequence[Comparison],
+    table: Table,
+    tables: list[str],
+    figures: Sequence[tuple[str, dict[str, list[str]]]],
+) -> list[str]:
+    """index.md's section on one experiment's model beside its robot runs."""
+    lines = [f"## {experiment}: the model beside the robot", ""]
+    for c in comparisons:
+        lines.append(
+            f"- `{c.controller}`: model from {c.model.describe()}; robot from "
+            f"{c.robot.describe()}"
+            + (f", {c.robot.not_completed} not completed (left out of the figures' RMS)"
+               if c.robot.not_completed else "")
+            + "."
+        )  # fmt: skip
+    lines += ["", to_markdown(table).split("\n", 2)[2], "Table: " + _links(tables) + ".", ""]
+    for controller, topics in figures:
+        lines.append(f"Figures, `{controller}`: " + "; ".join(
+            f"{topic} {_links(paths)}" for topic, paths in topics.items()) + ".")  # fmt: skip
+        lines += ["", *[f"![{p[0]}]({p[0]})" for p in topics.values() if p], ""]
     return lines

@@ -51,6 +51,17 @@ class Run:
         return self.data[:, self.columns.index(name)]
 
     @property
+    def robot(self) -> bool:
+        """A run on a robot (or AMRISim, or the emulator) by `afvsc run-robot`: summary.json
+        says plant `robot`; every other run is simulated."""
+        return self.summary.get("plant") == "robot"
+
+    def error_column(self, signal: str) -> np.ndarray:
+        """xy_e or theta_e as its RMS is computed: the true error where the run logs it."""
+        true = "xy_e_true" in self.columns and "theta_e_true" in self.columns
+        return self.column(f"{signal}_true" if true else signal)
+
+    @property
     def rows(self) -> int:
         return len(self.data)
 
@@ -93,12 +104,23 @@ def load_runs(root: Path, exclude: Path | None = None) -> Loaded:
     runs: list[Run] = []
     problems: list[str] = []
     for folder in find_run_folders(root, exclude):
+        if is_probe(folder):
+            continue  # `afvsc probe`'s logs are read by `afvsc identify`, not reported
         try:
             runs.append(load_run(folder, root))
         except BadRun as exc:
             problems.append(str(exc))
     label_runs(runs)
     return Loaded(runs, problems)
+
+
+def is_probe(folder: Path) -> bool:
+    """A folder `afvsc probe` wrote (summary.json says source `probe`)."""
+    try:
+        doc = json.loads((folder / SUMMARY_NAME).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and doc.get("source") == "probe"
 
 
 def load_run(folder: Path, root: Path) -> Run:
@@ -244,10 +266,10 @@ def _text(summary: dict[str, Any], key: str, default: str) -> str:
 
 def label_runs(runs: list[Run]) -> None:
     """Legend label: the controller name, or its folder where a group has it twice."""
-    seen: dict[tuple[str, str, str], int] = {}
+    seen: dict[tuple[str, str, str, bool], int] = {}
     for r in runs:
-        k = (r.experiment, r.scenario, r.controller)
+        k = (r.experiment, r.scenario, r.controller, r.robot)
         seen[k] = seen.get(k, 0) + 1
     for r in runs:
-        twice = seen[(r.experiment, r.scenario, r.controller)] > 1
+        twice = seen[(r.experiment, r.scenario, r.controller, r.robot)] > 1
         r.label = r.rel if twice else r.controller

@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from ..errors import OutputError
+from .comparison import SweepSample
 
 if TYPE_CHECKING:  # matplotlib is imported only when drawing
     from matplotlib.figure import Figure
@@ -29,6 +30,7 @@ PANELS: tuple[tuple[str, str], ...] = (
     ("chattering_omega_c", "chattering omega_c [rad/s²]"),
 )
 MAX_BOXES = 24
+METRICS = ("rms_xy_e", "rms_theta_e")  # what a sweep gives the model beside the robot
 
 
 def find_sweep_folders(root: Path, exclude: Path | None = None) -> list[Path]:
@@ -175,3 +177,24 @@ def draw_sweep(sweep_dir: Path, out_dir: Path, formats: Sequence[str] = ("png",)
         )
         written += _save(fig, out_dir, f"sweep-{name}-boxes", formats)
     return written
+
+
+def sweep_samples(sweep_dir: Path, root: Path) -> list[SweepSample]:
+    """A seeds-only sweep's runs per controller, as samples of the model; [] for a sweep
+    with a grid (its runs are different experiments) or one that cannot be read."""
+    try:
+        rows, spec = _read(Path(sweep_dir))
+    except (OutputError, OSError, UnicodeDecodeError, ValueError, yaml.YAMLError):
+        return []
+    grid = [p for p, vals in (spec.get("set") or {}).items() if len(vals) > 1]
+    if grid or not (spec.get("seeds") or 0) or not rows:
+        return []
+    rel = Path(sweep_dir).relative_to(root).as_posix() if Path(sweep_dir) != root else "."
+    out = []
+    for controller in dict.fromkeys(r.get("controller", "") for r in rows):
+        members = [r for r in rows if r.get("controller") == controller]
+        ok = [r for r in members if r.get("status") == "completed"]
+        values = {m: [v for r in ok if math.isfinite(v := _value(r.get(m, "")))] for m in METRICS}
+        out.append(SweepSample(rel, str(spec.get("experiment", "")), controller, values,
+                               len(members) - len(ok)))  # fmt: skip
+    return out

@@ -24,15 +24,17 @@ class Group:
     experiment: str
     scenario: str
     runs: list[Run]
+    robot: bool = False  # runs on a robot (run-robot), never mixed with simulated ones
 
     @property
     def title(self) -> str:
-        return f"{self.experiment} / {self.scenario}"
+        return f"{self.experiment} / {self.scenario}" + (" / robot runs" if self.robot else "")
 
     @property
     def folder(self) -> str:
         """Path of the group's outputs inside the report folder."""
-        return f"{safe_name(self.experiment)}/{safe_name(self.scenario)}"
+        tail = "-robot" if self.robot else ""
+        return f"{safe_name(self.experiment)}/{safe_name(self.scenario)}{tail}"
 
     @property
     def claim(self) -> Claim | None:
@@ -69,10 +71,11 @@ def safe_name(name: str) -> str:
 
 
 def group_runs(runs: list[Run]) -> list[Group]:
-    """Runs grouped by (experiment, scenario): paper scenarios first, VSC before AFVSC."""
-    groups: dict[tuple[str, str], list[Run]] = {}
+    """Runs grouped by (experiment, scenario, robot or simulated): paper scenarios first,
+    simulated before robot runs, VSC before AFVSC."""
+    groups: dict[tuple[str, str, bool], list[Run]] = {}
     for r in runs:
-        groups.setdefault((r.experiment, r.scenario), []).append(r)
+        groups.setdefault((r.experiment, r.scenario, r.robot), []).append(r)
 
     def scenario_key(s: str) -> tuple[int, str]:
         return (SCENARIO_ORDER.index(s) if s in SCENARIO_ORDER else len(SCENARIO_ORDER), s)
@@ -80,9 +83,13 @@ def group_runs(runs: list[Run]) -> list[Group]:
     def run_key(r: Run) -> tuple[int, str]:
         return (KIND_ORDER.index(r.kind) if r.kind in KIND_ORDER else len(KIND_ORDER), r.label)
 
+    def group_key(kv: tuple[tuple[str, str, bool], list[Run]]) -> tuple[str, tuple[int, str], bool]:
+        (e, s, robot), _ = kv
+        return (e, scenario_key(s), robot)
+
     return [
-        Group(e, s, sorted(rs, key=run_key))
-        for (e, s), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], scenario_key(kv[0][1])))
+        Group(e, s, sorted(rs, key=run_key), robot)
+        for (e, s, robot), rs in sorted(groups.items(), key=group_key)
     ]
 
 

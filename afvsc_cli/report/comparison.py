@@ -1,0 +1,215 @@
+"""The model beside the robot: simulated runs and robot runs of one experiment, paired by
+experiment name and controller, compared as distributions. Pure (no files, no drawing).
+
+A robot run is one whose summary.json says plant `robot` (`afvsc run-robot`); the model's
+side is every simulated run folder of the same experiment and controller (the realistic
+scenario's where there are any, else all) and every seeds-only sweep of that experiment
+(`afvsc sweep --seeds N` without a grid: one sample of the model per seed).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .runs import Run
+from .tables import KIND_ORDER, Table, _f, _raw
+
+METRICS = (("rms_xy_e", "RMS xy_e [m]"), ("rms_theta_e", "RMS theta_e [rad]"))
+BAND = (10.0, 90.0)  # percentiles of the ranges drawn and tabled
+LINES_UP_TO = 3  # runs drawn as separate lines; more as a median and a 10-90% band
+GRID_DT = 0.1  # s, the common time grid of the bands (the robot's cycle)
+
+
+@dataclass(frozen=True)
+class SweepSample:
+    """The completed runs of one controller in a seeds-only sweep: one value per seed."""
+
+    folder: str  # relative to the results folder
+    experiment: str
+    controller: str
+    values: dict[str, list[float]]  # metric -> one value per completed run
+    failed: int = 0
+
+
+@dataclass
+class Side:
+    """One side of a comparison: run folders (with time series) and sweep samples."""
+
+    runs: list[Run] = field(default_factory=list)
+    sweeps: list[SweepSample] = field(default_factory=list)
+
+    def values(self, metric: str) -> list[float]:
+        """Every completed run's value: the run folders', then the sweeps'."""
+        out = [getattr(r, metric) for r in self.runs if r.status == "completed"]
+        for s in self.sweeps:
+            out += s.values.get(metric, [])
+        return [v for v in out if math.isfinite(v)]
+
+    @property
+    def not_completed(self) -> int:
+        return sum(r.status != "completed" for r in self.runs) + sum(s.failed for s in self.sweeps)
+
+    def describe(self) -> str:
+        """Where the values come from, e.g. `2 runs (realistic), sweep eight/sweep/seeds (200)`."""
+        parts = []
+        if self.runs:
+            scenarios = ", ".join(sorted({r.scenario for r in self.runs}))
+            parts.append(f"{len(self.runs)} run(s) ({scenarios})")
+        parts += [f"sweep {s.folder} ({len(s.values.get('rms_xy_e', []))})" for s in self.sweeps]
+        return ", ".join(parts) or "none"
+
+
+@dataclass
+class Comparison:
+    """The model's and the robot's runs of one experiment and controller."""
+
+    experiment: str
+    controller: str
+    kind: str
+    model: Side
+    robot: Side
+
+
+@dataclass(frozen=True)
+class Distribution:
+    n: int
+    median: float
+    low: float  # BAND[0] percentile
+    high: float  # BAND[1] percentile
+
+
+def distribution(values: Sequence[float]) -> Distribution | None:
+    """Median and 10-90% range (numpy's linear percentiles); None without values."""
+    if not values:
+        return None
+    a = np.asarray(values, dtype=float)
+    lo, med, hi = np.percentile(a, [BAND[0], 50.0, BAND[1]])
+    return Distribution(len(a), float(med), float(lo), float(hi))
+
+
+def pair_runs(runs: Sequence[Run], sweeps: Sequence[SweepSample] = ()) -> list[Comparison]:
+    """One comparison per (experiment, controller) with robot runs and a model side."""
+    out = []
+    keys = dict.fromkeys((r.experiment, r.controller) for r in runs if r.robot)
+    for key in keys:
+        experiment, controller = key
+        robot = [r for r in runs if r.robot and (r.experiment, r.controller) == key]
+        simulated = [r for r in runs if not r.robot and (r.experiment, r.controller) == key]
+        realistic = [r for r in simulated if r.scenario == "realistic"]
+        samples = [s for s in sweeps if (s.experiment, s.controller) == (experiment, controller)]
+        model = Side(realistic or simulated, samples)
+        if not model.runs and not model.sweeps:
+            continue
+        out.append(Comparison(experiment, controller, robot[0].kind, model, Side(robot)))
+
+    def order(c: Comparison) -> tuple[str, int, str]:
+        k = KIND_ORDER.index(c.kind) if c.kind in KIND_ORDER else len(KIND_ORDER)
+        return (c.experiment, k, c.controller)
+
+    return sorted(out, key=order)
+
+
+def _median(d: Distribution | None) -> float | None:
+    return d.median if d else None
+
+
+def inside(values: Sequence[float], d: Distribution | None) -> int | None:
+    """How many of values lie within the distribution's 10-90% range."""
+    if d is None or d.n < 2:
+        return None
+    return sum(d.low <= v <= d.high for v in values)
+
+
+def comparison_table(experiment: str, comparisons: Sequence[Comparison]) -> Table:
+    """Per controller and metric: the model's prediction and the robot's measurement, each a
+    median with its 10-90% range where there are several runs, and their ratio."""
+    cells: list[tuple[str, ...]] = []
+    raw: list[tuple[str, ...]] = []
+    for c in comparisons:
+        for metric, _ in METRICS:
+            m, r = distribution(c.model.values(metric)), distribution(c.robot.values(metric))
+            ratio = r.median / m.median if m and r and m.median > 0 else None
+            k = inside(c.robot.values(metric), m)
+
+            def rng(d: Distribution | None) -> str:
+                return f"{d.low:.4f}-{d.high:.4f}" if d and d.n > 1 else "-"
+
+            hit = f"{k} of {r.n}" if k is not None and r else "-"
+            name = metric.removeprefix("rms_")
+            cells.append((
+                c.controller, c.kind, name, str(m.n if m else 0), _f(_median(m), ".4f"),
+                rng(m), str(r.n if r else 0), _f(_median(r), ".4f"), rng(r),
+                _f(ratio, ".2f"), hit,
+            ))  # fmt: skip
+            raw.append((
+                c.controller, c.kind, metric, str(m.n if m else 0), _raw(_median(m)),
+                _raw(m.low if m else None), _raw(m.high if m else None), str(c.model.not_completed),
+                str(r.n if r else 0), _raw(_median(r)), _raw(r.low if r else None),
+                _raw(r.high if r else None), str(c.robot.not_completed), _raw(ratio),
+                "" if k is None else str(k), c.model.describe(), c.robot.describe(),
+            ))  # fmt: skip
+    return Table(
+        title=f"{experiment}: the model beside the robot",
+        headers=(
+            "controller", "kind", "RMS of", "model n", "predicted", "model 10-90%", "robot n",
+            "measured", "robot 10-90%", "ratio", "robot in model range",
+        ),
+        csv_headers=(
+            "controller", "kind", "metric", "model_n", "model_median", "model_p10",
+            "model_p90", "model_not_completed", "robot_n", "robot_median", "robot_p10",
+            "robot_p90", "robot_not_completed", "ratio_robot_model", "robot_in_model_p10_p90",
+            "model_sources", "robot_sources",
+        ),
+        cells=cells,
+        raw=raw,
+        caption=(
+            "Predicted: the median RMS of the simulated runs of the experiment (realistic "
+            "scenario where there are any) and of its seeds-only sweeps; measured: the median "
+            "RMS of its `afvsc run-robot` runs; 10-90% ranges where there are several; m, rad. "
+            "ratio = measured / predicted; the last column counts the robot runs inside the "
+            "model's 10-90% range."
+        ),
+    )  # fmt: skip
+
+
+# --- time series on a common grid, in the reference's frame -------------------------------
+
+
+def time_grid(runs: Sequence[Run]) -> np.ndarray:
+    """0, GRID_DT, ... up to the longest run."""
+    end = max(float(r.column("t")[-1]) for r in runs)
+    return np.arange(0.0, end + 0.5 * GRID_DT, GRID_DT)
+
+
+def on_grid(run: Run, values: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """values interpolated onto the grid; NaN outside the run's time span."""
+    t = run.column("t")
+    out = np.interp(grid, t, values)
+    out[(grid < t[0]) | (grid > t[-1])] = np.nan
+    return out
+
+
+def band(series: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Median and the 10-90% range at each grid point, over the runs that cover it."""
+    stack = np.vstack(series)
+    lo, med, hi = np.nanpercentile(stack, [BAND[0], 50.0, BAND[1]], axis=0)
+    return med, lo, hi
+
+
+def in_frame(run: Run, anchor: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The run's path moved rigidly so its reference pose at t = 0 is `anchor`: a robot
+    run's reference is placed where its odometry starts, a simulation's where (41) says."""
+    x0, y0, th0 = (float(run.column(c)[0]) for c in ("x_r", "y_r", "theta_r"))
+    ax, ay, ath = anchor
+    phi = ath - th0
+    c, s = math.cos(phi), math.sin(phi)
+    dx, dy = run.column("x") - x0, run.column("y") - y0
+    return ax + c * dx - s * dy, ay + s * dx + c * dy
+
+
+def anchor_of(run: Run) -> tuple[float, float, float]:
+    return tuple(float(run.column(c)[0]) for c in ("x_r", "y_r", "theta_r"))  # type: ignore[return-value]

@@ -1,0 +1,118 @@
+"""Figures of the model beside the robot: overlaid paths, errors and velocities of one
+experiment and controller; up to LINES_UP_TO runs per side as lines, more as their median
+and 10-90% band on a common time grid. matplotlib's Agg canvas (via figures.py)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from .comparison import LINES_UP_TO, Comparison, Side, anchor_of, band, in_frame, on_grid, time_grid
+from .figures import REF_STYLE, save_atomic
+from .runs import Run
+
+COLOURS = {"model": "C0", "robot": "C3"}
+STYLES = {"model": "-", "robot": "--"}
+
+
+def _label(name: str, side: Side) -> str:
+    n = len(side.runs)
+    how = "" if n <= LINES_UP_TO else ": median, 10-90% band"
+    scen = ", ".join(sorted({r.scenario for r in side.runs}))
+    return f"{name} ({scen}, {n} run{'s' if n != 1 else ''}{how})"
+
+
+def _series(ax: Axes, runs: Sequence[Run], name: str, label: str, values: Any) -> None:
+    """Lines for few runs, median and band for many; `values(run)` gives a run's series."""
+    colour, style = COLOURS[name], STYLES[name]
+    if not runs:
+        return
+    if len(runs) <= LINES_UP_TO:
+        for i, r in enumerate(runs):
+            ax.plot(r.column("t"), values(r), color=colour, linestyle=style, linewidth=0.9,
+                    alpha=0.9, label=label if i == 0 else None)  # fmt: skip
+        return
+    grid = time_grid(runs)
+    med, lo, hi = band([on_grid(r, values(r), grid) for r in runs])
+    ax.fill_between(grid, lo, hi, color=colour, alpha=0.25, linewidth=0)
+    ax.plot(grid, med, color=colour, linestyle=style, linewidth=1.0, label=label)
+
+
+def _sides(c: Comparison) -> list[tuple[str, Side]]:
+    return [("model", c.model), ("robot", c.robot)]
+
+
+def draw_paths(c: Comparison) -> Figure:
+    fig = Figure(figsize=(7.5, 6.5), layout="constrained")
+    ax = fig.add_subplot()
+    first = (c.model.runs or c.robot.runs)[0]
+    anchor = anchor_of(first)
+    ax.plot(first.column("x_r"), first.column("y_r"), label="reference", **REF_STYLE)
+    for name, side in _sides(c):
+        many = len(side.runs) > LINES_UP_TO
+        for i, r in enumerate(side.runs):
+            x, y = in_frame(r, anchor)
+            ax.plot(x, y, color=COLOURS[name], linestyle=STYLES[name],
+                    linewidth=0.6 if many else 1.0, alpha=0.5 if many else 0.9,
+                    label=_label(name, side).split(":")[0] if i == 0 else None)  # fmt: skip
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.suptitle(f"{c.experiment} / {c.controller}: path, model beside robot", fontsize=11)
+    return fig
+
+
+def _stack(c: Comparison, panels: Sequence[tuple[str, str, str | None]], title: str) -> Figure:
+    """One panel per (column, y label, reference column), both sides drawn in each."""
+    fig = Figure(figsize=(11, 2.6 * len(panels) + 0.8), layout="constrained")
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (col, ylabel, ref) in zip(axes, panels):
+        for name, side in _sides(c):
+            _series(ax, side.runs, name, _label(name, side),
+                    (lambda r, col=col: r.error_column(col)) if col in ("xy_e", "theta_e")
+                    else (lambda r, col=col: r.column(col)))  # fmt: skip
+        if ref is not None:
+            first = (c.model.runs or c.robot.runs)[0]
+            ax.plot(first.column("t"), first.column(ref), label="reference", **REF_STYLE)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"{c.experiment} / {c.controller}: {title}", fontsize=11)
+    return fig
+
+
+def draw_errors(c: Comparison) -> Figure:
+    panels = [("xy_e", "xy_e [m]", None), ("theta_e", "theta_e [rad]", None)]
+    return _stack(c, panels, "tracking errors, model beside robot")
+
+
+def draw_velocities(c: Comparison) -> Figure:
+    panels = [
+        ("v_c", "v_c [m/s]", "v_r"), ("v", "v [m/s]", "v_r"),
+        ("omega_c", "omega_c [rad/s]", "omega_r"), ("omega", "omega [rad/s]", "omega_r"),
+    ]  # fmt: skip
+    return _stack(c, panels, "commanded (v_c, omega_c) and executed (v, omega) velocities")
+
+
+DRAW = {"path": draw_paths, "errors": draw_errors, "velocities": draw_velocities}
+
+
+def draw_comparison(c: Comparison, folder: Path, formats: Sequence[str]) -> dict[str, list[Path]]:
+    """Every figure of one comparison, in every format; topic -> files."""
+    out: dict[str, list[Path]] = {}
+    if not c.model.runs and not c.robot.runs:
+        return out
+    for topic, draw in DRAW.items():
+        fig = draw(c)
+        paths = [folder / f"{topic}.{ext}" for ext in formats]
+        for path, ext in zip(paths, formats):
+            save_atomic(fig, path, ext)
+        out[topic] = paths
+    return out
