@@ -10,6 +10,7 @@ scenario's where there are any, else all) and every seeds-only sweep of that exp
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -182,7 +183,7 @@ def comparison_table(experiment: str, comparisons: Sequence[Comparison]) -> Tabl
 def time_grid(runs: Sequence[Run]) -> np.ndarray:
     """0, GRID_DT, ... up to the longest run."""
     end = max(float(r.column("t")[-1]) for r in runs)
-    return np.arange(0.0, end + 0.5 * GRID_DT, GRID_DT)
+    return np.arange(0.0, end + 1e-9, GRID_DT)
 
 
 def on_grid(run: Run, values: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -196,7 +197,9 @@ def on_grid(run: Run, values: np.ndarray, grid: np.ndarray) -> np.ndarray:
 def band(series: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Median and the 10-90% range at each grid point, over the runs that cover it."""
     stack = np.vstack(series)
-    lo, med, hi = np.nanpercentile(stack, [BAND[0], 50.0, BAND[1]], axis=0)
+    with warnings.catch_warnings():  # a time no run covers stays NaN (a gap in the band)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        lo, med, hi = np.nanpercentile(stack, [BAND[0], 50.0, BAND[1]], axis=0)
     return med, lo, hi
 
 

@@ -53,7 +53,7 @@ def probes(tmp_path_factory):
             for kind, emu, seed, extra in (("pty", pty_emu, 3, ()),
                                            ("tcp", tcp_emu, 5, ("--schedule", "chatter")))
         }  # fmt: skip
-        for kind, (emu, proc) in clients.items():
+        for kind, (_, proc) in clients.items():
             out, err = proc.communicate(timeout=120)
             runs[kind] = {"code": proc.returncode, "stdout": out, "stderr": err, "out": tmp / kind}
         time.sleep(0.3)
