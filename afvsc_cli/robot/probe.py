@@ -163,6 +163,7 @@ def probe_loop(
     assert plan is not None
     odo = Odometry(factors)
     t0 = t_prev = None
+    v_mm = w_deg = 0  # the command in force
     try:
         link.recording = []
         try:
@@ -185,8 +186,7 @@ def probe_loop(
             probe.farthest = max(probe.farthest, distance)
             too_far = distance > probe.max_distance
             v_cmd, w_cmd, part = plan.command(k)
-            v_mm = w_deg = 0
-            latency = math.nan
+            latency = math.nan  # nothing sent: the row keeps the command in force
             if not too_far:
                 v_mm = round(1000.0 * min(max(v_cmd, -caps[0]), caps[0]))
                 w_deg = round(math.degrees(min(max(w_cmd, -caps[1]), caps[1])))

@@ -146,7 +146,10 @@ def test_leaving_the_area_stops_the_probe(tmp_path):
     assert lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
     summary, col = read_probe(only_folder(tmp_path / "o"))
     assert summary["status"] == "aborted" and 0.2 < summary["farthest_m"] < 0.3
-    assert col["cmd_vel_mm_s"][-1] == 0  # nothing sent on the row that found it too far
+    # nothing sent on the row that found it too far: it keeps the command in force
+    assert np.isnan(col["latency"][-1]) and not np.isnan(col["latency"][-2])
+    assert col["cmd_vel_mm_s"][-1] == col["cmd_vel_mm_s"][-2] > 0
+    assert sent(lines, "VEL") == list(col["cmd_vel_mm_s"][:-1].astype(int))
 
 
 def test_a_lost_link_ends_the_probe(tmp_path):
