@@ -1,6 +1,6 @@
 """Figures of the model beside the robot: overlaid paths, errors and velocities of one
 experiment and controller; up to LINES_UP_TO runs per side as lines, more as their median
-and 10-90% band on a common time grid. matplotlib's Agg canvas (via figures.py)."""
+and 10-90% band on a common time grid. Each figure on its own Agg canvas, no pyplot."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .comparison import LINES_UP_TO, Comparison, Side, anchor_of, band, in_frame, on_grid, time_grid
@@ -17,6 +18,13 @@ from .runs import Run
 
 COLOURS = {"model": "C0", "robot": "C3"}
 STYLES = {"model": "-", "robot": "--"}
+
+
+def _new_figure(width: float, height: float) -> Figure:
+    """A figure on its own Agg canvas (no pyplot, the caller's backend left alone)."""
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def _label(name: str, side: Side) -> str:
@@ -47,7 +55,7 @@ def _sides(c: Comparison) -> list[tuple[str, Side]]:
 
 
 def draw_paths(c: Comparison) -> Figure:
-    fig = Figure(figsize=(7.5, 6.5), layout="constrained")
+    fig = _new_figure(7.5, 6.5)
     ax = fig.add_subplot()
     first = (c.model.runs or c.robot.runs)[0]
     anchor = anchor_of(first)
@@ -70,7 +78,7 @@ def draw_paths(c: Comparison) -> Figure:
 
 def _stack(c: Comparison, panels: Sequence[tuple[str, str, str | None]], title: str) -> Figure:
     """One panel per (column, y label, reference column), both sides drawn in each."""
-    fig = Figure(figsize=(11, 2.6 * len(panels) + 0.8), layout="constrained")
+    fig = _new_figure(11, 2.6 * len(panels) + 0.8)
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
     for ax, (col, ylabel, ref) in zip(axes, panels):
         for name, side in _sides(c):
