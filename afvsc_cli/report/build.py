@@ -119,10 +119,12 @@ def _draw_comparisons(
     table = comparison_table(experiment, comparisons)
     paths = _write_table(table, folder, "rms", f"tab:{safe_name(experiment)}-model-vs-robot")
     figures = []
-    for c in comparisons:
-        drawn = draw_comparison(c, folder / safe_name(c.controller), formats)
-        figures.append((c.controller, {t: [p.relative_to(out).as_posix() for p in ps]
-                                       for t, ps in drawn.items()}))  # fmt: skip
+    names = [c.controller for c in comparisons]
+    for c in comparisons:  # a controller compared at two run lengths: one folder per length
+        name = c.controller if names.count(c.controller) == 1 else f"{c.controller}-{c.duration:g}s"
+        drawn = draw_comparison(c, folder / safe_name(name), formats)
+        figures.append((name, {t: [p.relative_to(out).as_posix() for p in ps]
+                               for t, ps in drawn.items()}))  # fmt: skip
         paths += [p for ps in drawn.values() for p in ps]
     tables = [p.relative_to(out).as_posix() for p in paths[:3]]
     return paths, comparison_section(experiment, comparisons, table, tables, figures)

@@ -25,15 +25,33 @@ LINES_UP_TO = 3  # runs drawn as separate lines; more as a median and a 10-90% b
 GRID_DT = 0.1  # s, the common time grid of the bands (the robot's cycle)
 
 
+LENGTH_RTOL, LENGTH_ATOL = 0.02, 0.25  # runs of one length: 50 s simulated, 49.9 s on a robot
+
+
+def same_length(a: float, b: float) -> bool:
+    """Run lengths close enough for their RMS to be compared (a robot run logs one row per
+    SIP, so it can be a cycle or two short of the simulated length)."""
+    return abs(a - b) <= max(LENGTH_ATOL, LENGTH_RTOL * max(abs(a), abs(b)))
+
+
 @dataclass(frozen=True)
 class SweepSample:
-    """The completed runs of one controller in a seeds-only sweep: one value per seed."""
+    """The runs of one controller in a seeds-only sweep: one sample of the model per seed."""
 
     folder: str  # relative to the results folder
     experiment: str
     controller: str
-    values: dict[str, list[float]]  # metric -> one value per completed run
-    failed: int = 0
+    rows: tuple[dict[str, float], ...]  # completed runs: duration and each metric
+    failed: tuple[float, ...] = ()  # the durations of the runs that did not complete
+
+    def values(self, metric: str) -> list[float]:
+        return [r[metric] for r in self.rows if math.isfinite(r.get(metric, math.nan))]
+
+    def of_length(self, duration: float) -> SweepSample:
+        """Only the runs of this length."""
+        rows = tuple(r for r in self.rows if same_length(r["duration"], duration))
+        failed = tuple(d for d in self.failed if same_length(d, duration))
+        return SweepSample(self.folder, self.experiment, self.controller, rows, failed)
 
 
 @dataclass
@@ -47,12 +65,13 @@ class Side:
         """Every completed run's value: the run folders', then the sweeps'."""
         out = [getattr(r, metric) for r in self.runs if r.status == "completed"]
         for s in self.sweeps:
-            out += s.values.get(metric, [])
+            out += s.values(metric)
         return [v for v in out if math.isfinite(v)]
 
     @property
     def not_completed(self) -> int:
-        return sum(r.status != "completed" for r in self.runs) + sum(s.failed for s in self.sweeps)
+        runs = sum(r.status != "completed" for r in self.runs)
+        return runs + sum(len(s.failed) for s in self.sweeps)
 
     def describe(self) -> str:
         """Where the values come from, e.g. `2 runs (realistic), sweep eight/sweep/seeds (200)`."""
@@ -60,7 +79,7 @@ class Side:
         if self.runs:
             scenarios = ", ".join(sorted({r.scenario for r in self.runs}))
             parts.append(f"{len(self.runs)} run(s) ({scenarios})")
-        parts += [f"sweep {s.folder} ({len(s.values.get('rms_xy_e', []))})" for s in self.sweeps]
+        parts += [f"sweep {s.folder} ({len(s.rows)})" for s in self.sweeps]
         return ", ".join(parts) or "none"
 
 
@@ -71,6 +90,7 @@ class Comparison:
     experiment: str
     controller: str
     kind: str
+    duration: float  # s, the length of the runs compared
     model: Side
     robot: Side
 
@@ -93,23 +113,36 @@ def distribution(values: Sequence[float]) -> Distribution | None:
 
 
 def pair_runs(runs: Sequence[Run], sweeps: Sequence[SweepSample] = ()) -> list[Comparison]:
-    """One comparison per (experiment, controller) with robot runs and a model side."""
+    """One comparison per experiment, controller and run length that has completed robot
+    runs and model runs: RMS over runs of different lengths is not compared. Dry runs
+    (the robot did not move) are left out; robot runs that did not complete are counted
+    with the longest comparison of their experiment and controller."""
     out = []
-    keys = dict.fromkeys((r.experiment, r.controller) for r in runs if r.robot)
-    for key in keys:
-        experiment, controller = key
-        robot = [r for r in runs if r.robot and (r.experiment, r.controller) == key]
+    moved = [r for r in runs if r.robot and not r.summary.get("dry_run")]
+    for key in dict.fromkeys((r.experiment, r.controller) for r in moved):
+        robot = [r for r in moved if (r.experiment, r.controller) == key]
         simulated = [r for r in runs if not r.robot and (r.experiment, r.controller) == key]
         realistic = [r for r in simulated if r.scenario == "realistic"]
-        samples = [s for s in sweeps if (s.experiment, s.controller) == (experiment, controller)]
-        model = Side(realistic or simulated, samples)
-        if not model.runs and not model.sweeps:
-            continue
-        out.append(Comparison(experiment, controller, robot[0].kind, model, Side(robot)))
+        samples = [s for s in sweeps if (s.experiment, s.controller) == key]
+        completed = [r for r in robot if r.status == "completed"]
+        lengths: list[float] = []
+        for d in sorted((r.duration for r in completed), reverse=True):
+            if not lengths or not same_length(d, lengths[-1]):
+                lengths.append(d)
+        for i, d in enumerate(lengths):
+            here = [r for r in completed if same_length(r.duration, d)]
+            if i == 0:
+                here += [r for r in robot if r.status != "completed"]
+            model = Side(
+                [r for r in realistic or simulated if same_length(r.duration, d)],
+                [m for m in (s.of_length(d) for s in samples) if m.rows or m.failed],
+            )
+            if model.runs or model.sweeps:
+                out.append(Comparison(*key, robot[0].kind, d, model, Side(here)))
 
-    def order(c: Comparison) -> tuple[str, int, str]:
+    def order(c: Comparison) -> tuple[str, int, str, float]:
         k = KIND_ORDER.index(c.kind) if c.kind in KIND_ORDER else len(KIND_ORDER)
-        return (c.experiment, k, c.controller)
+        return (c.experiment, k, c.controller, -c.duration)
 
     return sorted(out, key=order)
 
@@ -142,12 +175,12 @@ def comparison_table(experiment: str, comparisons: Sequence[Comparison]) -> Tabl
             hit = f"{k} of {r.n}" if k is not None and r else "-"
             name = metric.removeprefix("rms_")
             cells.append((
-                c.controller, c.kind, name, str(m.n if m else 0), _f(_median(m), ".4f"),
+                c.controller, c.kind, _f(c.duration, ".1f"), name, str(m.n if m else 0), _f(_median(m), ".4f"),
                 rng(m), str(r.n if r else 0), _f(_median(r), ".4f"), rng(r),
                 _f(ratio, ".2f"), hit,
             ))  # fmt: skip
             raw.append((
-                c.controller, c.kind, metric, str(m.n if m else 0), _raw(_median(m)),
+                c.controller, c.kind, _raw(c.duration), metric, str(m.n if m else 0), _raw(_median(m)),
                 _raw(m.low if m else None), _raw(m.high if m else None), str(c.model.not_completed),
                 str(r.n if r else 0), _raw(_median(r)), _raw(r.low if r else None),
                 _raw(r.high if r else None), str(c.robot.not_completed), _raw(ratio),
@@ -156,11 +189,11 @@ def comparison_table(experiment: str, comparisons: Sequence[Comparison]) -> Tabl
     return Table(
         title=f"{experiment}: the model beside the robot",
         headers=(
-            "controller", "kind", "RMS of", "model n", "predicted", "model 10-90%", "robot n",
+            "controller", "kind", "length [s]", "RMS of", "model n", "predicted", "model 10-90%", "robot n",
             "measured", "robot 10-90%", "ratio", "robot in model range",
         ),
         csv_headers=(
-            "controller", "kind", "metric", "model_n", "model_median", "model_p10",
+            "controller", "kind", "duration_s", "metric", "model_n", "model_median", "model_p10",
             "model_p90", "model_not_completed", "robot_n", "robot_median", "robot_p10",
             "robot_p90", "robot_not_completed", "ratio_robot_model", "robot_in_model_p10_p90",
             "model_sources", "robot_sources",
@@ -170,7 +203,8 @@ def comparison_table(experiment: str, comparisons: Sequence[Comparison]) -> Tabl
         caption=(
             "Predicted: the median RMS of the simulated runs of the experiment (realistic "
             "scenario where there are any) and of its seeds-only sweeps; measured: the median "
-            "RMS of its `afvsc run-robot` runs; 10-90% ranges where there are several; m, rad. "
+            "RMS of its `afvsc run-robot` runs of the same length (within 2%); 10-90% ranges "
+            "where there are several; m, rad. "
             "ratio = measured / predicted; the last column counts the robot runs inside the "
             "model's 10-90% range."
         ),

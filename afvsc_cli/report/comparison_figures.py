@@ -72,7 +72,9 @@ def draw_paths(c: Comparison) -> Figure:
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="best")
-    fig.suptitle(f"{c.experiment} / {c.controller}: path, model beside robot", fontsize=11)
+    fig.suptitle(
+        f"{c.experiment} / {c.controller}, {c.duration:g} s: path, model beside robot", fontsize=11
+    )
     return fig
 
 
@@ -92,7 +94,7 @@ def _stack(c: Comparison, panels: Sequence[tuple[str, str, str | None]], title: 
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
     axes[0].legend(fontsize=8, loc="upper right")
-    fig.suptitle(f"{c.experiment} / {c.controller}: {title}", fontsize=11)
+    fig.suptitle(f"{c.experiment} / {c.controller}, {c.duration:g} s: {title}", fontsize=11)
     return fig
 
 

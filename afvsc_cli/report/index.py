@@ -226,7 +226,7 @@ def comparison_section(
     lines = [f"## {experiment}: the model beside the robot", ""]
     for c in comparisons:
         lines.append(
-            f"- `{c.controller}`: model from {c.model.describe()}; robot from "
+            f"- `{c.controller}`, {c.duration:g} s runs: model from {c.model.describe()}; robot from "
             f"{c.robot.describe()}"
             + (f", {c.robot.not_completed} not completed (left out of the figures' RMS)"
                if c.robot.not_completed else "")

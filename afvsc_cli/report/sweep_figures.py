@@ -193,8 +193,11 @@ def sweep_samples(sweep_dir: Path, root: Path) -> list[SweepSample]:
     out = []
     for controller in dict.fromkeys(r.get("controller", "") for r in rows):
         members = [r for r in rows if r.get("controller") == controller]
-        ok = [r for r in members if r.get("status") == "completed"]
-        values = {m: [v for r in ok if math.isfinite(v := _value(r.get(m, "")))] for m in METRICS}
-        out.append(SweepSample(rel, str(spec.get("experiment", "")), controller, values,
-                               len(members) - len(ok)))  # fmt: skip
+        done = tuple(
+            {k: _value(r.get(k, "")) for k in ("duration", *METRICS)}
+            for r in members
+            if r.get("status") == "completed"
+        )
+        failed = tuple(_value(r.get("duration", "")) for r in members if r.get("status") != "completed")  # fmt: skip
+        out.append(SweepSample(rel, str(spec.get("experiment", "")), controller, done, failed))
     return out

@@ -21,14 +21,14 @@ from afvsc_cli.sim.simulator import COLUMNS
 
 
 def run(controller="afvsc", robot=False, scenario="realistic", experiment="e", xy=0.1, th=0.2,
-        rel=None, status="completed", data=None):  # fmt: skip
-    summary = {"plant": "robot"} if robot else {"plant": "firmware"}
+        rel=None, status="completed", data=None, duration=50.0, dry_run=False):  # fmt: skip
+    summary = {"plant": "robot", "dry_run": dry_run} if robot else {"plant": "firmware"}
     return Run(
         path=Path("x"), rel=rel or f"{experiment}/{scenario}/{controller}", summary=summary,
         columns=COLUMNS, data=np.zeros((4, len(COLUMNS))) if data is None else data,
         experiment=experiment, scenario=scenario, controller=controller, kind=controller,
         trajectory="eight", status=status, rms_xy_e=xy, rms_theta_e=th, chattering_v_c=1.0,
-        chattering_omega_c=1.0, duration=0.4, label=controller,
+        chattering_omega_c=1.0, duration=duration, label=controller,
     )  # fmt: skip
 
 
@@ -47,14 +47,41 @@ def test_pairing_goes_by_experiment_and_controller_not_by_folder():
     assert pair_runs([sim, ideal]) == []  # no robot run
 
 
+def sample(folder, experiment, xy, th=None, duration=50.0, failed=()):
+    th = th or xy
+    rows = tuple({"duration": duration, "rms_xy_e": a, "rms_theta_e": b} for a, b in zip(xy, th))
+    return SweepSample(folder, experiment, "afvsc", rows, tuple(failed))
+
+
 def test_a_seeds_only_sweep_is_part_of_the_model():
-    sample = SweepSample("e/sweep/s", "e", "afvsc", {"rms_xy_e": [0.3, 0.5], "rms_theta_e": [1.0, 2.0]}, failed=1)  # fmt: skip
-    wrong = SweepSample("f/sweep/s", "f", "afvsc", {"rms_xy_e": [9.0]})
-    (c,) = pair_runs([run(robot=True)], [sample, wrong])
+    seeds = sample("e/sweep/s", "e", [0.3, 0.5], [1.0, 2.0], failed=[50.0])
+    wrong = sample("f/sweep/s", "f", [9.0])
+    (c,) = pair_runs([run(robot=True)], [seeds, wrong])
     assert c.model.runs == [] and c.model.values("rms_xy_e") == [0.3, 0.5]
     assert c.model.not_completed == 1 and "sweep e/sweep/s (2)" in c.model.describe()
-    (c,) = pair_runs([run(xy=0.1), run(robot=True)], [sample])
+    (c,) = pair_runs([run(xy=0.1), run(robot=True)], [seeds])
     assert c.model.values("rms_xy_e") == [0.1, 0.3, 0.5]
+
+
+def test_only_runs_of_one_length_are_compared():
+    lap = run(duration=50.0)
+    short = run(duration=10.0, xy=5.0)
+    seeds = sample("s", "e", [0.3], duration=50.0)
+    robot = run(robot=True, duration=49.9)  # a cycle short, as run-robot logs it
+    (c,) = pair_runs([lap, short, robot], [seeds, sample("t", "e", [7.0], duration=20.0)])
+    assert c.duration == 49.9 and c.model.runs == [lap] and c.model.values("rms_xy_e") == [0.1, 0.3]
+    assert pair_runs([short, robot]) == []  # a 10 s simulation says nothing of a 50 s lap
+    two = pair_runs([lap, short, robot, run(robot=True, duration=10.0)])
+    assert [(c.duration, c.model.runs) for c in two] == [(49.9, [lap]), (10.0, [short])]
+
+
+def test_dry_runs_are_left_out_and_aborted_runs_counted():
+    lost = run(robot=True, status="aborted", duration=12.3)
+    dry = run(robot=True, dry_run=True)
+    (c,) = pair_runs([run(), run(robot=True), lost, dry])
+    assert c.robot.runs[1:] == [lost] and c.robot.not_completed == 1
+    assert dry not in c.robot.runs
+    assert pair_runs([run(), dry]) == []
 
 
 def test_distribution_is_median_and_10_90_percent():
@@ -71,8 +98,8 @@ def test_table_one_prediction_against_several_measurements():
     (c,) = pair_runs([run(xy=0.1, th=0.2), *robots])
     t = comparison_table("e", [c])
     xy, th = t.cells
-    assert xy[2:] == ("xy_e", "1", "0.1000", "-", "5", "0.3000", "0.1400-0.4600", "3.00", "-")
-    assert th[7] == "0.6000" and th[9] == "3.00"
+    assert xy[2:] == ("50.0", "xy_e", "1", "0.1000", "-", "5", "0.3000", "0.1400-0.4600", "3.00", "-")  # fmt: skip
+    assert th[8] == "0.6000" and th[10] == "3.00"
     raw = dict(zip(t.csv_headers, t.raw[0]))
     assert float(raw["ratio_robot_model"]) == pytest.approx(3.0)
     assert raw["robot_not_completed"] == "1" and raw["robot_in_model_p10_p90"] == ""
@@ -80,12 +107,11 @@ def test_table_one_prediction_against_several_measurements():
 
 def test_table_distribution_against_distribution():
     values = [0.1 * k for k in range(1, 11)]  # the model's 10-90%: 0.19-0.91
-    sample = SweepSample("s", "e", "afvsc", {"rms_xy_e": values, "rms_theta_e": values})
     robots = [run(robot=True, xy=x, th=x) for x in (0.05, 0.5, 0.95)]
-    (c,) = pair_runs(robots, [sample])
+    (c,) = pair_runs(robots, [sample("s", "e", values)])
     xy = comparison_table("e", [c]).cells[0]
-    assert xy[3:6] == ("10", "0.5500", "0.1900-0.9100")
-    assert xy[9] == f"{0.5 / 0.55:.2f}" and xy[10] == "1 of 3"
+    assert xy[4:7] == ("10", "0.5500", "0.1900-0.9100")
+    assert xy[10] == f"{0.5 / 0.55:.2f}" and xy[11] == "1 of 3"
 
 
 def test_robot_runs_have_groups_of_their_own():

@@ -56,7 +56,7 @@ def report(tmp_path_factory):
     rms = [as_robot_run(sim, base / "lab" / f"day{k}" / "run", scale) for k, scale in enumerate((0.5, 1.0, 1.5, 2.0))]  # fmt: skip
     with emulator(base / "emu", "--tcp", "0") as emu:
         r = afvsc("run-robot", REALISTIC, "--controller", "vsc", "--port", emu.where,
-                  "--duration", 2, "--out", base / "robot-vsc")  # fmt: skip
+                  "--duration", 4, "--out", base / "robot-vsc")  # fmt: skip
         assert r.returncode == 0, r.stderr
         time.sleep(0.2)
     probe = base / "eight" / "probe" / "p1"  # what `afvsc probe` writes: not a run to report
