@@ -50,7 +50,7 @@ def report_command(
         console.print(_rich(rms_table(group)))
     for experiment in dict.fromkeys(c.experiment for c in report.comparisons):
         pairs = [c for c in report.comparisons if c.experiment == experiment]
-        console.print(_rich(comparison_table(experiment, pairs), every_column=True))
+        console.print(_rich(comparison_table(experiment, pairs), COMPARISON_SHORT))
     for where, paths in report.sweeps:
         console.print(f"sweep {where}: {len(paths)} figure(s)", highlight=False)
     console.print(f"report: {target / 'index.md'} ({len(report.files)} files)", highlight=False)
@@ -62,12 +62,17 @@ SHORT = {"controller": "controller", "status": "status", "RMS xy_e [m]": "xy_e [
          "paper [rad]": "paper", "run length [s]": "length [s]"}  # fmt: skip
 
 
-def _rich(table: Table, every_column: bool = False) -> RichTable:
-    shown = [i for i, h in enumerate(table.headers) if every_column or h in SHORT]
+COMPARISON_SHORT = {"controller": "controller", "length [s]": "length [s]", "RMS of": "RMS of",
+                    "model n": "n", "predicted": "model", "model 10-90%": "10-90%",
+                    "robot n": "n", "measured": "robot", "robot 10-90%": "10-90%",
+                    "ratio": "ratio", "robot in model range": "in range"}  # fmt: skip
+
+
+def _rich(table: Table, short: dict[str, str] = SHORT) -> RichTable:
+    shown = [i for i, h in enumerate(table.headers) if h in short]
     rt = RichTable(title=escape(table.title), caption=escape(table.caption))
     for i in shown:
-        head = table.headers[i] if every_column else SHORT[table.headers[i]]
-        rt.add_column(escape(head), justify="left" if i < 3 else "right")
+        rt.add_column(escape(short[table.headers[i]]), justify="left" if i < 3 else "right")
     for cells in table.cells:
         rt.add_row(*(escape(cells[i]) for i in shown))
     return rt
