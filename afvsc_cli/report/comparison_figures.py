@@ -30,8 +30,15 @@ def _new_figure(width: float, height: float) -> Figure:
 def _label(name: str, side: Side) -> str:
     n = len(side.runs)
     how = "" if n <= LINES_UP_TO else ": median, 10-90% band"
-    scen = ", ".join(sorted({r.scenario for r in side.runs}))
-    return f"{name} ({scen}, {n} run{'s' if n != 1 else ''}{how})"
+    where = sorted({_where(r) for r in side.runs})
+    return f"{name} ({', '.join(where)}, {n} run{'s' if n != 1 else ''}{how})"
+
+
+def _where(run: Run) -> str:
+    """The scenario of a simulated run; the peer a robot run talked to (e.g. AMRISim)."""
+    peer = run.summary.get("peer")
+    name = peer.get("name") if isinstance(peer, dict) else None
+    return str(name) if run.robot and name else run.scenario
 
 
 def _series(ax: Axes, runs: Sequence[Run], name: str, label: str, values: Any) -> None:
