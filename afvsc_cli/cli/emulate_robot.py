@@ -31,11 +31,21 @@ def emulate_robot_command(
     watchdog: Annotated[
         float, typer.Option("--watchdog", min=0.1, help="stop after this long without a command, s")
     ] = WATCHDOG,
+    ignore_stop: Annotated[
+        float,
+        typer.Option(
+            "--ignore-stop",
+            min=0.0,
+            max=3600.0,
+            help="a faulty robot: ignore STOP (and the watchdog) for this long after the "
+            "first STOP of a session, s",
+        ),
+    ] = 0.0,
 ) -> None:
     """Emulate a robot: handshake, commands, a SIP every 100 ms, motion from the firmware model.
 
     Prints where to connect (the pty's device path, or tcp://127.0.0.1:PORT) on the first
-    line of stdout; runs until SIGINT or SIGTERM.
+    line of stdout; runs until SIGINT, SIGTERM or SIGHUP.
     """
     if pty == (tcp is not None):
         raise fail("give exactly one of --pty and --tcp PORT")
@@ -43,13 +53,13 @@ def emulate_robot_command(
         factors = model_factors(model)
     except ProtocolError as exc:
         raise fail(f"--model: {exc}") from None
-    robot = EmulatedRobot(factors, watchdog=watchdog)
+    robot = EmulatedRobot(factors, watchdog=watchdog, ignore_stop=ignore_stop)
     stop = Stop()
 
     def on_signal(signum: int, frame: Any) -> None:
         stop.requested = True
 
-    for s in (signal.SIGINT, signal.SIGTERM):
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(s, on_signal)
 
     def ready(where: str) -> None:

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, TextIO
 
 import typer
+from rich.console import Console
+from rich.text import Text
 
 from ..config import load_experiment
 from ..errors import ConfigError
@@ -38,8 +40,10 @@ def run_robot_command(
 ) -> None:
     """Track the experiment's trajectory on a robot (or MobileSim/AMRISim, or the emulator).
 
-    Exit code 0 completed, 1 aborted (tracking bound, link lost, error), 2 bad input or no
-    connection, 128+N on signal N (130 Ctrl-C, 143 SIGTERM).
+    Exit code 0 completed, 1 aborted (tracking bound, link lost, error) or the robot not seen
+    at rest after the stop, 2 bad input or no
+    connection, 128+N on signal N (129 SIGHUP, 130 Ctrl-C, 131 SIGQUIT, 143 SIGTERM).
+    Every way out stops the robot; the console says in red when it was not seen at rest.
     """
     experiment = load_experiment(config)
     name = controller or experiment.controllers[0].name
@@ -58,13 +62,25 @@ def run_robot_command(
         result = run_session(run, opts, warn, started)
     except Interrupted as exc:
         raise fail(f"interrupted ({exc}) before the run started", 128 + exc.signum) from None
-    s = result.summary
+    s, rest = result.summary, result.stop.at_rest
     if result.status == "completed":
         print(f"completed: {s['steps']} rows, RMS xy_e {s['rms_xy_e']:.4f} m, theta_e "
               f"{s['rms_theta_e']:.4f} rad; {result.path}", flush=True)  # fmt: skip
-        return
-    raise fail(f"run aborted: {s['abort_reason']}; robot: {s['stop']}; {s['steps']} rows "
-               f"kept in {result.path}", result.exit_code)  # fmt: skip
+        if not rest:
+            _red(f"afvsc: the robot may still be moving: {s['stop']}", sys.stderr)
+        raise typer.Exit(result.exit_code)
+    line = (f"afvsc: run aborted: {s['abort_reason']}; robot: {s['stop']}; {s['steps']} rows "
+            f"kept in {result.path}")  # fmt: skip
+    if rest:
+        print(line, file=sys.stderr, flush=True)
+    else:
+        _red(line, sys.stderr)
+    raise typer.Exit(result.exit_code)
+
+
+def _red(line: str, stream: TextIO) -> None:
+    """One line in red where the stream is a terminal (plain text otherwise)."""
+    Console(file=stream, highlight=False, soft_wrap=True).print(Text(line, style="bold red"))
 
 
 def warn(message: str) -> None:

@@ -3,6 +3,10 @@
 In the realistic scenario a command leaves the client as whole mm/s and deg/s (ARIA sends
 VEL and RVEL as integers, docs/protocol.md section 6), clamped to the
 firmware's caps as whole units (2000 mm/s, 99 deg/s for the AMRISim PowerBot).
+
+One rule for `simulate` and `run-robot`: round to the nearest whole unit (halves away from
+zero), then clamp to the cap rounded down to whole units, so a command never goes out above
+its cap (a 1.5 rad/s cap is 85 deg/s, not 86 deg/s = 1.50098 rad/s).
 """
 
 from __future__ import annotations
@@ -31,12 +35,21 @@ class CommandLink:
     max_rvel: float  # deg/s
 
     @classmethod
+    def whole_units(cls, max_v: float, max_omega: float) -> CommandLink:
+        """Quantised commands capped at max_v m/s and max_omega rad/s, in whole units."""
+        return cls(True, float(math.floor(max_v * 1000.0)), float(math.floor(max_omega * _DEG)))
+
+    @classmethod
     def from_config(cls, r: Realistic) -> CommandLink:
         fw = r.firmware
-        vel, rvel = fw.max_v * 1000.0, fw.max_omega * _DEG
         if r.quantise_commands:
-            vel, rvel = float(math.floor(vel)), float(math.floor(rvel))
-        return cls(r.quantise_commands, vel, rvel)
+            return cls.whole_units(fw.max_v, fw.max_omega)
+        return cls(False, fw.max_v * 1000.0, fw.max_omega * _DEG)
+
+    @property
+    def caps(self) -> tuple[float, float]:
+        """The caps in SI units: m/s, rad/s."""
+        return self.max_vel / 1000.0, self.max_rvel / _DEG
 
     def to_wire(self, v_c: Any, omega_c: Any, ops: Ops = SCALAR) -> tuple[Any, Any]:
         """(VEL mm/s, RVEL deg/s) as sent, whole numbers when quantised, within the caps."""

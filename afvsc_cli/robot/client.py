@@ -2,7 +2,8 @@
 
 Sequence as ARIA's (docs/protocol.md section 5): SYNC0/1/2 with retries, the identity
 strings of the SYNC2 reply, OPEN, CONFIG, then SETO, ENABLE 1 and SETA/SETRA from the
-configuration. Every way out sends STOP, waits for the robot to come to rest, ENABLE 0, CLOSE.
+configuration. Every way out sends STOP, repeats it until the SIPs show the robot at rest
+or a wait computed from its last speeds runs out, then ENABLE 0, CLOSE (docs/robot-safety.md).
 HOSTBAUD switching (section 5.3) is not done: the link stays at its opening baud rate.
 """
 
@@ -15,6 +16,7 @@ from typing import Any
 
 from ..config import RunRobot
 from ..errors import ProtocolError, RobotLinkError
+from ..model.command_link import round_half_away
 from .port import Link
 from .protocol import codec
 from .protocol.codec import CONFIG_PACKET, SIP_IDS
@@ -24,7 +26,8 @@ from .protocol.sip_odometry import velocities
 SIMULATOR_NAMES = ("amrisim", "mobilesim", "afvsc-emulator")
 ROBOT_CLASS = "pioneer"
 CONFIG_WAIT = 1.0  # s, as ARIA (request repeated every 200 ms)
-STANDSTILL_WAIT = 2.0  # s: longest wait for the robot to stop before ENABLE 0
+REST_WAIT_FACTOR = 1.5  # times the time the decelerations need to reach zero
+REST_WAIT_MARGIN = 1.0  # s on top: SIP cycles, latency, a firmware slower than asked
 STANDSTILL_V = 0.01  # m/s
 STANDSTILL_OMEGA = 0.02  # rad/s
 
@@ -134,10 +137,11 @@ def prepare_motion(link: Link, settings: RunRobot, dry_run: bool) -> None:
     if dry_run:
         return
     link.send(codec.enable(True))
-    link.send(codec.seta(round(1000.0 * settings.trans_accel)))
-    link.send(codec.seta(-round(1000.0 * settings.trans_decel)))
-    link.send(codec.setra(round(math.degrees(settings.rot_accel))))
-    link.send(codec.setra(-round(math.degrees(settings.rot_decel))))
+    whole = round_half_away  # the rule every command follows (model/command_link.py)
+    link.send(codec.seta(int(whole(1000.0 * settings.trans_accel))))
+    link.send(codec.seta(-int(whole(1000.0 * settings.trans_decel))))
+    link.send(codec.setra(int(whole(math.degrees(settings.rot_accel)))))
+    link.send(codec.setra(-int(whole(math.degrees(settings.rot_decel)))))
 
 
 def _send_quietly(link: Link, data: bytes) -> bool:
@@ -148,19 +152,83 @@ def _send_quietly(link: Link, data: bytes) -> bool:
         return False
 
 
-def safe_stop(link: Link, factors: ModelFactors, wait: bool = True) -> str | None:
-    """STOP, wait (at most STANDSTILL_WAIT) for the SIPs to show rest, ENABLE 0, CLOSE.
+def rest_wait(
+    speeds: tuple[float, float] | None, settings: RunRobot, caps: tuple[float, float]
+) -> float:
+    """How long to wait for rest after STOP: the time the decelerations need to bring the
+    last reported speeds (the caps if none was reported) to zero, times REST_WAIT_FACTOR,
+    plus REST_WAIT_MARGIN for the SIPs that show it."""
+    v, w = speeds if speeds is not None else caps
+    need = max(abs(v) / settings.trans_decel, abs(w) / settings.rot_decel)
+    return REST_WAIT_FACTOR * need + REST_WAIT_MARGIN
 
-    Never raises; returns a note if the robot could not be reached.
-    """
-    if not _send_quietly(link, codec.stop()):
-        return "the robot could not be reached to stop it"
-    deadline = time.monotonic() + (STANDSTILL_WAIT if wait else 0.0)
-    while (left := deadline - time.monotonic()) > 0:
+
+@dataclass
+class StopReport:
+    """What the safe stop could do: the commands that went out, and whether the SIPs
+    showed the robot at rest (and how long after the first STOP)."""
+
+    sent: list[str] = field(default_factory=list)
+    failed: list[str] = field(default_factory=list)
+    stop_packets: int = 0
+    at_rest: bool = False
+    at_rest_after_s: float | None = None
+    wait_s: float = 0.0
+    note: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "stopped_at_rest": self.at_rest,
+            "at_rest_after_s": self.at_rest_after_s,
+            "rest_wait_s": self.wait_s,
+            "stop_packets_sent": self.stop_packets,
+            "commands_sent": self.sent,
+            "commands_failed": self.failed,
+        }
+
+    @property
+    def summary(self) -> str:
+        """One phrase for the console and summary.json's `stop`."""
+        if not self.sent:
+            return "the robot could not be reached to stop it (no command could be sent)"
+        sent = ", ".join(dict.fromkeys(self.sent))
+        failed = f"; could not send {', '.join(self.failed)}" if self.failed else ""
+        if self.at_rest:
+            rest = f"at rest after {self.at_rest_after_s:.2f} s"
+        else:
+            rest = f"NOT seen at rest within {self.wait_s:.2f} s{self.note}"
+        return f"{sent} sent{failed}; {rest}"
+
+
+def safe_stop(link: Link, factors: ModelFactors, wait: float, cycle: float) -> StopReport:
+    """STOP, repeated every SIP cycle until the SIPs show rest or `wait` seconds have gone,
+    then ENABLE 0 and CLOSE. Every command is tried whatever failed before it: a link that
+    cannot be read may still carry a STOP. Never raises."""
+    report = StopReport(wait_s=wait)
+
+    def send(name: str, data: bytes) -> bool:
+        ok = _send_quietly(link, data)
+        (report.sent if ok else report.failed).append(name)
+        return ok
+
+    t0 = time.monotonic()
+    writes_ok = send("STOP", codec.stop())
+    report.stop_packets, next_stop, deadline = int(writes_ok), t0 + cycle, t0 + wait
+    while (now := time.monotonic()) < deadline:
+        if now >= next_stop and writes_ok:  # once per SIP cycle until rest is seen
+            writes_ok = _send_quietly(link, codec.stop())
+            report.stop_packets += writes_ok
+            next_stop = next_stop + cycle if next_stop + cycle > now else now + cycle
+        left = min(deadline, next_stop) - now
+        if not writes_ok and link.read_failed:
+            break  # neither direction works: nothing more to do
+        if link.read_failed:
+            time.sleep(max(0.0, left))  # nothing to read: keep sending STOP blind
+            continue
         try:
-            got = link.receive(left)
+            got = link.receive(max(0.0, left))
         except RobotLinkError:
-            break
+            continue
         if got is None or got[0].id not in SIP_IDS:
             continue
         try:
@@ -168,8 +236,11 @@ def safe_stop(link: Link, factors: ModelFactors, wait: bool = True) -> str | Non
         except ProtocolError:
             continue
         if abs(v) < STANDSTILL_V and abs(w) < STANDSTILL_OMEGA:
+            report.at_rest, report.at_rest_after_s = True, got[1] - t0
             break
-    ok = _send_quietly(link, codec.enable(False))
+    if link.read_failed and not report.at_rest:
+        report.note = " (the robot could not be heard)"
+    send("ENABLE 0", codec.enable(False))
     time.sleep(0.1)  # ARIA waits 100 ms between ENABLE 0 and CLOSE
-    ok = _send_quietly(link, codec.close()) and ok
-    return None if ok else "STOP was sent but ENABLE 0 / CLOSE could not be"
+    send("CLOSE", codec.close())
+    return report

@@ -22,14 +22,15 @@ import numpy as np
 from ..config import Experiment, RunRobot
 from ..control.controllers import build_controller
 from ..errors import ProtocolError, RobotLinkError, SimulationError
+from ..model.command_link import CommandLink
 from ..model.posture import posture_error, wrap_angle
 from ..model.trajectory import reference
 from ..sim.simulator import COLUMNS
 from ..sim.summary import signal_metrics
 from .client import prepare_motion
-from .port import Link
+from .port import READ_CHUNK, Link
 from .protocol import codec
-from .protocol.codec import SIP_IDS
+from .protocol.codec import MAX_COUNT, SIP_IDS
 from .protocol.sip import ModelFactors, Sip, decode_sip
 from .protocol.sip_odometry import Odometry, velocities
 from .run_log import RunLog
@@ -38,6 +39,9 @@ ROBOT_COLUMNS = ("v_sent", "omega_sent", "latency", "battery", "stall")
 NOMINAL_CYCLE = 0.1  # s, when the robot's CONFIG gives none
 PULSE_EVERY = 0.5  # s of silence before a PULSE (ARIA's rhythm)
 SETTLE_CYCLES = 1.5  # SIPs read this soon after SETO may predate it: dropped
+FLOOD_WINDOW = 1.0  # s
+FLOOD_FACTOR = 4.0  # times the SIPs (or largest packets' bytes) the SIP cycle explains
+MAX_PACKET_BYTES = 3 + MAX_COUNT  # header, count byte, the largest count
 
 
 class PlacedReference:
@@ -72,6 +76,33 @@ class PlacedReference:
         )
 
 
+class FloodGuard:
+    """Aborts a run whose robot sends far more than its SIP cycle explains: more than
+    FLOOD_FACTOR times the expected SIPs, or bytes for that many largest packets, in any
+    window of FLOOD_WINDOW seconds (a stuck or hostile peer would otherwise keep the loop
+    busy with stale packets)."""
+
+    def __init__(self, cycle: float) -> None:
+        self.expected = per_window = FLOOD_WINDOW / cycle
+        self.max_sips = math.ceil(FLOOD_FACTOR * per_window) + 2
+        self.max_bytes = math.ceil(FLOOD_FACTOR * per_window * MAX_PACKET_BYTES) + READ_CHUNK
+        self._start: tuple[float, int, int] | None = None
+
+    def check(self, now: float, bytes_in: int, sips: int) -> str | None:
+        """None, or why the run must end."""
+        if self._start is None or now - self._start[0] >= FLOOD_WINDOW:
+            self._start = (now, bytes_in, sips)
+            return None
+        t0, b0, s0 = self._start
+        if sips - s0 > self.max_sips:
+            return (f"SIP flood: {sips - s0} SIPs in {now - t0:.2f} s (expected about "
+                    f"{self.expected:.0f} in {FLOOD_WINDOW:g} s)")  # fmt: skip
+        if bytes_in - b0 > self.max_bytes:
+            return (f"the robot sends too much: {bytes_in - b0} bytes in {now - t0:.2f} s "
+                    f"(at most {self.max_bytes} in {FLOOD_WINDOW:g} s)")  # fmt: skip
+        return None
+
+
 @dataclass
 class StopFlag:
     """Set by the signal handlers; the loop polls it (nothing is raised inside I/O)."""
@@ -97,35 +128,53 @@ class LoopResult:
     bad_sips: int = 0
     periods: list[float] = field(default_factory=list)
     latencies: list[float] = field(default_factory=list)
+    last_speeds: tuple[float, float] | None = None  # (v, omega) of the last valid SIP
     series: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in SUMMARY_SERIES})
 
     def abort(self, reason: str) -> None:
         self.status, self.reason = "aborted", reason
 
 
+def command_link(
+    experiment: Experiment, factors: ModelFactors, config: dict[str, Any]
+) -> CommandLink:
+    """VEL/RVEL in whole mm/s and deg/s, capped at run_robot's caps and never above the
+    robot's own (its model's maxima, its CONFIG's top speeds): the smallest, in whole units."""
+    rr = experiment.run_robot
+    own = CommandLink.whole_units(rr.max_v, rr.max_omega)
+    vel = [own.max_vel, math.floor(factors.max_velocity)]
+    rvel = [own.max_rvel, math.floor(factors.max_rot_velocity)]
+    top_v, top_w = config.get("trans_vel_top", 0), config.get("rot_vel_top", 0)
+    if isinstance(top_v, int) and top_v > 0:
+        vel.append(top_v)
+    if isinstance(top_w, int) and top_w > 0:
+        rvel.append(top_w)
+    return CommandLink(True, float(min(vel)), float(min(rvel)))
+
+
 def velocity_caps(
     experiment: Experiment, factors: ModelFactors, config: dict[str, Any]
 ) -> tuple[float, float]:
-    """(max v [m/s], max omega [rad/s]): run_robot's caps, never above the robot's own."""
-    rr = experiment.run_robot
-    v_caps = [rr.max_v, factors.max_velocity / 1000.0]
-    w_caps = [rr.max_omega, math.radians(factors.max_rot_velocity)]
-    top_v, top_w = config.get("trans_vel_top", 0), config.get("rot_vel_top", 0)
-    if isinstance(top_v, int) and top_v > 0:
-        v_caps.append(top_v / 1000.0)
-    if isinstance(top_w, int) and top_w > 0:
-        w_caps.append(math.radians(top_w))
-    return min(v_caps), min(w_caps)
+    """(max v [m/s], max omega [rad/s]) as sent: see command_link."""
+    return command_link(experiment, factors, config).caps
 
 
 def settled_sips(
-    link: Link, rr: RunRobot, stop: StopFlag, res: LoopResult, cycle: float, dry_run: bool
+    link: Link,
+    rr: RunRobot,
+    stop: StopFlag,
+    res: LoopResult,
+    cycle: float,
+    dry_run: bool,
+    factors: ModelFactors,
 ) -> Iterator[tuple[Sip, float]]:
     """Each valid SIP and the time it was read, from SETTLE_CYCLES after the first call on.
 
-    Ends on a signal or after `link_timeout` without a valid SIP, saying which in `res`;
-    counts SIPs and bad SIPs in `res`; in a dry run sends PULSEs to keep the link open.
+    Ends on a signal, after `link_timeout` without a valid SIP, or when the peer floods the
+    link (FloodGuard), saying which in `res`; counts SIPs and bad SIPs and keeps the last
+    reported speeds in `res`; in a dry run sends PULSEs to keep the link open.
     """
+    flood = FloodGuard(cycle)
     last_sip = time.monotonic()
     settled = last_sip + SETTLE_CYCLES * cycle
     while True:
@@ -135,6 +184,10 @@ def settled_sips(
             return
         got = link.receive(0.05)
         now = time.monotonic()
+        too_much = flood.check(now, link.bytes_in, res.sips)
+        if too_much:
+            res.abort(too_much)
+            return
         if now - last_sip > rr.link_timeout:  # nothing, or nothing but junk and bad SIPs
             res.link_lost = True
             res.abort(f"link lost: no valid SIP for {rr.link_timeout:g} s")
@@ -151,6 +204,7 @@ def settled_sips(
             continue
         res.sips += 1
         last_sip = t_rx
+        res.last_speeds = velocities(sip, factors)
         if t_rx >= settled:
             yield sip, t_rx
 
@@ -159,14 +213,14 @@ def control_loop(
     link: Link,
     experiment: Experiment,
     factors: ModelFactors,
-    caps: tuple[float, float],
+    wire: CommandLink,
     log: RunLog,
     stop: StopFlag,
     cycle: float,
     dry_run: bool,
 ) -> LoopResult:
     """Track the reference until its duration has elapsed or something aborts the run."""
-    rr, res = experiment.run_robot, LoopResult()
+    rr, res, caps = experiment.run_robot, LoopResult(), wire.caps
     ctrl = build_controller(experiment.controllers[0], caps)  # caps: conditional integration
     cs: Any = ctrl.initial_state()
     odo = Odometry(factors)
@@ -175,7 +229,7 @@ def control_loop(
     t0 = t_prev = None
     try:
         prepare_motion(link, rr, dry_run)
-        for sip, t_rx in settled_sips(link, rr, stop, res, cycle, dry_run):
+        for sip, t_rx in settled_sips(link, rr, stop, res, cycle, dry_run, factors):
             odo = odo.update(sip)
             if t0 is None or ref is None:
                 t0, ref = t_rx, PlacedReference(experiment, (odo.x, odo.y, odo.theta))
@@ -202,8 +256,8 @@ def control_loop(
             v_mm = w_deg = 0
             latency = math.nan
             if not (dry_run or too_far):
-                v_mm = round(1000.0 * min(max(cmd.v_c, -caps[0]), caps[0]))
-                w_deg = round(math.degrees(min(max(cmd.omega_c, -caps[1]), caps[1])))
+                vel, rvel = wire.to_wire(cmd.v_c, cmd.omega_c)  # round, then clamp
+                v_mm, w_deg = int(vel), int(rvel)
                 link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
                 latency = time.monotonic() - t_rx
                 res.latencies.append(latency)

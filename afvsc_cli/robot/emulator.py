@@ -34,10 +34,12 @@ class EmulatedRobot:
         firmware: FirmwareConfig | None = None,
         name: str = EMULATOR_NAME,
         watchdog: float = WATCHDOG,
+        ignore_stop: float = 0.0,
     ) -> None:
         self.factors = factors
         self.name = name
         self.watchdog = watchdog
+        self.ignore_stop = ignore_stop  # s: a faulty robot that ignores STOP (and its watchdog)
         self.firmware = Firmware(robot or Robot(), firmware or FirmwareConfig())
         self._loop = self.firmware.loop
         self.state: FirmwareState = self.firmware.initial_state(0.0, 0.0, 0.0)
@@ -55,6 +57,7 @@ class EmulatedRobot:
         self.v_cmd = self.omega_cmd = 0.0
         self.last_packet = self.t
         self.watchdog_tripped = False
+        self.stop_ignored_until: float | None = None
 
     # --- commands --------------------------------------------------------------------
 
@@ -97,6 +100,8 @@ class EmulatedRobot:
                 self._velocity(pid, arg)
         elif pid in (Cmd.SETA, Cmd.SETRA) and arg:
             self._ramp(pid, arg)
+        elif pid in (Cmd.STOP, Cmd.ESTOP) and self._ignores_stop():
+            pass
         elif pid in (Cmd.STOP, Cmd.ESTOP):
             self.v_cmd = self.omega_cmd = 0.0
             if pid == Cmd.ESTOP:  # maximum deceleration: the set-points drop at once
@@ -104,6 +109,14 @@ class EmulatedRobot:
         elif pid == Cmd.CONFIG:
             return [frame(codec.CONFIG_PACKET, self.config_data())]
         return []  # PULSE, OPEN again, SETV/SETRV (position moves only), unknown
+
+    def _ignores_stop(self) -> bool:
+        """True for `ignore_stop` seconds from the first STOP of the session."""
+        if self.ignore_stop <= 0:
+            return False
+        if self.stop_ignored_until is None:
+            self.stop_ignored_until = self.t + self.ignore_stop
+        return self.t < self.stop_ignored_until
 
     def _velocity(self, pid: int, arg: int) -> None:
         if pid == Cmd.VEL:
@@ -126,7 +139,9 @@ class EmulatedRobot:
 
     def advance(self, dt: float) -> None:
         """Move the robot on by dt; the watchdog stops it after `watchdog` s of silence."""
-        if self.is_open and not self.watchdog_tripped and self.t - self.last_packet > self.watchdog:
+        ignoring = self.stop_ignored_until is not None and self.t < self.stop_ignored_until
+        silent = self.t - self.last_packet > self.watchdog
+        if self.is_open and not self.watchdog_tripped and silent and not ignoring:
             self.watchdog_tripped = True
             if self.v_cmd or self.omega_cmd:
                 self.events.append(f"watchdog: no command for {self.watchdog:g} s, stopping")

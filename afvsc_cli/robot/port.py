@@ -12,6 +12,7 @@ import contextlib
 import re
 import select
 import time
+from collections import deque
 from typing import Any
 
 import serial
@@ -23,6 +24,8 @@ from .protocol.parser import PacketParser
 _TCP = re.compile(r"^tcp://(?P<host>[^:/]+):(?P<port>\d+)/?$")
 WRITE_TIMEOUT = 1.0  # s: a peer that stops reading is a lost link
 POLL = 0.002  # s: sleep between polls of ports without a file descriptor
+READ_CHUNK = 4096  # bytes per read: the parser holds at most one packet more
+MAX_QUEUE = 256  # packets parsed but not yet taken; beyond it the oldest are dropped
 
 
 def port_url(port: str) -> str:
@@ -67,30 +70,39 @@ class Link:
     """Packets over an open pyserial port: `send(bytes)`, `receive(timeout)`.
 
     Every read or write failure (unplugged adapter, closed socket, vanished pty) becomes a
-    RobotLinkError; `lost` then stays true. Counters come from the parser.
+    RobotLinkError. The two directions fail on their own: after a failed read, receive
+    refuses (`read_failed`) but send still tries, since a robot that can no longer be heard
+    may still hear a STOP. Memory stays bounded whatever the peer sends: reads of
+    READ_CHUNK bytes, at most MAX_QUEUE packets waiting (`packets_dropped` counts the rest).
     """
 
     def __init__(self, port: Any, name: str = "") -> None:
         self.port = port
         self.name = name or str(getattr(port, "port", "") or "robot")
         self.parser = PacketParser()
-        self._queue: list[tuple[Packet, float]] = []
-        self.lost = False
+        self._queue: deque[tuple[Packet, float]] = deque()
+        self.read_failed = False
+        self.write_failed = False
         self.last_write = 0.0
         self.bytes_in = 0
         self.recording: list[bytes] | None = None  # a list: every write is kept in it
+        self.packets_dropped = 0
         try:
             self._fd: int | None = port.fileno()
         except Exception:  # loop:// and other ports without a descriptor
             self._fd = None
 
+    @property
+    def lost(self) -> bool:
+        """Either direction has failed."""
+        return self.read_failed or self.write_failed
+
     def send(self, data: bytes) -> None:
-        if self.lost:
-            raise RobotLinkError(f"{self.name}: link lost")
+        """Write data; tried even after an earlier failure (the caller decides to go on)."""
         try:
             self.port.write(data)
         except (serial.SerialException, OSError) as exc:
-            self.lost = True
+            self.write_failed = True
             raise RobotLinkError(f"{self.name}: link lost while writing: {_reason(exc)}") from None
         self.last_write = time.monotonic()
         if self.recording is not None:
@@ -107,7 +119,7 @@ class Link:
             if left <= 0:
                 return None
             self._wait(left)
-        return self._queue.pop(0)
+        return self._queue.popleft()
 
     def drain(self, duration: float) -> int:
         """Read and drop whatever arrives for `duration` seconds; the number of packets."""
@@ -126,17 +138,20 @@ class Link:
             time.sleep(min(timeout, POLL))
 
     def _read(self) -> None:
-        if self.lost:
+        if self.read_failed:
             raise RobotLinkError(f"{self.name}: link lost")
         try:
-            data = self.port.read(4096)
+            data = self.port.read(READ_CHUNK)
         except (serial.SerialException, OSError) as exc:
-            self.lost = True
+            self.read_failed = True
             raise RobotLinkError(f"{self.name}: link lost: {_reason(exc)}") from None
         if data:
             now = time.monotonic()
             self.bytes_in += len(data)
             self._queue.extend((p, now) for p in self.parser.feed(data))
+            while len(self._queue) > MAX_QUEUE:
+                self._queue.popleft()
+                self.packets_dropped += 1
 
     def close(self) -> None:
         with contextlib.suppress(Exception):  # a port already gone must not hide the real error

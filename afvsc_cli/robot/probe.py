@@ -17,6 +17,7 @@ from typing import Any
 from .. import __version__
 from ..config import Experiment
 from ..errors import RobotLinkError
+from ..model.command_link import CommandLink
 from .client import Peer, prepare_motion
 from .control_loop import LoopResult, StopFlag, loop_timing, settled_sips
 from .excitation import Excitation, Limits, excitation
@@ -107,19 +108,24 @@ class Probe:
     def columns(self) -> tuple[str, ...]:
         return PROBE_COLUMNS
 
-    def caps(self, factors: ModelFactors, config: dict[str, Any]) -> tuple[float, float]:
-        """What may be sent: the model's absolute maxima (the cap rotation must exceed the
-        robot's own cap); the schedule's amplitudes are set in `probe_limits`."""
+    def command_link(self, factors: ModelFactors, config: dict[str, Any]) -> CommandLink:
+        """What may be sent: the model's absolute maxima in whole units (the cap rotation
+        must exceed the robot's own cap); the schedule's amplitudes are set in
+        `probe_limits`."""
         self.limits = probe_limits(self.experiment, factors, config)
-        return factors.max_velocity / 1000.0, math.radians(factors.max_rot_velocity)
+        return CommandLink(
+            True,
+            float(math.floor(factors.max_velocity)),
+            float(math.floor(factors.max_rot_velocity)),
+        )
 
     def loop(
-        self, link: Link, factors: ModelFactors, caps: tuple[float, float], log: RunLog,
+        self, link: Link, factors: ModelFactors, wire: CommandLink, log: RunLog,
         stop: StopFlag, cycle: float,
     ) -> LoopResult:  # fmt: skip
-        assert self.limits is not None  # set by caps(), which the session calls first
+        assert self.limits is not None  # set by command_link(), which the session calls first
         self.plan = excitation(self.parts, self.limits, self.seed, cycle)
-        return probe_loop(self, link, factors, caps, log, stop, cycle)
+        return probe_loop(self, link, factors, wire, log, stop, cycle)
 
     def summary(
         self, res: LoopResult, cycle: float, caps: tuple[float, float], scenario: str
@@ -153,7 +159,7 @@ def probe_loop(
     probe: Probe,
     link: Link,
     factors: ModelFactors,
-    caps: tuple[float, float],
+    wire: CommandLink,
     log: RunLog,
     stop: StopFlag,
     cycle: float,
@@ -171,7 +177,7 @@ def probe_loop(
         finally:
             probe.settings = settings_sent(b"".join(link.recording))
             link.recording = None
-        for sip, t_rx in settled_sips(link, rr, stop, res, cycle, False):
+        for sip, t_rx in settled_sips(link, rr, stop, res, cycle, False, factors):
             odo = odo.update(sip)
             t0 = t_rx if t0 is None else t0
             t = t_rx - t0
@@ -188,8 +194,8 @@ def probe_loop(
             v_cmd, w_cmd, part = plan.command(k)
             latency = math.nan  # nothing sent: the row keeps the command in force
             if not too_far:
-                v_mm = round(1000.0 * min(max(v_cmd, -caps[0]), caps[0]))
-                w_deg = round(math.degrees(min(max(w_cmd, -caps[1]), caps[1])))
+                vel, rvel = wire.to_wire(v_cmd, w_cmd)  # round, then clamp: run-robot's rule
+                v_mm, w_deg = int(vel), int(rvel)
                 link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
                 latency = time.monotonic() - t_rx
                 res.latencies.append(latency)

@@ -1,12 +1,16 @@
 """One robot run from port to run folder: connect, set up, drive, stop safely, summarise.
 
-Exit paths: the trajectory's end (completed), SIGINT/SIGTERM, tracking error above the
-bound, no valid SIP for `link_timeout`, a lost link, any exception (aborted). Each sends
-STOP, ENABLE 0 and CLOSE if the robot can still be reached, and keeps the rows so far.
+Exit paths: the trajectory's end (completed), SIGINT/SIGTERM/SIGHUP/SIGQUIT, tracking
+error above the bound, no valid SIP for `link_timeout`, a lost link, a peer that floods the
+link, any exception (aborted). Each tries STOP (repeated until the SIPs show rest or the
+rest wait runs out), ENABLE 0 and CLOSE, whatever failed before, and keeps the rows so far.
+--out is checked before the port opens; the run folder, whose name depends on the robot's
+identity, after the SYNC handshake and before OPEN.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 import time
@@ -17,28 +21,34 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from ..config import Experiment
-from ..errors import ConfigError, ProtocolError
-from ..sim.run_folders import run_dir, summary_document
-from .client import Peer, handshake, open_session, safe_stop
+from ..errors import ConfigError, OutputError, ProtocolError
+from ..model.command_link import CommandLink
+from ..sim.run_folders import check_writable, run_dir, summary_document
+from .client import Peer, StopReport, handshake, open_session, rest_wait, safe_stop
 from .control_loop import (
     NOMINAL_CYCLE,
     LoopResult,
     StopFlag,
     columns_for,
+    command_link,
     control_loop,
     loop_summary,
-    velocity_caps,
 )
 from .port import Link, open_port
 from .protocol.sip import MODELS, ModelFactors, model_factors
 from .run_log import RunLog
 
 EXIT_COMPLETED = 0
-EXIT_ABORTED = 1
+EXIT_ABORTED = 1  # also: completed, but the robot was not seen at rest
+
+
+# the signals that end a run like Ctrl-C: a terminal closing or an SSH session dropping
+# (SIGHUP) and Ctrl-backslash (SIGQUIT) among them; the exit code is 128 + the signal's number
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT)
 
 
 class Interrupted(BaseException):
-    """SIGINT/SIGTERM before the control loop (nothing is moving yet)."""
+    """A stop signal before the control loop (nothing is moving yet)."""
 
     def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
@@ -59,6 +69,7 @@ class SessionResult:
     path: Path
     summary: dict[str, Any]
     exit_code: int
+    stop: StopReport
 
     @property
     def status(self) -> str:
@@ -67,7 +78,7 @@ class SessionResult:
 
 @contextmanager
 def stop_on_signals(flag: StopFlag) -> Iterator[Callable[[bool], None]]:
-    """SIGINT/SIGTERM raise Interrupted until armed, then only set the flag.
+    """STOP_SIGNALS raise Interrupted until armed, then only set the flag.
 
     Yields `arm(bool)`. Outside the main thread no handler is installed.
     """
@@ -85,7 +96,7 @@ def stop_on_signals(flag: StopFlag) -> Iterator[Callable[[bool], None]]:
     if threading.current_thread() is not threading.main_thread():
         yield arm
         return
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
     try:
         yield arm
     finally:
@@ -121,10 +132,12 @@ class Drive(Protocol):
 
     def columns(self) -> tuple[str, ...]: ...
 
-    def caps(self, factors: ModelFactors, config: dict[str, Any]) -> tuple[float, float]: ...
+    def command_link(self, factors: ModelFactors, config: dict[str, Any]) -> CommandLink:
+        """How commands go out: whole mm/s and deg/s within the caps (model/command_link.py)."""
+        ...
 
     def loop(
-        self, link: Link, factors: ModelFactors, caps: tuple[float, float], log: RunLog,
+        self, link: Link, factors: ModelFactors, wire: CommandLink, log: RunLog,
         stop: StopFlag, cycle: float,
     ) -> LoopResult: ...  # fmt: skip
 
@@ -148,15 +161,15 @@ class Tracking:
     def columns(self) -> tuple[str, ...]:
         return columns_for(self.experiment)
 
-    def caps(self, factors: ModelFactors, config: dict[str, Any]) -> tuple[float, float]:
-        return velocity_caps(self.experiment, factors, config)
+    def command_link(self, factors: ModelFactors, config: dict[str, Any]) -> CommandLink:
+        return command_link(self.experiment, factors, config)
 
     def loop(
-        self, link: Link, factors: ModelFactors, caps: tuple[float, float], log: RunLog,
+        self, link: Link, factors: ModelFactors, wire: CommandLink, log: RunLog,
         stop: StopFlag, cycle: float,
     ) -> LoopResult:  # fmt: skip
         return control_loop(
-            link, self.experiment, factors, caps, log, stop, cycle, self.opts.dry_run
+            link, self.experiment, factors, wire, log, stop, cycle, self.opts.dry_run
         )
 
     def summary(
@@ -164,6 +177,17 @@ class Tracking:
     ) -> dict[str, Any]:
         metrics = loop_summary(res, cycle, caps)
         return summary_document(self.experiment, metrics, res.status, scenario)
+
+
+def check_out_folder(out: Path) -> None:
+    """Before the port opens: --out is, or can be made, a writable folder."""
+    probe = Path(out)
+    if probe.exists() and not probe.is_dir():
+        raise OutputError(f"--out {out}: exists and is not a folder")
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise OutputError(f"--out {out}: cannot be written ({probe} is not a writable folder)")
 
 
 def run_session(
@@ -178,28 +202,34 @@ def run_session(
     drive = drive or Tracking(experiment, opts)
     configured = configured_factors(experiment)
     rr = experiment.run_robot
-    link = Link(open_port(opts.port, opts.baud or rr.baud or configured.baud), opts.port)
+    check_out_folder(opts.out)
     flag, factors, opened, stopped = StopFlag(), configured, False, False
-    try:
-        with stop_on_signals(flag) as arm:
+    with stop_on_signals(flag) as arm:
+        link = Link(open_port(opts.port, opts.baud or rr.baud or configured.baud), opts.port)
+        try:
             peer = handshake(link, rr.sync_timeout, rr.sync_attempts)
+            named = _scenario(peer)  # from the SYNC2 name; CONFIG may still say SIM
+            path = drive.folder(peer, named)
+            check_writable(path, opts.force)  # before OPEN: nothing has moved
             peer = open_session(link, peer)
             opened = True
             factors = peer_factors(peer, configured, warn)
-            scenario = "realistic" if peer.is_simulator else "experimental"
-            path = drive.folder(peer, scenario)
+            scenario = _scenario(peer)
+            if scenario != named:
+                path = drive.folder(peer, scenario)
             log = RunLog(path, experiment, drive.columns(), opts.force)
             started(peer, scenario, path)
             cycle = peer.sip_cycle or NOMINAL_CYCLE
-            caps = drive.caps(factors, peer.config)
+            wire = drive.command_link(factors, peer.config)
+            caps = wire.caps
             arm(True)  # from here a signal only ends the loop: the stop below always runs
             wall = time.perf_counter()
             res = None
             try:
-                res = drive.loop(link, factors, caps, log, flag, cycle)
+                res = drive.loop(link, factors, wire, log, flag, cycle)
             finally:
-                moving = res is not None and not res.link_lost and not link.lost
-                note = safe_stop(link, factors, wait=moving)
+                speeds = None if res is None else res.last_speeds
+                stop = safe_stop(link, factors, rest_wait(speeds, rr, caps), cycle)
                 stopped = True
                 log.close()
             doc = drive.summary(res, cycle, caps, scenario)
@@ -212,21 +242,28 @@ def run_session(
                 peer=peer.as_dict(),
                 conversion_model=factors.subclass,
                 velocity_caps={"v": caps[0], "omega": caps[1]},
-                stop=note or "STOP, ENABLE 0 and CLOSE sent",
+                stop=stop.summary,
+                **stop.as_dict(),
                 packets_received=link.parser.packets,
                 sips_received=res.sips,
                 checksum_errors=link.parser.checksum_errors,
                 bad_counts=link.parser.bad_counts,
                 bytes_received=link.bytes_in,
                 bytes_discarded=link.parser.discarded,
+                packets_dropped=link.packets_dropped,
             )
             log.finish(doc)
-    finally:
-        if opened and not stopped:
-            safe_stop(link, factors, wait=False)
-        link.close()
+        finally:
+            if opened and not stopped:  # an error before the loop: nothing moved, but say so
+                arm(True)
+                safe_stop(link, factors, 0.0, NOMINAL_CYCLE)
+            link.close()
     if res.interrupted is not None:
         code = 128 + res.interrupted
-    else:
-        code = EXIT_COMPLETED if res.status == "completed" else EXIT_ABORTED
-    return SessionResult(path, doc, code)
+    else:  # a completed run whose robot was not seen at rest is not a success
+        code = EXIT_COMPLETED if res.status == "completed" and stop.at_rest else EXIT_ABORTED
+    return SessionResult(path, doc, code, stop)
+
+
+def _scenario(peer: Peer) -> str:
+    return "realistic" if peer.is_simulator else "experimental"

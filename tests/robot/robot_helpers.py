@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from afvsc_cli.robot.protocol.parser import PacketParser
 from afvsc_cli.sim.simulator import COLUMNS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -149,3 +150,66 @@ def check_run_folder(run: Path) -> tuple[dict, list[str], np.ndarray]:
         values = data[:, columns.index(col)]
         assert summary[key] == pytest.approx(np.sqrt(np.mean(values**2)), rel=1e-6)
     return summary, columns, data
+
+
+@contextlib.contextmanager
+def proxy(robot: str, transform: Callable[[bytes], bytes | None]) -> Iterator[str]:
+    """A TCP proxy in front of the emulator at `robot` (tcp://HOST:PORT): the client's bytes
+    go through unchanged; each packet from the robot is replaced by transform(raw packet).
+    When transform returns None the proxy shuts down its write side (the client's reads
+    end) but keeps passing the client's bytes on: a link whose reads fail, writes work."""
+    host, port = robot.removeprefix("tcp://").split(":")
+
+    def serve(conn: socket.socket) -> None:
+        upstream = socket.create_connection((host, int(port)))
+        parser, writing = PacketParser(), True
+        with upstream:
+            end = time.monotonic() + 30
+            while time.monotonic() < end:
+                ready, _, _ = select.select([conn, upstream], [], [], 0.05)
+                try:
+                    if conn in ready:
+                        data = conn.recv(4096)
+                        if not data:
+                            return
+                        upstream.sendall(data)
+                    if upstream in ready:
+                        data = upstream.recv(4096)
+                        if not data:
+                            return
+                        for p in parser.feed(data):
+                            out = transform(p.encode()) if writing else b""
+                            if out is None:
+                                conn.shutdown(socket.SHUT_WR)
+                                writing = False
+                            elif out:
+                                conn.sendall(out)
+                except OSError:
+                    return
+
+    with fake_peer(serve) as url:
+        yield url
+
+
+def stop_sequence(lines: list[str]) -> tuple[list[str], list[str]]:
+    """The robot's log split before the safe stop, which is checked to end it: STOP one or
+    more times, then ENABLE 0 and CLOSE. Returns (the lines before, the STOPs)."""
+    assert lines[-2:] == ["ENABLE 0", "CLOSE 1"], lines[-8:]
+    i = len(lines) - 2
+    while i > 0 and lines[i - 1] == "STOP":
+        i -= 1
+    assert i < len(lines) - 2, lines[-8:]
+    return lines[:i], lines[i:-2]
+
+
+def the_run(out: Path, timeout: float = 20, rows: int = 0) -> Path:
+    """The one run folder under `out` (wherever the naming puts it), once its CSV has more
+    than `rows` rows."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        found = sorted(out.rglob("timeseries.csv")) if out.exists() else []
+        assert len(found) <= 1, found
+        if found and found[0].read_text().count("\n") > rows:
+            return found[0].parent
+        time.sleep(0.05)
+    raise AssertionError(f"{out}: no run folder with more than {rows} rows after {timeout} s")

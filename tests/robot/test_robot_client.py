@@ -33,7 +33,8 @@ def test_reference_is_placed_so_the_first_pose_has_the_configured_error(eight, p
 
 def test_velocity_caps_never_exceed_the_robot(eight):
     f = model_factors("p3at")  # 1200 mm/s, 300 deg/s
-    assert velocity_caps(eight, f, {}) == pytest.approx((0.8, 1.5))
+    # in whole units, rounded down: 1.5 rad/s = 85.94 deg/s goes out as 85 deg/s
+    assert velocity_caps(eight, f, {}) == pytest.approx((0.8, math.radians(85)))
     capped = eight.model_copy(
         update={"run_robot": eight.run_robot.model_copy(update={"max_v": 2.0})}
     )

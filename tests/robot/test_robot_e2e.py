@@ -21,6 +21,8 @@ from robot_helpers import (
     fake_peer,
     recv_until_closed,
     run_afvsc,
+    stop_sequence,
+    the_run,
     wait_for_rows,
 )
 
@@ -120,24 +122,32 @@ def test_emulator_killed_mid_run_aborts_and_keeps_the_rows(tmp_path):
     assert summary["steps"] >= 8
 
 
-@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize(
+    ("sig", "code"),
+    [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129), (signal.SIGQUIT, 131)],
+)
 def test_a_signal_stops_the_robot(tmp_path, sig, code):
+    """Ctrl-C, kill, a dropped SSH session (SIGHUP), Ctrl-\\: STOP until at rest, rows kept."""
     out = tmp_path / "out"
     with emulator(tmp_path, "--tcp", "0") as emu:
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
-        csv = out / "eight" / "realistic" / "vsc" / "timeseries.csv"
-        wait_for_rows(csv, 8)
+        run = the_run(out, rows=8)
         client.send_signal(sig)
         _, err = client.communicate(timeout=15)
         time.sleep(0.3)
-        after = _after(emu.lines(), "VEL ")
+        before, stops = stop_sequence(emu.lines())
     name = signal.Signals(sig).name
     assert client.returncode == code, err
     assert f"interrupted ({name})" in err and "Traceback" not in err
-    assert after[0].startswith("RVEL ") and after[1:] == ["STOP", "ENABLE 0", "CLOSE 1"]
-    summary, _, _ = check_run_folder(csv.parent)
+    assert before[-1].startswith("RVEL ") and before[-2].startswith("VEL ")
+    summary, _, _ = check_run_folder(run)
     assert summary["status"] == "aborted" and summary["abort_reason"] == f"interrupted ({name})"
+    assert summary["steps"] >= 8
+    # moving at about 0.3 m/s, it stops within a few SIP cycles and the SIPs show it
+    assert summary["stopped_at_rest"] is True and 0 < summary["at_rest_after_s"] < 1.5
+    assert summary["stop_packets_sent"] == len(stops)
+    assert summary["commands_sent"] == ["STOP", "ENABLE 0", "CLOSE"]
 
 
 def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp_path):
@@ -365,7 +375,15 @@ def test_existing_run_folder_is_kept_without_force(tmp_path):
         time.sleep(0.3)
         lines = emu.lines()
     assert not (run / "keep.txt").exists() and (run / "summary.json").exists()
-    assert "ENABLE 1" in lines and lines.count("CLOSE 1") == 2  # the refused run moved nothing
+    # the refused run was checked before OPEN: a handshake, then nothing
+    assert lines[:4] == ["SYNC0", "SYNC1", "SYNC2", "SYNC0"]
+    assert lines.count("OPEN 1") == lines.count("ENABLE 1") == lines.count("CLOSE 1") == 1
+
+
+def test_out_that_is_a_file_is_refused_before_the_port_opens(tmp_path):
+    (tmp_path / "o").write_text("not a folder")
+    r = run_afvsc("run-robot", EIGHT, "--port", "/dev/nonexistent", "--out", tmp_path / "o")
+    _one_line_exit_2(r, f"--out {tmp_path / 'o'}: exists and is not a folder")
 
 
 def test_emulator_bad_options(tmp_path):

@@ -1,0 +1,132 @@
+"""The safe stop on the paths where it is hardest, over real TCP to `afvsc emulate-robot`:
+a robot that ignores STOP, a link whose reads fail while its writes work, a peer that
+floods the link. Each ends with STOP (repeated), ENABLE 0 and CLOSE as the robot saw them."""
+
+import time
+
+import pytest
+from robot_helpers import (
+    EIGHT,
+    check_run_folder,
+    emulator,
+    proxy,
+    run_afvsc,
+    stop_sequence,
+)
+
+from afvsc_cli.robot.client import REST_WAIT_FACTOR, REST_WAIT_MARGIN, rest_wait
+from afvsc_cli.robot.protocol.codec import SIP_IDS, Packet, frame
+
+
+def _is_sip(raw: bytes) -> bool:
+    return raw[3] in SIP_IDS
+
+
+@pytest.mark.parametrize("ignore", [0.6, 30.0])
+def test_a_robot_that_ignores_stop_gets_it_again_until_the_wait_runs_out(tmp_path, ignore):
+    with emulator(tmp_path, "--tcp", "0", "--ignore-stop", str(ignore)) as emu:
+        r = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--duration", 3, "--out", tmp_path / "o")  # fmt: skip
+        time.sleep(0.3)
+        _, stops = stop_sequence(emu.lines())
+    summary, _, _ = check_run_folder(next((tmp_path / "o").rglob("summary.json")).parent)
+    assert summary["status"] == "completed"
+    assert summary["stop_packets_sent"] == len(stops)
+    wait = summary["rest_wait_s"]
+    assert REST_WAIT_MARGIN < wait < 3.0  # about 0.3 m/s at 1 m/s^2: 1.5 x 0.3 s + 1 s
+    if ignore < wait:  # it obeys a later STOP: rest is seen, after the ignored time
+        assert r.returncode == 0, r.stderr
+        assert summary["stopped_at_rest"] is True
+        assert ignore < summary["at_rest_after_s"] < wait
+        assert len(stops) >= ignore / 0.1  # one per SIP cycle while it kept moving
+    else:  # never at rest within the wait: said in summary.json and on the console
+        assert r.returncode == 1
+        assert summary["stopped_at_rest"] is False and summary["at_rest_after_s"] is None
+        assert len(stops) >= 0.8 * wait / 0.1
+        assert f"NOT seen at rest within {wait:.2f} s" in r.stderr
+        assert summary["commands_sent"] == ["STOP", "ENABLE 0", "CLOSE"]
+
+
+def test_a_link_whose_reads_fail_still_carries_the_stop(tmp_path):
+    """After 25 SIPs the robot's side of the TCP link closes: the client can no longer hear
+    the robot, but the robot still hears STOP, ENABLE 0 and CLOSE."""
+    sips = [0]
+
+    def deaf_after_25(raw: bytes) -> bytes | None:
+        sips[0] += _is_sip(raw)
+        return None if sips[0] > 25 else raw
+
+    with (
+        emulator(tmp_path, "--tcp", "0") as emu,
+        proxy(emu.where, deaf_after_25) as url,
+    ):
+        r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 10, "--out", tmp_path / "o")  # fmt: skip
+        time.sleep(0.5)
+        before, stops = stop_sequence(emu.lines())
+    assert r.returncode == 1, r.stderr
+    assert "link lost" in r.stderr and "Traceback" not in r.stderr
+    assert "could not be heard" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert before[-1].startswith("RVEL ")
+    summary, _, _ = check_run_folder(next((tmp_path / "o").rglob("summary.json")).parent)
+    assert summary["status"] == "aborted" and "link lost" in summary["abort_reason"]
+    assert summary["commands_sent"] == ["STOP", "ENABLE 0", "CLOSE"]
+    assert summary["stopped_at_rest"] is False  # it could not be seen
+    assert summary["stop_packets_sent"] == len(stops) > 1  # sent blind for the whole wait
+
+
+def _junk_after_sips(raw: bytes) -> bytes:
+    return raw + b"\x00" * 3000 if _is_sip(raw) else raw
+
+
+def _sips_eight_times(raw: bytes) -> bytes:
+    return raw * 8 if _is_sip(raw) else raw
+
+
+def _oversized_headers(raw: bytes) -> bytes:  # a count byte beyond any packet's
+    return b"\xfa\xfb\xff" + b"\x55" * 40 + raw
+
+
+@pytest.mark.parametrize(
+    ("transform", "reason"),
+    [
+        (_sips_eight_times, "SIP flood: "),
+        (_junk_after_sips, "the robot sends too much: "),
+        (_oversized_headers, None),
+    ],
+    ids=["sip-flood", "endless-data", "oversized-packets"],
+)
+def test_a_flooding_peer_is_counted_and_stopped(tmp_path, transform, reason):
+    with emulator(tmp_path, "--tcp", "0") as emu, proxy(emu.where, transform) as url:
+        r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o")  # fmt: skip
+        time.sleep(0.3)
+        stop_sequence(emu.lines())
+    summary, _, _ = check_run_folder(next((tmp_path / "o").rglob("summary.json")).parent)
+    assert summary["stopped_at_rest"] is True
+    if reason is None:  # bad packets at the SIP rate: survived, every one counted
+        assert r.returncode == 0, r.stderr
+        assert summary["bad_counts"] >= summary["sips_received"] - 2
+        assert summary["bytes_discarded"] >= 40 * summary["bad_counts"]
+        return
+    assert r.returncode == 1 and reason in r.stderr, r.stderr
+    assert summary["status"] == "aborted" and summary["abort_reason"].startswith(reason)
+    assert summary["steps"] < 30  # ended within about a second
+
+
+def test_rest_wait_grows_with_speed_and_shrinks_with_deceleration(eight):
+    rr = eight.run_robot  # 1 m/s^2, 5 rad/s^2
+    assert rest_wait((0.0, 0.0), rr, (0.8, 1.5)) == REST_WAIT_MARGIN
+    assert rest_wait((0.6, 0.5), rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.6 + 1)
+    assert rest_wait((0.1, -4.0), rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.8 + 1)
+    # nothing reported: assume the caps
+    assert rest_wait(None, rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.8 + 1)
+    slow = rr.model_copy(update={"trans_decel": 0.2})
+    assert rest_wait((0.6, 0.0), slow, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 3 + 1)
+
+
+def test_frame_of_the_oversized_header_is_not_a_packet():
+    # the transform above relies on it: FA FB FF can never start a valid packet
+    from afvsc_cli.robot.protocol.parser import PacketParser
+
+    p = PacketParser()
+    assert p.feed(b"\xfa\xfb\xff" + b"\x55" * 40 + frame(0x32)) == [Packet(0x32)]
+    assert p.bad_counts == 1
