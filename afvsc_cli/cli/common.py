@@ -31,6 +31,9 @@ def reports_errors(func: F) -> F:
             return func(*args, **kwargs)
         except AfvscError as exc:
             raise fail(str(exc)) from None
+        except OSError as exc:  # a path the system refuses (too long, no permission, ...)
+            where = f"{exc.filename}: " if exc.filename else ""
+            raise fail(f"{where}{exc.strerror or exc}") from None
         except KeyboardInterrupt:
             raise fail("interrupted", 130) from None
 

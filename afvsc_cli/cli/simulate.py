@@ -12,6 +12,7 @@ from rich.table import Table
 from ..config import load_experiment
 from ..errors import ConfigError
 from ..paper import paper_rms
+from ..sim.budget import check_run, duration_field
 from ..sim.run_folders import check_writable, run_dir, summary_document, write_run
 from ..sim.simulator import simulate
 from .common import reports_errors
@@ -32,6 +33,8 @@ def simulate_command(
     names = controller or [c.name for c in experiment.controllers]
     try:
         runs = [experiment.for_controller(n, duration) for n in names]
+        for r in runs:  # refuse what would not fit in memory before computing anything
+            check_run(r, duration_field(duration))
     except ConfigError as exc:
         raise ConfigError(f"{config}: {exc}") from None
     targets = [run_dir(out, r, r.controllers[0].name) for r in runs]

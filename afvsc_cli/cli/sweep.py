@@ -11,6 +11,8 @@ from rich.console import Console
 from rich.table import Table
 
 from ..config import load_experiment
+from ..errors import ConfigError
+from ..sim.budget import check_study, duration_field
 from ..studies.executors import Outcome, evaluate, make_executor
 from ..studies.sweep import Variant, build_spec, variants
 from ..studies.sweep_results import (
@@ -67,6 +69,10 @@ def sweep_command(
     experiment = load_experiment(config)
     spec = build_spec(str(config), experiment.sweep, set_ or (), seeds, controller or (), name)
     runs = variants(experiment, spec, str(config), duration)
+    try:  # every run length within the memory budget, with the runs computed at once
+        check_study([v.experiment for v in runs], duration_field(duration), workers or 1)
+    except ConfigError as exc:
+        raise ConfigError(f"{config}: {exc}") from None
     target = out / experiment.name / "sweep" / spec.folder_name(experiment)
     check_sweep_dir(target, force)  # refuse before computing anything
     executor = make_executor(workers, scheduler)

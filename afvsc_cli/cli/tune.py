@@ -12,6 +12,7 @@ from rich.table import Table
 
 from ..config import dump_experiment, load_experiment
 from ..errors import ConfigError, OutputError
+from ..sim.budget import check_run, duration_field
 from ..sim.run_folders import write_text_atomic
 from ..studies.executors import make_executor
 from ..studies.tune import Problem, TuneResult, tune, tune_settings
@@ -53,7 +54,7 @@ def tune_command(
                            maxiter, popsize, seed, within_limits)  # fmt: skip
     name, bounds, settings = chosen.controller, chosen.bounds, chosen.optimiser
     try:
-        experiment.for_controller(name, duration)
+        check_run(experiment.for_controller(name, duration), duration_field(duration))
     except ConfigError as exc:
         raise ConfigError(f"{config}: {exc}") from None
     target = out / experiment.name / "tune" / name

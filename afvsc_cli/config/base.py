@@ -19,7 +19,10 @@ def _angle(value: Any) -> Any:
             raise ValueError(f"not a number or a multiple of pi: {value!r}")
         sign, factor, divisor = m.groups()
         num = float(factor.rstrip("* ")) if factor else 1.0
-        out = num * math.pi / (float(divisor) if divisor else 1.0)
+        den = float(divisor) if divisor else 1.0
+        if den == 0.0:
+            raise ValueError(f"division by zero: {value!r}")
+        out = num * math.pi / den
         return -out if sign == "-" else out
     return value
 
@@ -41,15 +44,17 @@ Gain2 = tuple[NonNegative, NonNegative]
 
 
 class Model(BaseModel):
-    """Frozen, strict about unknown keys."""
+    """Frozen, strict about unknown keys; every number finite (no .nan, no .inf)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False
+    )
 
 
 class NamedController(Model):
     """What every controller has: a name and the surfaces (10) its columns are logged on."""
 
-    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    name: str = Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.-]+$")
     lambda_: Lambda3 = Field((1.5, 6.0, 1.0), alias="lambda", description="Table 2")
 
 

@@ -64,24 +64,33 @@ Trajectory = Annotated[
 # --- sampling, robot, plant ------------------------------------------------------------
 
 
+MAX_DURATION = 1e6  # s (11.6 days); memory sets the practical limit (sim/budget.py)
+
+
 def _whole_multiple(total: float, step: float) -> bool:
     n = total / step
+    if not math.isfinite(n):
+        return False
     return abs(n - round(n)) <= 1e-6 * max(1.0, n) and round(n) >= 1
 
 
 class Sampling(Model):
     """The plant's integration step, the run length and the controller's sample period."""
 
-    dt: Positive = Field(0.005, description="plant integration step, s")
-    duration: Positive = Field(50.0, description="run length, s (docs/model.md, gap 3)")
+    dt: float = Field(0.005, ge=1e-6, le=1.0, description="plant integration step, s")
+    duration: Positive = Field(
+        50.0, le=MAX_DURATION, description="run length, s (docs/model.md, gap 3)"
+    )
     control_period: Positive | None = Field(
         None,
+        le=10.0,
         description="controller sample period, s, a whole number of dt (zero-order hold in "
         "between); null = the scenario's default: dt (ideal), 0.1 s packet cycle (realistic)",
     )
     command_delay: int | None = Field(
         None,
         ge=0,
+        le=1000,
         description="whole control periods between computing a command and applying it; "
         "null = the scenario's default: 0 (ideal), 1 (realistic)",
     )
@@ -169,8 +178,8 @@ class Firmware(Model):
     Underneath, the PD loop and body dynamics of `velocity_loop`, torques saturated.
     """
 
-    max_v: Positive = Field(2.0, description="set-point cap, m/s")
-    max_omega: Positive = Field(1.74, description="set-point cap, rad/s")
+    max_v: Positive = Field(2.0, le=10.0, description="set-point cap, m/s")
+    max_omega: Positive = Field(1.74, le=20.0, description="set-point cap, rad/s")
     trans_accel: Positive = Field(0.3, description="set-point ramp speeding up, m/s^2")
     trans_decel: Positive = Field(0.6, description="set-point ramp slowing down, m/s^2")
     rot_accel: Positive = Field(1.74, description="rad/s^2")
@@ -213,7 +222,9 @@ class GridRange(Model):
 class SweepSection(Model):
     """`afvsc sweep` defaults; the CLI's --set, --seeds and --controller add to them."""
 
-    name: str | None = Field(None, pattern=r"^[A-Za-z0-9_.-]+$", description="output folder")
+    name: str | None = Field(
+        None, max_length=100, pattern=r"^[A-Za-z0-9_.-]+$", description="output folder"
+    )
     seeds: int | None = Field(None, ge=1, description="runs per grid point, seeds 0..N-1")
     controllers: list[str] | None = Field(None, description="controllers to run (default all)")
     set_: dict[str, list[Any] | GridRange | str] = Field(
@@ -274,13 +285,19 @@ class RunRobot(Model):
     rot_accel: Positive = Field(5.0, le=10.0, description="SETRA acceleration, rad/s^2")
     rot_decel: Positive = Field(5.0, le=10.0, description="SETRA deceleration, rad/s^2")
     max_position_error: Positive = Field(
-        1.0, description="abort when xy_e exceeds this, m (not in --dry-run)"
+        1.0, le=100.0, description="abort when xy_e exceeds this, m (not in --dry-run)"
     )
-    link_timeout: Positive = Field(1.0, description="abort after this long without a valid SIP, s")
-    sync_timeout: Positive = Field(1.0, description="wait per sync packet, s (ARIA: 1 s)")
+    # Timing: long enough for a few SIP cycles (100 ms), short enough that a robot whose
+    # link has gone is stopped while it is still near where it was (docs/robot-safety.md).
+    link_timeout: Positive = Field(
+        1.0, ge=0.2, le=10.0, description="abort after this long without a valid SIP, s"
+    )
+    sync_timeout: Positive = Field(
+        1.0, ge=0.05, le=10.0, description="wait per sync packet, s (ARIA: 1 s)"
+    )
     sync_attempts: int = Field(5, ge=1, le=50, description="unanswered syncs before giving up")
     baud: int | None = Field(
-        None, gt=0, description="serial baud rate; default the model's (ARIA: 9600)"
+        None, gt=0, le=4_000_000, description="serial baud rate; default the model's (ARIA: 9600)"
     )
 
 
@@ -290,7 +307,7 @@ class RunRobot(Model):
 class Experiment(Model):
     """One experiment: a trajectory, a robot and plant, a scenario and its controllers."""
 
-    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    name: str = Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.-]+$")
     trajectory: Trajectory = EightTrajectory()
     sampling: Sampling = Sampling()
     robot: Robot = Robot()
@@ -433,6 +450,8 @@ _MESSAGES = {
     "too_short": "needs at least {min_length} item(s)",
     "too_long": "takes at most {max_length} item(s)",
     "float_parsing": "must be a number",
+    "finite_number": "must be a finite number",
+    "string_too_long": "at most {max_length} characters",
     "float_type": "must be a number",
     "string_type": "must be a string",
     "bool_parsing": "must be true or false",
@@ -463,6 +482,9 @@ def _field_path(loc: tuple[Any, ...], data: Any) -> str:
     return "".join(parts) or "(top level)"
 
 
+MAX_MESSAGE = 200  # characters: a value quoted in a message (a huge string) is cut here
+
+
 def _message(err: Any) -> str:
     template = _MESSAGES.get(err["type"])
     if template:
@@ -470,8 +492,8 @@ def _message(err: Any) -> str:
             return template.format(**err.get("ctx", {}))
         except (KeyError, IndexError):
             pass
-    msg = str(err["msg"])
-    return msg.removeprefix("Value error, ")
+    msg = str(err["msg"]).removeprefix("Value error, ")
+    return msg if len(msg) <= MAX_MESSAGE else f"{msg[:MAX_MESSAGE]}... ({len(msg)} characters)"
 
 
 def describe_validation_error(exc: ValidationError, data: Any, source: str) -> str:

@@ -27,6 +27,7 @@ from ..model.firmware import Firmware
 from ..model.plant import StepDisturbance, build_plant
 from ..model.posture import pose_from_error, posture_error
 from ..model.trajectory import reference
+from .budget import check_run
 from .summary import run_summary
 
 COLUMNS: tuple[str, ...] = (
@@ -84,8 +85,17 @@ class _Run:
 
 
 def simulate(experiment: Experiment) -> SimulationResult:
-    """Run the experiment's first (usually only) controller over its sampling grid."""
-    return _simulate(experiment, general=False)
+    """Run the experiment's first (usually only) controller over its sampling grid; a run
+    that would not fit in memory is refused first (sim/budget.py)."""
+    check_run(experiment)
+    try:
+        with np.errstate(all="ignore"):  # non-finite values are caught below, with where
+            return _simulate(experiment, general=False)
+    except (ArithmeticError, ValueError) as exc:  # e.g. math.floor(nan), float overflow
+        raise SimulationError(
+            f"the run failed numerically ({type(exc).__name__}: {exc}): are the configured "
+            "values physically sensible?"
+        ) from None
 
 
 def _simulate(experiment: Experiment, general: bool) -> SimulationResult:

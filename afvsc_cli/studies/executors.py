@@ -22,10 +22,10 @@ import numpy as np
 from ..config import Experiment
 from ..errors import ConfigError, SimulationError
 from ..sim.batch import METRICS, simulate_batch, supported_key
+from ..sim.budget import series_chunk_size
 from ..sim.simulator import simulate
 
 CHUNK_SIZE = 2048  # runs per batch: large enough to amortise numpy's per-call cost
-CHUNK_SIZE_SERIES = 32  # when the series are kept: 10,000 steps x 40 columns x 8 B per run
 ENGINES = ("auto", "batch", "single")
 
 Progress = Callable[[float], None]  # called with a number of runs completed (may be partial)
@@ -81,9 +81,9 @@ def plan(
                 reasons.append(str(exc))
             continue
         groups.setdefault(key, []).append(i)
-    cap = CHUNK_SIZE_SERIES if keep_series else CHUNK_SIZE
     chunks: list[Chunk] = []
-    for idx in groups.values():
+    for idx in groups.values():  # kept series: as many runs of this length as a chunk holds
+        cap = min(CHUNK_SIZE, series_chunk_size(experiments[idx[0]])) if keep_series else CHUNK_SIZE
         parts = max(math.ceil(len(idx) / cap), min(parallelism, len(idx)))
         size = math.ceil(len(idx) / parts)
         for start in range(0, len(idx), size):

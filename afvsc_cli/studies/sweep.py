@@ -15,6 +15,7 @@ import copy
 import hashlib
 import itertools
 import json
+import math
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -25,6 +26,7 @@ import yaml
 
 from ..config import Experiment, GridRange, SweepSection, parse_experiment
 from ..errors import ConfigError
+from ..sim.budget import check_study_size
 
 Key = str | int
 _STEP = re.compile(r"(?:^|\.)([A-Za-z_][A-Za-z0-9_]*)|\[([^\]]+)\]")
@@ -114,6 +116,7 @@ def parse_values(path: str, spec: Any, what: str | None = None) -> Axis:
         lo, hi = _number(start, what), _number(stop, what)
         if n < 1:
             raise ConfigError(f"{what}: empty range (the count must be >= 1)")
+        check_study_size(n, what)
         values = [float(v) for v in np.linspace(lo, hi, n)]
     elif ":" in spec and not spec.strip().startswith("["):
         raise ConfigError(f"{what}: a range is start:stop:count")
@@ -319,6 +322,8 @@ def variants(
     for n in names:
         experiment.controller(n)  # a clear error for an unknown controller
     seeds: list[int | None] = list(range(spec.seeds)) if spec.seeds else [None]
+    runs = len(names) * len(seeds) * math.prod(len(a.values) for a in spec.axes)
+    check_study_size(runs, f"{source}: the sweep")  # before building any of them
     combos = list(itertools.product(*(a.values for a in spec.axes)))
     draws = {s: _draw_values(spec.draws, s) for s in seeds}
     full: dict[str, Experiment] = {}  # validated once per set of values, for every controller

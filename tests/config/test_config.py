@@ -32,7 +32,7 @@ def test_eight_yaml_holds_the_paper_values(eight):
     [
         ("lambda: [1.5, 6.0, 1.0]   # Table 2\n    k: [0.1, 0.1]             # Table 3\n    adaptation",
          "lambda: [1.5, 6.0, 0.0]\n    k: [0.1, 0.1]\n    adaptation", r"controllers\[1\]\.lambda\[2\]: must be > 0"),
-        ("  dt: 0.005", "  dt: -1", r"sampling\.dt: must be > 0"),
+        ("  dt: 0.005", "  dt: -1", r"sampling\.dt: must be >= 1e-06"),
         ("  mass: 120.0", "  mas: 120.0", r"robot\.mas: unknown key"),
         ("  kp_v: 40.0", "  kp_v: fast", r"plant\.kp_v: must be a number"),
         ("    g: [0.1, 0.3]", "    g: [0.1, -0.3]", r"controllers\[0\]\.g\[1\]: must be >= 0"),

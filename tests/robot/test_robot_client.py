@@ -6,17 +6,25 @@ import numpy as np
 import pytest
 import serial
 
+from afvsc_cli.config import Realistic
 from afvsc_cli.errors import RobotLinkError
+from afvsc_cli.model.command_link import CommandLink
 from afvsc_cli.model.posture import posture_error
 from afvsc_cli.model.trajectory import reference
 from afvsc_cli.robot.client import Peer
-from afvsc_cli.robot.control_loop import SUMMARY_SERIES, PlacedReference, velocity_caps
+from afvsc_cli.robot.control_loop import (
+    SUMMARY_SERIES,
+    LoopResult,
+    PlacedReference,
+    command_link,
+    loop_summary,
+    velocity_caps,
+)
 from afvsc_cli.robot.port import Link, port_url
 from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.sip import model_factors
 from afvsc_cli.robot.session import peer_factors
 from afvsc_cli.sim.simulator import simulate
-from afvsc_cli.sim.summary import signal_metrics
 
 
 @pytest.mark.parametrize("pose0", [(0.0, 0.0, 0.0), (3.0, -2.0, 2.5), (-1.0, 0.5, -3.0)])
@@ -42,6 +50,23 @@ def test_velocity_caps_never_exceed_the_robot(eight):
     assert velocity_caps(eight, f, {"trans_vel_top": 500, "rot_vel_top": 45}) == pytest.approx(
         (0.5, math.radians(45))
     )
+
+
+def test_run_robot_and_the_simulated_link_round_then_clamp_alike(eight):
+    """Halves away from zero, then the cap in whole units: never above the cap."""
+    sent = command_link(eight, model_factors("powerbot"), {})  # caps 0.8 m/s, 1.5 rad/s
+    simulated = CommandLink.from_config(Realistic())  # AMRISim caps: 2.0 m/s, 1.74 rad/s
+    assert (sent.max_vel, sent.max_rvel) == (800, 85)  # 85.94 deg/s rounds down to the cap
+    assert (simulated.max_vel, simulated.max_rvel) == (2000, 99)
+    for link in (sent, simulated):
+        assert link.to_wire(0.0025, math.radians(2.5)) == (3, 3)  # Python's round gives 2, 2
+        assert link.to_wire(-0.0005, math.radians(-0.5)) == (-1, -1)
+        assert link.to_wire(0.0004999, math.radians(0.4999)) == (0, 0)
+        big = link.to_wire(5.0, -5.0)
+        assert big == (link.max_vel, -link.max_rvel)
+        v, w = link.to_si(*big)
+        assert v <= link.caps[0] and -w <= link.caps[1]
+    assert math.degrees(sent.caps[1]) == pytest.approx(85) and sent.caps[1] < 1.5
 
 
 def test_peer_identity_and_simulator_detection():
@@ -82,14 +107,30 @@ def test_link_over_pyserial_loopback():
     link.close()
 
 
-def test_robot_metrics_on_its_series_match_simulate(eight):
-    # run-robot keeps only SUMMARY_SERIES; on them it must compute simulate's figures
-    result = simulate(eight.for_controller("afvsc", 2.0))
-    s = result.summary()
-    kept = {n: result.column(n) for n in SUMMARY_SERIES}
-    got = signal_metrics(kept.__getitem__, kept, s["dt"], s["steps"], tuple(s["command_limits"]))
-    assert got.pop("rms_tau_r") is None and got.pop("rms_tau_l") is None  # no torques on a robot
-    assert got == {k: pytest.approx(s[k], rel=1e-12) for k in got}
+def test_robot_summary_metrics_from_its_series_by_hand(eight):
+    """run-robot keeps only SUMMARY_SERIES; loop_summary's figures from them, against
+    plain sums over the same samples (the formulas of Section 5.1 and docs/metrics.md)."""
+    r = simulate(eight.for_controller("afvsc", 2.0))
+    dt, caps = eight.sampling.dt, (0.3, 0.5)  # caps the run reaches: saturation counts
+    res = LoopResult(rows=len(r.data))
+    for name in SUMMARY_SERIES:
+        res.series[name] = r.column(name).tolist()
+    got = loop_summary(res, dt, caps)
+    n, duration = len(r.data), len(r.data) * dt
+    xy, te = r.column("xy_e"), r.column("theta_e")
+    assert got["rms_xy_e"] == pytest.approx(math.sqrt(sum(x * x for x in xy) / n), rel=1e-12)
+    assert got["rms_theta_e"] == pytest.approx(math.sqrt(sum(x * x for x in te) / n), rel=1e-12)
+    for name in ("v_c", "omega_c", "v", "omega"):
+        u = r.column(name).tolist()
+        tv = sum(abs(b - a) for a, b in zip(u, u[1:])) / duration
+        assert got[f"chattering_{name}"] == pytest.approx(tv, rel=1e-12)
+    for name, cap in zip(("v_c", "omega_c"), caps):
+        u = r.column(name).tolist()
+        assert got[f"max_abs_{name}"] == max(abs(x) for x in u)
+        assert got[f"saturated_time_{name}"] == pytest.approx(dt * sum(abs(x) >= cap for x in u))
+    assert got["saturated_time_v_c"] > 0 or got["saturated_time_omega_c"] > 0
+    assert got["steps"] == n and got["duration"] == pytest.approx(2.0)
+    assert got["rms_tau_r"] is None  # no torques on a robot
 
 
 @pytest.mark.parametrize(

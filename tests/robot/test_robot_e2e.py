@@ -98,8 +98,6 @@ def test_ten_seconds_of_the_eight_over_tcp(ten_second_runs):
 
 
 def test_report_accepts_the_run_folders(ten_second_runs, tmp_path):
-    if run_afvsc("report", "--help").returncode != 0:
-        pytest.skip("afvsc report is not on this branch yet")
     rep = run_afvsc("report", ten_second_runs["out"], "--out", tmp_path / "report")
     assert rep.returncode == 0, rep.stderr
     assert "afvsc:" not in rep.stderr  # no run folder was refused
