@@ -110,6 +110,12 @@ def test_bad_duration_option(tmp_path):
     assert r.returncode == 2 and "--duration" in r.stderr and "must be > 0" in r.stderr
 
 
-def test_schema_command_prints_json():
+def test_schema_command_prints_the_experiment_schema():
+    from afvsc_cli.config import json_schema
+
     r = afvsc("schema")
-    assert r.returncode == 0 and json.loads(r.stdout)["title"] == "Experiment"
+    assert r.returncode == 0 and json.loads(r.stdout) == json_schema()
+    assert set(json_schema()["properties"]) == {
+        "name", "trajectory", "sampling", "robot", "plant", "scenario", "realistic",
+        "disturbances", "controllers", "sweep", "tune", "run_robot",
+    }  # fmt: skip

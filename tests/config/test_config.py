@@ -1,4 +1,3 @@
-import json
 import math
 from pathlib import Path
 
@@ -80,7 +79,63 @@ def test_unknown_controller_name(eight):
         eight.for_controller("pid")
 
 
-def test_schema_describes_the_models():
+def _conforms(value, node, defs, where="") -> list[str]:
+    """The ways `value` breaks the JSON Schema `node` (the subset pydantic emits)."""
+    if "$ref" in node:
+        return _conforms(value, defs[node["$ref"].split("/")[-1]], defs, where)
+    if "discriminator" in node and isinstance(value, dict):
+        ref = node["discriminator"]["mapping"].get(value.get(node["discriminator"]["propertyName"]))
+        return _conforms(value, {"$ref": ref}, defs, where) if ref else [f"{where}: bad kind"]
+    for key in ("anyOf", "oneOf"):
+        if key in node:
+            fits = [_conforms(value, option, defs, where) for option in node[key]]
+            return [] if any(not f for f in fits) else [f"{where}: fits no {key}"]
+    kind, out = node.get("type"), []
+    types = {"object": dict, "array": list, "string": str, "boolean": bool, "null": type(None)}
+    if kind in ("number", "integer"):
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            return [f"{where}: not a number"]
+        for bound, ok in (("minimum", value >= node.get("minimum", -math.inf)),
+                          ("maximum", value <= node.get("maximum", math.inf)),
+                          ("exclusiveMinimum", value > node.get("exclusiveMinimum", -math.inf))):  # fmt: skip
+            if not ok:
+                out.append(f"{where}: breaks {bound}")
+        return out
+    if kind in types and not isinstance(value, types[kind]):
+        return [f"{where}: not {kind}"]
+    if kind == "object":
+        props = node.get("properties", {})
+        for k, v in value.items():
+            if k in props:
+                out += _conforms(v, props[k], defs, f"{where}.{k}")
+            elif node.get("additionalProperties") is False:
+                out.append(f"{where}.{k}: not in the schema")
+        out += [f"{where}.{k}: required" for k in node.get("required", []) if k not in value]
+    if kind == "array":
+        items = node.get("prefixItems") or [node.get("items", {})] * len(value)
+        for i, (v, sub) in enumerate(zip(value, items)):
+            out += _conforms(v, sub, defs, f"{where}[{i}]")
+        if len(value) < node.get("minItems", 0):
+            out.append(f"{where}: too few items")
+    return out
+
+
+def test_schema_accepts_every_shipped_config_and_states_the_limits():
     schema = json_schema()
-    text = json.dumps(schema)
-    assert "controllers" in schema["properties"] and "lambda" in text and "afvsc" in text
+    defs = schema["$defs"]
+    for path in sorted((ROOT / "configs").glob("*.yaml")):
+        data = load_experiment(path).as_dict()  # every field, defaults written out
+        assert _conforms(data, schema, defs) == [], path
+    link = defs["RunRobot"]["properties"]["link_timeout"]
+    assert (link["minimum"], link["maximum"]) == (0.2, 10.0)
+    assert defs["Sampling"]["properties"]["duration"]["maximum"] == 1e6
+    kinds = schema["properties"]["controllers"]["items"]["discriminator"]["mapping"]
+    assert set(kinds) == {"vsc", "afvsc", "vsc_boundary_layer", "kanayama", "super_twisting"}
+    # and it refuses what loading refuses
+    bad = load_experiment(ROOT / "configs" / "eight.yaml").as_dict()
+    bad["run_robot"]["link_timeout"] = 60.0
+    bad["robot"]["colour"] = "red"
+    assert _conforms(bad, schema, defs) == [
+        ".robot.colour: not in the schema",
+        ".run_robot.link_timeout: breaks maximum",
+    ]

@@ -194,10 +194,15 @@ def test_remedied_law_runs_on_arrays_like_on_floats():
         np.testing.assert_allclose([b[i] for b in nxt[1]], n1[1], rtol=1e-12, atol=1e-15)
 
 
-def test_summary_reports_adaptation_and_saturation(realistic_runs, eight):
+def test_summary_reports_adaptation_and_saturation(realistic_runs, windup, eight):
     s = realistic_runs["afvsc"]
     assert s["command_limits"] == pytest.approx([2.0, math.radians(99)])
-    assert 0.0 <= s["saturated_time_v_c"] <= 50.0 and s["saturated_time_omega_c"] > 40.0
+    # saturated time: 0.1 s for every row at or beyond the whole-unit caps, counted here
+    r = simulate(windup.for_controller("afvsc"))
+    for name, cap in (("v_c", 2.0), ("omega_c", math.radians(99))):
+        rows = sum(1 for u in r.column(name).tolist() if abs(u) >= cap)
+        assert s[f"saturated_time_{name}"] == pytest.approx(0.1 * rows)
+    assert s["saturated_time_v_c"] > 25.0 and s["saturated_time_omega_c"] > 40.0  # wound up
     assert realistic_runs["vsc"]["max_abs_beta"] is None
     exp = eight.model_copy(update={"controllers": [KanayamaController(name="k")]})
     k = simulate(exp.for_controller("k", 5.0)).summary()

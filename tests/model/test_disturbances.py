@@ -136,18 +136,68 @@ def test_dynamic_disturbances_on_the_kinematic_plant_are_refused(eight):
         parse_experiment(eight.as_dict() | {"disturbances": {"payload_mass": 150}}, "x.yaml")
 
 
-def test_firmware_default_behaviour_is_unchanged():
-    # repr of a 20 s drive, recorded before payload, disturbances, slip and odometry existed
+# out.v, out.omega, tau_r, tau_l, x, y, theta, v_set, omega_set at steps 399, 799, ... of
+# the drive below, recorded before payload, disturbances, slip and odometry existed (then
+# pinned by a SHA-256 of the whole drive; compared here at a tolerance instead, so that
+# another CPU's last digits do not fail it)
+FIRMWARE_DRIVE = {
+    399: (0.2854989017019491, -0.7487161162399685, -5.966700919102558, 7.191818027793002, 0.14510313828693014, -0.04946051641244428, 1.1777657528052448, 0.2878790482635448, -0.7830000000000007),
+    799: (0.08721754059651667, -0.09680703211870643, 2.941427276578538, -10.207920262494753, 0.4665276451441115, -0.013824708168018838, -1.2335922562510615, 0.07931623912068364, -0.0643460982623439),
+    1199: (-0.15794089068094877, 0.8184961165526845, -8.986019730525138, 4.142326708960433, 0.4444027455752504, -0.060773739398461334, 1.026639902310334, -0.16392250318799992, 0.7902094548705093),
+    1599: (-0.1802582639835057, -1.5374125179773148, 11.09866272572233, -2.0050227148488124, 0.13032284693087712, -0.3801350964760268, -0.554697881112698, -0.1709184216259117, -1.5138000000000018),
+    1999: (0.011602777632574635, 1.7316678571856297, 2.4070337114011955, 2.3639690242784597, 0.06913984178457576, -0.29049202699994525, -0.17041279491346012, 0.016985346228420836, 1.74),
+    2399: (0.22850410811675823, -1.2045132026756105, -11.368337052611016, 1.8015348753838887, 0.2987279087417048, 0.0773216020773086, 0.7983322024168245, 0.2190280368513976, -1.2410536555690752),
+    2799: (0.004706103866460149, 0.4808668737165847, 3.0629718037491585, -10.095742020294024, 0.44087963291589916, 0.08691483416782116, -1.167199013567086, -0.0029719631486025432, 0.5151894921272259),
+    3199: (-0.2863502688978315, 0.24019831225333663, -4.956544488761039, 8.187456915422578, 0.22282435802826028, -0.09714848856997567, 1.2016338836280296, -0.283905797813261, 0.2088000000000041),
+    3599: (-0.03463768282794558, -0.9610913701774314, 11.258804531609332, -1.8658098694299925, 0.018436650683296432, -0.2949853646870647, -0.9713849475539947, -0.024405797813260754, -0.9335465050937672),
+    3999: (0.2909753228338565, 1.6808234212117603, -4.29060347704286, 8.33106216594778, 0.1714975018506108, -0.3223249460350824, 0.40481824013872314, 0.29645031490546114, 1.6594114751837257),
+}  # fmt: skip
+
+
+def _firmware_drive():
+    """20 s of a command that switches every 37 steps, from pose (0.1, -0.2, 0.3)."""
     fw = Firmware(Robot(), FirmwareConfig())
-    loop, s, vals = fw.loop, fw.initial_state(0.1, -0.2, 0.3), []
+    loop, s, steps = fw.loop, fw.initial_state(0.1, -0.2, 0.3), []
     for k in range(4000):
         t = k * 0.005
         v = 0.8 * math.sin(0.7 * t) + (0.5 if k % 37 < 18 else -0.5)
-        out, s = fw.step(s, v, 2.5 * math.cos(1.3 * t), 0.005, loop)
+        out, nxt = fw.step(s, v, 2.5 * math.cos(1.3 * t), 0.005, loop)
+        steps.append((s, v, out, nxt))
+        s = nxt
+    return fw.config, steps
+
+
+def test_firmware_default_behaviour_is_unchanged():
+    _, steps = _firmware_drive()
+    for k, expected in FIRMWARE_DRIVE.items():
+        _, _, out, s = steps[k]
         p = s.plant
-        vals.append((out.v, out.omega, *out.extra, p.x, p.y, p.theta, s.v_set, s.omega_set))
-    digest = hashlib.sha256(repr(vals).encode()).hexdigest()
-    assert digest == "96826c0636f2839750241e3ee4c965b5499c08aa879e3e0dfe16c2d1d464fb01"
+        got = (out.v, out.omega, *out.extra, p.x, p.y, p.theta, s.v_set, s.omega_set)
+        assert got == pytest.approx(expected, rel=1e-9, abs=1e-12), k
+
+
+def test_firmware_drive_keeps_its_invariants():
+    """The same drive against what the firmware promises, whatever the digits: set-points
+    within the caps and moved by at most the ramp per step, torques within the motors',
+    the pose integrated by forward Euler from the velocities the step reports."""
+    c, steps = _firmware_drive()
+    dt, tau_max = 0.005, Robot().max_wheel_torque
+    for s, v_cmd, out, nxt in steps:
+        target = min(max(v_cmd, -c.max_v), c.max_v)
+        dv = nxt.v_set - s.v_set
+        assert abs(nxt.v_set) <= c.max_v and abs(nxt.omega_set) <= c.max_omega
+        assert abs(dv) <= max(c.trans_accel, c.trans_decel) * dt + 1e-12
+        assert abs(nxt.omega_set - s.omega_set) <= max(c.rot_accel, c.rot_decel) * dt + 1e-12
+        if abs(target - s.v_set) <= c.trans_accel * dt * (1 - 1e-9):
+            assert nxt.v_set == pytest.approx(target, abs=1e-15)  # reached within the step
+        elif s.v_set * target >= 0 and abs(target) > abs(s.v_set):  # speeding up
+            assert abs(dv) == pytest.approx(c.trans_accel * dt, rel=1e-9)
+        assert max(map(abs, out.extra)) <= tau_max * (1 + 1e-12)
+        p0, p1 = s.plant, nxt.plant
+        assert out.v == p0.v and out.omega == p0.omega
+        assert p1.x - p0.x == pytest.approx(dt * p0.v * math.cos(p0.theta), abs=1e-15)
+        assert p1.y - p0.y == pytest.approx(dt * p0.v * math.sin(p0.theta), abs=1e-15)
+        assert p1.theta - p0.theta == pytest.approx(dt * p0.omega, abs=1e-15)
 
 
 def test_firmware_odometry_counts_whole_ticks_and_follows_the_wheels():

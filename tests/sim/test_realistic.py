@@ -16,14 +16,12 @@ from afvsc_cli.sim.simulator import COLUMNS, REALISTIC_COLUMNS, _simulate, simul
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# Full CSV text (header and every row, as timeseries.csv is written) of 5 s ideal runs with
-# configs/eight.yaml, recorded before the realistic scenario and the control period existed.
-IDEAL_5S_SHA256 = {
-    ("vsc", "dynamic"): "4c2676f5a2044fa47793b2783f4effd67dcd40002aa9a024fc1926896bd30bcc",
-    ("vsc", "kinematic"): "a32723be07df64b702b33c3b7eff6497934dc1a1a4ad9845b184b8af0a7f44a7",
-    ("afvsc", "dynamic"): "2911f06888fe288e102df05c6d8659455af31e9cb508bb5846d3749f5408c34a",
-    ("afvsc", "kinematic"): "519ffd79abd4cbc5d32c0ac7b93c2063a44ad1223f8f0fef6530899430670ac1",
-}
+# Rows 0, 50, ..., 950 and 999 of 5 s ideal runs with configs/eight.yaml, recorded before
+# the realistic scenario and the control period existed (then pinned by a SHA-256 of the
+# whole CSV; compared here at a tolerance, so that another CPU's libm or SIMD path, which
+# may change last digits, does not fail it). The independent checks follow it.
+IDEAL_5S = json.loads((ROOT / "tests" / "sim" / "reference" / "ideal_5s_rows.json").read_text())
+CASES = sorted(tuple(key.split("/")) for key in IDEAL_5S)
 
 
 def _round(x):  # halves away from zero, as the client sends them
@@ -47,13 +45,82 @@ def runs(realistic):
     return {name: simulate(realistic.for_controller(name)) for name in ("vsc", "afvsc")}
 
 
-@pytest.mark.parametrize(("name", "plant"), sorted(IDEAL_5S_SHA256))
-def test_ideal_scenario_stays_bit_identical(eight, name, plant):
+def _ideal_5s(eight, name, plant):
     exp = eight.for_controller(name, 5.0)
-    if plant == "kinematic":
-        exp = exp.model_copy(update={"plant": KinematicPlant()})
-    for general in (False, True):  # the ideal fast loop and the general loop agree
-        assert csv_sha256(_simulate(exp, general)) == IDEAL_5S_SHA256[(name, plant)]
+    return exp.model_copy(update={"plant": KinematicPlant()}) if plant == "kinematic" else exp
+
+
+@pytest.mark.parametrize(("name", "plant"), CASES)
+def test_ideal_scenario_matches_its_recorded_rows(eight, name, plant):
+    ref = IDEAL_5S[f"{name}/{plant}"]
+    exp = _ideal_5s(eight, name, plant)
+    fast, general = _simulate(exp, False), _simulate(exp, True)
+    assert list(fast.columns) == ref["columns"]
+    for k, row in ref["rows"].items():
+        np.testing.assert_allclose(fast.data[int(k)], row, rtol=1e-9, atol=1e-12, err_msg=k)
+    # the ideal fast loop and the general loop are the same arithmetic: equal to the bit
+    np.testing.assert_array_equal(fast.data, general.data)
+
+
+def _vsc_by_hand(exp):
+    """VSC (27) on the kinematic plant (1), forward Euler, written out from the paper's
+    formulas with B_0sigma's triangular system solved by hand (not the project's code):
+    the reference (41), the error (7), sigma (10), sigma* = B_0sigma^T sigma (24)-(25)."""
+    tr, c = exp.trajectory, exp.controllers[0]
+    (l1, l2, l3), (k1, k2), (g1, g2) = c.lambda_, c.k, c.g
+    dt, n = exp.sampling.dt, exp.sampling.steps
+    w = 2 * math.pi / tr.period
+
+    def ref(t):
+        a = w * (t + tr.phase)
+        xd, yd = tr.x_amplitude * w * math.sin(a), -2 * tr.y_amplitude * w * math.cos(2 * a)
+        xdd, ydd = (
+            tr.x_amplitude * w * w * math.cos(a),
+            4 * tr.y_amplitude * w * w * math.sin(2 * a),
+        )
+        v = math.hypot(xd, yd)
+        return (-tr.x_amplitude * math.cos(a), -tr.y_amplitude * math.sin(2 * a),
+                math.atan2(yd, xd), v, (xd * ydd - yd * xdd) / v**2)  # fmt: skip
+
+    def sign(u):
+        return (u > 0) - (u < 0)
+
+    xr, yr, thr, _, _ = ref(0.0)
+    xe0, ye0, te0 = tr.initial_error
+    th = thr - te0  # the pose whose error (7) is q_e(0)
+    x = xr - (math.cos(th) * xe0 - math.sin(th) * ye0)
+    y = yr - (math.sin(th) * xe0 + math.cos(th) * ye0)
+    rows = []
+    for k in range(n):
+        xr, yr, thr, vr, wr = ref(k * dt)
+        xe = math.cos(th) * (xr - x) + math.sin(th) * (yr - y)
+        ye = -math.sin(th) * (xr - x) + math.cos(th) * (yr - y)
+        te = (thr - th + math.pi) % (2 * math.pi) - math.pi
+        s1, s2 = l1 * xe, l2 * ye + l3 * te
+        ss1, ss2 = -l1 * s1, l1 * ye * s1 - (l2 * xe + l3) * s2
+        w_eq = (l2 * vr * math.sin(te) + l3 * wr) / (l2 * xe + l3)
+        v_eq = vr * math.cos(te) + ye * w_eq
+        v, om = v_eq - g1 * sign(ss1) - k1 * ss1, w_eq - g2 * sign(ss2) - k2 * ss2
+        rows.append((x, y, th, xe, ye, te, v, om))
+        x, y, th = x + dt * v * math.cos(th), y + dt * v * math.sin(th), th + dt * om
+    return np.array(rows)
+
+
+def test_ideal_vsc_agrees_with_a_loop_written_from_the_paper(eight):
+    exp = _ideal_5s(eight, "vsc", "kinematic")
+    r = simulate(exp)
+    mine = _vsc_by_hand(exp)
+    cols = ("x", "y", "theta", "x_e", "y_e", "theta_e", "v_c", "omega_c")
+    got = np.column_stack([r.column(c) for c in cols])
+    np.testing.assert_allclose(got, mine, rtol=1e-9, atol=1e-9)
+    # closed-form facts of the same run: the surfaces are Lambda q_e (10)
+    np.testing.assert_allclose(r.column("sigma1"), 1.5 * r.column("x_e"), rtol=1e-12)
+    np.testing.assert_allclose(
+        r.column("sigma2"), 6.0 * r.column("y_e") + r.column("theta_e"), rtol=1e-12, atol=1e-15
+    )
+    assert r.summary()["rms_xy_e"] == pytest.approx(
+        np.sqrt(np.mean(mine[:, 3] ** 2 + mine[:, 4] ** 2))
+    )
 
 
 def test_eight_realistic_yaml_is_the_amrisim_powerbot(realistic):
