@@ -14,6 +14,7 @@ from ..config import load_experiment
 from ..errors import ConfigError
 from ..robot.client import Peer
 from ..robot.session import Interrupted, SessionOptions, run_session
+from ..sim.budget import check_robot_run, duration_field
 from .common import fail, reports_errors
 
 
@@ -49,6 +50,7 @@ def run_robot_command(
     name = controller or experiment.controllers[0].name
     try:
         run = experiment.for_controller(name, duration)
+        check_robot_run(run, duration_field(duration))
     except ConfigError as exc:
         raise ConfigError(f"{config}: {exc}") from None
 

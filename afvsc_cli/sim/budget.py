@@ -108,6 +108,25 @@ def check_study_size(runs: int, what: str) -> None:
         )
 
 
+# run-robot keeps, per SIP, the six series of its summary and the period and latency:
+# eight list entries of a float object and its slot; SIPs come at most every 50 ms
+ROBOT_BYTES_PER_ROW = 300
+FASTEST_SIP_CYCLE = 0.05  # s
+
+
+def check_robot_run(experiment: Experiment, field: str, budget: int = RUN_BUDGET) -> None:
+    """ConfigError naming `field` when a robot run of this length would not fit."""
+    rows = experiment.sampling.duration / FASTEST_SIP_CYCLE
+    need = rows * ROBOT_BYTES_PER_ROW
+    if need > budget:
+        longest = budget / ROBOT_BYTES_PER_ROW * FASTEST_SIP_CYCLE
+        raise ConfigError(
+            f"{field}: a {experiment.sampling.duration:g} s robot run is up to {rows:.3g} SIPs, "
+            f"about {_size(need)} in memory; the limit is {_size(budget)} a run "
+            f"(about {math.floor(longest):g} s at most)"
+        )
+
+
 def series_chunk_size(experiment: Experiment, budget: int = SERIES_CHUNK_BUDGET) -> int:
     """Runs per batch chunk when their series are kept: as many as `budget` holds, >= 1."""
     return max(1, budget // max(1, series_bytes(experiment)))

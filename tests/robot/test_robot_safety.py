@@ -130,3 +130,11 @@ def test_frame_of_the_oversized_header_is_not_a_packet():
     p = PacketParser()
     assert p.feed(b"\xfa\xfb\xff" + b"\x55" * 40 + frame(0x32)) == [Packet(0x32)]
     assert p.bad_counts == 1
+
+
+def test_a_run_too_long_for_memory_is_refused_before_the_port_opens(tmp_path):
+    r = run_afvsc("run-robot", EIGHT, "--port", "/dev/nonexistent", "--duration", 9e5, "--out", tmp_path / "o")  # fmt: skip
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "--duration: a 900000 s robot run is up to 1.8e+07 SIPs" in r.stderr
+    assert "the limit is 2 GB" in r.stderr and "nonexistent" not in r.stderr
+    assert not (tmp_path / "o").exists()
