@@ -29,7 +29,10 @@ def emulate_robot_command(
         Path | None, typer.Option("--log", help="write each received command to this file")
     ] = None,
     watchdog: Annotated[
-        float, typer.Option("--watchdog", min=0.1, help="stop after this long without a command, s")
+        float,
+        typer.Option(
+            "--watchdog", min=0.1, max=3600.0, help="stop after this long without a command, s"
+        ),
     ] = WATCHDOG,
     ignore_stop: Annotated[
         float,

@@ -289,10 +289,10 @@ class RunRobot(Model):
     )
     # Timing: long enough for a few SIP cycles (100 ms), short enough that a robot whose
     # link has gone is stopped while it is still near where it was (docs/robot-safety.md).
-    link_timeout: Positive = Field(
+    link_timeout: float = Field(
         1.0, ge=0.2, le=10.0, description="abort after this long without a valid SIP, s"
     )
-    sync_timeout: Positive = Field(
+    sync_timeout: float = Field(
         1.0, ge=0.05, le=10.0, description="wait per sync packet, s (ARIA: 1 s)"
     )
     sync_attempts: int = Field(5, ge=1, le=50, description="unanswered syncs before giving up")
@@ -502,8 +502,13 @@ def describe_validation_error(exc: ValidationError, data: Any, source: str) -> s
     first = errors[0]
     more = f" (and {len(errors) - 1} more error(s))" if len(errors) > 1 else ""
     if not first["loc"]:  # a whole-experiment check names its fields in the message
-        return f"{source}: {_message(first)}{more}"
-    return f"{source}: {_field_path(tuple(first['loc']), data)}: {_message(first)}{more}"
+        return _one_line(f"{source}: {_message(first)}{more}")
+    return _one_line(f"{source}: {_field_path(tuple(first['loc']), data)}: {_message(first)}{more}")
+
+
+def _one_line(text: str) -> str:
+    """Control characters (a newline in a key or a value) escaped: one line, always."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _validated(model: type[Model], data: Any, source: str) -> Any:

@@ -1,10 +1,12 @@
 """Config loading against arbitrary values in every field: either a valid experiment or
-one ConfigError line naming the file and the field; never another exception."""
+one ConfigError line naming the file and the field; never another exception.
+AFVSC_FUZZ_EXAMPLES=N runs N examples instead of 400 (e.g. 20000 before a release)."""
 
 from __future__ import annotations
 
 import copy
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -27,9 +29,12 @@ def _full(name: str) -> dict[str, Any]:
 
 def _bases() -> list[dict[str, Any]]:
     compare = _full("eight-compare.yaml")  # every controller kind
-    compare["sweep"] = {"seeds": 2, "set": {"controllers[0].k[0]": [0.1, 0.2]},
+    compare["sweep"] = {"name": "s", "seeds": 2, "controllers": ["vsc"],
+                        "set": {"controllers[0].k[0]": [0.1, 0.2],
+                                "controllers[0].g[0]": {"start": 0.1, "stop": 0.2, "count": 2}},
                         "draw": {"disturbances.mass_factor": "uniform(0.9, 1.1)"}}  # fmt: skip
-    compare["tune"] = {"controller": "vsc", "bounds": {"k[0]": [0.0, 1.0]}, "maxiter": 3}
+    compare["tune"] = {"controller": "vsc", "bounds": {"k[0]": [0.0, 1.0]}, "maxiter": 3,
+                       "popsize": 4, "seed": 1, "chattering_weight": 0.1, "within_limits": True}  # fmt: skip
     realistic = _full("eight-realistic.yaml")  # firmware, odometry, disturbances
     circle = copy.deepcopy(realistic)
     circle["trajectory"] = {"kind": "circle", "radius": 1.0, "speed": 0.3}
@@ -71,6 +76,12 @@ ODD_VALUES = st.one_of(
 )
 
 
+def _get(data: Any, path: tuple[Any, ...]) -> Any:
+    for key in path:
+        data = data[key]
+    return data
+
+
 def _set(data: dict[str, Any], path: tuple[Any, ...], value: Any) -> None:
     node: Any = data
     for key in path[:-1]:
@@ -101,7 +112,10 @@ def _check(data: dict[str, Any]) -> None:
         assert "\n" not in str(exc)
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+EXAMPLES = int(os.environ.get("AFVSC_FUZZ_EXAMPLES", "400"))
+
+
+@settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from(PATHS), ODD_VALUES)
 def test_any_value_in_any_field_is_loaded_or_refused_in_one_line(where, value):
     base, path = where
@@ -110,7 +124,7 @@ def test_any_value_in_any_field_is_loaded_or_refused_in_one_line(where, value):
     _check(data)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=max(100, EXAMPLES // 4), deadline=None)
 @given(st.sampled_from(PATHS), st.sampled_from(["delete", "empty-list", "empty-map"]))
 def test_missing_and_emptied_fields(where, how):
     base, path = where
@@ -122,6 +136,20 @@ def test_missing_and_emptied_fields(where, how):
         del node[path[-1]]
     else:
         _set(data, path, [] if how == "empty-list" else {})
+    _check(data)
+
+
+DICT_PATHS = [(b, ()) for b in range(len(BASES))] + [
+    (b, p) for b, p in PATHS if isinstance(_get(BASES[b], p), dict)
+]
+
+
+@settings(max_examples=max(100, EXAMPLES // 4), deadline=None)
+@given(st.sampled_from(DICT_PATHS), st.text(max_size=30), ODD_VALUES)
+def test_unknown_keys_anywhere(where, key, value):
+    base, path = where
+    data = copy.deepcopy(BASES[base])
+    _get(data, path)[key] = value
     _check(data)
 
 

@@ -142,7 +142,9 @@ def test_robot_summary_metrics_from_its_series_by_hand(eight):
         ),
         ("  max_omega: 6\n", r"run_robot: max_omega = 6 rad/s is above robot.max_angular_velocity"),
         ("  top_speed: 1\n", r"run_robot.top_speed: unknown key"),
-        ("  link_timeout: 0\n", r"run_robot.link_timeout: must be > 0"),
+        ("  link_timeout: 0\n", r"run_robot.link_timeout: must be >= 0.2"),
+        ("  link_timeout: 3600\n", r"run_robot.link_timeout: must be <= 10"),
+        ("  sync_timeout: 1e9\n", r"run_robot.sync_timeout: must be <= 10"),
         ("  sync_attempts: 0\n", r"run_robot.sync_attempts: must be >= 1"),
     ],
 )
