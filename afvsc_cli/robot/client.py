@@ -219,7 +219,7 @@ def safe_stop(link: Link, factors: ModelFactors, wait: float, cycle: float) -> S
             writes_ok = _send_quietly(link, codec.stop())
             report.stop_packets += writes_ok
             next_stop = next_stop + cycle if next_stop + cycle > now else now + cycle
-        left = min(deadline, next_stop) - now
+        left = (min(deadline, next_stop) if writes_ok else deadline) - now
         if not writes_ok and link.read_failed:
             break  # neither direction works: nothing more to do
         if link.read_failed:
@@ -229,7 +229,7 @@ def safe_stop(link: Link, factors: ModelFactors, wait: float, cycle: float) -> S
             got = link.receive(max(0.0, left))
         except RobotLinkError:
             continue
-        if got is None or got[0].id not in SIP_IDS:
+        if got is None or got[0].id not in SIP_IDS or got[1] < t0:  # read before the STOP
             continue
         try:
             v, w = velocities(decode_sip(got[0].data), factors)

@@ -157,3 +157,28 @@ def test_run_robot_section_is_checked(tmp_path, section, message):
     path = config_with(tmp_path, section)
     with pytest.raises(ConfigError, match=rf"^{path}: {message}"):
         load_experiment(path)
+
+
+def test_safe_stop_repeats_stop_until_the_wait_runs_out_when_no_sip_shows_rest():
+    """loop:// hears only our own packets: never a SIP, so STOP goes out every cycle."""
+    from afvsc_cli.robot.client import safe_stop
+
+    link = Link(serial.serial_for_url("loop://", timeout=0), "loop")
+    report = safe_stop(link, model_factors("powerbot"), wait=0.5, cycle=0.1)
+    assert not report.at_rest and report.at_rest_after_s is None
+    assert 5 <= report.stop_packets <= 6  # at 0, 0.1, ..., 0.4 (0.5 if the clock allows)
+    assert report.sent == ["STOP", "ENABLE 0", "CLOSE"] and report.failed == []
+    assert report.summary == "STOP, ENABLE 0, CLOSE sent; NOT seen at rest within 0.50 s"
+    link.close()
+
+
+def test_safe_stop_on_a_closed_port_says_nothing_could_be_sent():
+    from afvsc_cli.robot.client import safe_stop
+
+    port = serial.serial_for_url("loop://", timeout=0)
+    port.close()
+    link = Link(port, "loop")
+    report = safe_stop(link, model_factors("powerbot"), wait=5.0, cycle=0.1)
+    assert report.sent == [] and report.failed == ["STOP", "ENABLE 0", "CLOSE"]
+    assert report.stop_packets == 0 and not report.at_rest
+    assert "could not be reached" in report.summary

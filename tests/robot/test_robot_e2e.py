@@ -125,7 +125,7 @@ def test_emulator_killed_mid_run_aborts_and_keeps_the_rows(tmp_path):
     [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129), (signal.SIGQUIT, 131)],
 )
 def test_a_signal_stops_the_robot(tmp_path, sig, code):
-    """Ctrl-C, kill, a dropped SSH session (SIGHUP), Ctrl-\\: STOP until at rest, rows kept."""
+    """Ctrl-C, kill, a dropped SSH session (SIGHUP), Ctrl-backslash: STOP until at rest, rows kept."""
     out = tmp_path / "out"
     with emulator(tmp_path, "--tcp", "0") as emu:
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
