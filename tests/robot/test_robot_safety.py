@@ -15,6 +15,7 @@ from robot_helpers import (
 )
 
 from afvsc_cli.robot.client import REST_WAIT_FACTOR, REST_WAIT_MARGIN, rest_wait
+from afvsc_cli.robot.control_loop import FloodGuard
 from afvsc_cli.robot.protocol.codec import SIP_IDS, Packet, frame
 
 
@@ -109,7 +110,8 @@ def test_a_flooding_peer_is_counted_and_stopped(tmp_path, transform, reason):
         return
     assert r.returncode == 1 and reason in r.stderr, r.stderr
     assert summary["status"] == "aborted" and summary["abort_reason"].startswith(reason)
-    assert summary["steps"] < 30  # ended within about a second
+    # ended within the guard's first window: no more SIPs read than it allows in one
+    assert summary["steps"] <= summary["sips_received"] <= FloodGuard(0.1).max_sips + 1
 
 
 def test_rest_wait_grows_with_speed_and_shrinks_with_deceleration(eight):
