@@ -140,3 +140,29 @@ def test_a_run_too_long_for_memory_is_refused_before_the_port_opens(tmp_path):
     assert "--duration: a 900000 s robot run is up to 1.8e+07 SIPs" in r.stderr
     assert "the limit is 2 GB" in r.stderr and "nonexistent" not in r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_a_hangup_before_the_run_starts_ends_it_with_nothing_written(tmp_path):
+    """SIGHUP while the client waits for the robot's answer: exit 129, one line, no folder."""
+    import signal
+    import subprocess
+    import threading
+
+    from robot_helpers import afvsc_cmd, config_with, fake_peer, recv_until_closed
+
+    config = config_with(tmp_path, "  sync_timeout: 1.0\n  sync_attempts: 20\n")
+    syncing = threading.Event()
+
+    def silent(data: bytes) -> bytes:
+        syncing.set()  # the client has sent its first SYNC0: its handlers are installed
+        return b""
+
+    with fake_peer(lambda conn: recv_until_closed(conn, 20, silent)) as url:
+        client = subprocess.Popen(afvsc_cmd("run-robot", config, "--port", url, "--out", tmp_path / "o"),
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+        assert syncing.wait(30)
+        client.send_signal(signal.SIGHUP)
+        _, err = client.communicate(timeout=15)
+    assert client.returncode == 129, err
+    assert err.strip() == "afvsc: interrupted (SIGHUP) before the run started"
+    assert not (tmp_path / "o").exists()
