@@ -13,7 +13,7 @@ from ..robot.excitation import PARTS, parse_parts
 from ..robot.probe import DEFAULT_MAX_DISTANCE, Probe
 from ..robot.session import Interrupted, SessionOptions, run_session
 from .common import fail, reports_errors
-from .run_robot import warn
+from .run_robot import end_of_run, warn
 
 
 @reports_errors
@@ -46,8 +46,8 @@ def probe_command(
     every SIP beside the command sent after it: a run folder for `afvsc identify`.
 
     Set-up and every stop path are run-robot's (SETA/SETRA from run_robot). Exit code 0
-    completed, 1 aborted (distance bound, link lost, error), 2 bad input or no connection,
-    128+N on signal N.
+    completed, 1 aborted (distance bound, link lost, error) or the robot not seen at rest,
+    2 bad input or no connection, 128+N on signal N.
     """
     try:
         parts = parse_parts(schedule)
@@ -66,9 +66,11 @@ def probe_command(
     except Interrupted as exc:
         raise fail(f"interrupted ({exc}) before the probe started", 128 + exc.signum) from None
     s = result.summary
-    if result.status == "completed":
-        print(f"completed: {s['steps']} rows over {s['duration']:.1f} s, at most "
-              f"{s['farthest_m']:.2f} m from the start; {result.path}", flush=True)  # fmt: skip
-        return
-    raise fail(f"probe aborted: {s['abort_reason']}; robot: {s['stop']}; {s['steps']} rows "
-               f"kept in {result.path}", result.exit_code)  # fmt: skip
+    end_of_run(
+        result,
+        lambda: (
+            f"completed: {s['steps']} rows over {s['duration']:.1f} s, at most "
+            f"{s['farthest_m']:.2f} m from the start; {result.path}"
+        ),
+        "probe",
+    )

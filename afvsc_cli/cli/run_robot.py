@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, TextIO
 
@@ -13,7 +14,7 @@ from rich.text import Text
 from ..config import load_experiment
 from ..errors import ConfigError
 from ..robot.client import Peer
-from ..robot.session import Interrupted, SessionOptions, run_session
+from ..robot.session import Interrupted, SessionOptions, SessionResult, run_session
 from ..sim.budget import check_robot_run, duration_field
 from .common import fail, reports_errors
 
@@ -64,20 +65,34 @@ def run_robot_command(
         result = run_session(run, opts, warn, started)
     except Interrupted as exc:
         raise fail(f"interrupted ({exc}) before the run started", 128 + exc.signum) from None
+    s = result.summary
+    end_of_run(
+        result,
+        lambda: (
+            f"completed: {s['steps']} rows, RMS xy_e {s['rms_xy_e']:.4f} m, theta_e "
+            f"{s['rms_theta_e']:.4f} rad; {result.path}"
+        ),
+        "run",
+    )
+
+
+def end_of_run(result: SessionResult, completed: Callable[[], str], what: str) -> None:
+    """Say how a robot run ended (`completed()` if it did; in red where the robot was not
+    seen at rest); exit with the session's code unless it completed with the robot at rest."""
     s, rest = result.summary, result.stop.at_rest
     if result.status == "completed":
-        print(f"completed: {s['steps']} rows, RMS xy_e {s['rms_xy_e']:.4f} m, theta_e "
-              f"{s['rms_theta_e']:.4f} rad; {result.path}", flush=True)  # fmt: skip
+        print(completed(), flush=True)
         if not rest:
             _red(f"afvsc: the robot may still be moving: {s['stop']}", sys.stderr)
-        raise typer.Exit(result.exit_code)
-    line = (f"afvsc: run aborted: {s['abort_reason']}; robot: {s['stop']}; {s['steps']} rows "
-            f"kept in {result.path}")  # fmt: skip
-    if rest:
-        print(line, file=sys.stderr, flush=True)
     else:
-        _red(line, sys.stderr)
-    raise typer.Exit(result.exit_code)
+        line = (f"afvsc: {what} aborted: {s['abort_reason']}; robot: {s['stop']}; "
+                f"{s['steps']} rows kept in {result.path}")  # fmt: skip
+        if rest:
+            print(line, file=sys.stderr, flush=True)
+        else:
+            _red(line, sys.stderr)
+    if result.exit_code:
+        raise typer.Exit(result.exit_code)
 
 
 def _red(line: str, stream: TextIO) -> None:

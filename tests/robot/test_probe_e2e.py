@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from robot_helpers import EIGHT, afvsc_cmd, emulator, run_afvsc, wait_for_rows
+from robot_helpers import EIGHT, afvsc_cmd, emulator, run_afvsc, stop_sequence, wait_for_rows
 
 from afvsc_cli.robot.excitation import PARTS
 from afvsc_cli.robot.probe import probe_dir
@@ -75,7 +75,8 @@ def test_the_whole_schedule_over_a_pty(probes):
     assert summary["status"] == "completed" and summary["schedule"]["parts"] == list(PARTS)
     assert abs(summary["steps"] - summary["schedule"]["cycles"]) <= 2
     assert len(col["t"]) == summary["steps"] and 40 < col["t"][-1] < 65
-    assert summary["farthest_m"] < 1.5 and summary["stop"] == "STOP, ENABLE 0 and CLOSE sent"
+    assert summary["farthest_m"] < 1.5 and summary["stopped_at_rest"] is True
+    assert summary["commands_sent"] == ["STOP", "ENABLE 0", "CLOSE"]
     assert summary["settings_sent"]["commands"][2:] == ["SETA 1000", "SETA -1000", "SETRA 286", "SETRA -286"]  # fmt: skip
     assert summary["settings_sent"]["trans_accel"] == 1.0
     # the commands in the log are the ones the robot received, in order
@@ -129,8 +130,8 @@ def test_a_signal_stops_the_probe(tmp_path):
         lines = emu.lines()
     assert client.returncode == 130, err
     assert "probe aborted: interrupted (SIGINT)" in err and "Traceback" not in err
-    last_vel = max(i for i, line in enumerate(lines) if line.startswith("VEL "))
-    assert lines[last_vel + 1].startswith("RVEL ") and lines[last_vel + 2 :] == ["STOP", "ENABLE 0", "CLOSE 1"]  # fmt: skip
+    before, _ = stop_sequence(lines)  # STOP until at rest, ENABLE 0, CLOSE
+    assert before[-2].startswith("VEL ") and before[-1].startswith("RVEL ")
     summary, col = read_probe(csv.parent)
     assert summary["status"] == "aborted" and len(col["t"]) == summary["steps"] >= 15
 
