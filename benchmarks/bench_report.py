@@ -45,7 +45,8 @@ def time_report(folder: Path, repeats: int = 5) -> tuple[list[float], float]:
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         r = subprocess.run(
-            [sys.executable, "-m", "afvsc_cli", "report", str(folder), "--out", str(folder / "r")],
+            [sys.executable, "-m", "afvsc_cli", "report", str(folder), "--out", str(folder / "r"),
+             "--force"],
             capture_output=True, text=True, check=False,
         )  # fmt: skip
         walls.append(time.perf_counter() - t0)

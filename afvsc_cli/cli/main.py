@@ -6,6 +6,7 @@ import typer
 
 from .. import __version__
 from .emulate_robot import emulate_robot_command
+from .help import Command
 from .probe import probe_command
 from .report import report_command
 from .run_robot import run_robot_command
@@ -20,15 +21,16 @@ app = typer.Typer(
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     add_completion=False,
+    rich_markup_mode=None,  # plain help: flags as flags, arguments as CONFIG
 )
-app.command("simulate")(simulate_command)
-app.command("schema")(schema_command)
-app.command("report")(report_command)
-app.command("run-robot")(run_robot_command)
-app.command("emulate-robot")(emulate_robot_command)
-app.command("probe")(probe_command)
-app.command("sweep")(sweep_command)
-app.command("tune")(tune_command)
+app.command("simulate", cls=Command)(simulate_command)
+app.command("schema", cls=Command)(schema_command)
+app.command("report", cls=Command)(report_command)
+app.command("run-robot", cls=Command)(run_robot_command)
+app.command("emulate-robot", cls=Command)(emulate_robot_command)
+app.command("probe", cls=Command)(probe_command)
+app.command("sweep", cls=Command)(sweep_command)
+app.command("tune", cls=Command)(tune_command)
 
 
 def _version(value: bool) -> None:
@@ -47,4 +49,4 @@ def main(
 
 
 def run() -> None:
-    app()
+    app(prog_name="afvsc")

@@ -1,4 +1,4 @@
-"""`afvsc probe CONFIG --port PORT`: a scripted excitation of a robot's velocity handling."""
+"""`afvsc probe [CONFIG] --port PORT`: a scripted excitation of a robot's velocity handling."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ..config import load_experiment
+from ..config import default_experiment_path, load_experiment
 from ..robot.client import Peer
 from ..robot.excitation import PARTS, parse_parts
 from ..robot.probe import DEFAULT_MAX_DISTANCE, Probe
@@ -18,10 +18,13 @@ from .run_robot import end_of_run, warn
 
 @reports_errors
 def probe_command(
-    config: Annotated[Path, typer.Argument(help="experiment YAML file (robot and run_robot)")],
     port: Annotated[
         str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
     ],
+    config: Annotated[
+        Path | None,
+        typer.Argument(help="experiment YAML file, for robot and run_robot (default: the paper's)"),
+    ] = None,
     seed: Annotated[int, typer.Option("--seed", help="seed of the random part")] = 0,
     schedule: Annotated[
         str,
@@ -53,7 +56,7 @@ def probe_command(
         parts = parse_parts(schedule)
     except ValueError as exc:
         raise fail(str(exc)) from None
-    experiment = load_experiment(config)
+    experiment = load_experiment(config or default_experiment_path())
     drive = Probe(experiment, out, parts, seed, max_distance)
 
     def started(peer: Peer, scenario: str, path: Path) -> None:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Annotated
 
@@ -11,23 +13,33 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table as RichTable
 
+from ..errors import OutputError
 from ..report.build import build_report, parse_formats
 from ..report.comparison import comparison_table
 from ..report.tables import Table, rms_table
+from ..sim.run_folders import check_out_dir
 from .common import fail, reports_errors
+from .progress import progress_console, weighted_progress
 
 
 @reports_errors
 def report_command(
-    folder: Annotated[Path, typer.Argument(help="results folder (searched at any depth)")],
+    folder: Annotated[
+        Path, typer.Argument(help="results folder, searched at any depth (default: results)")
+    ] = Path("results"),
     out: Annotated[
         Path | None, typer.Option("--out", help="report folder (default: FOLDER/report)")
     ] = None,
     formats: Annotated[
         str, typer.Option("--format", help="figure formats, comma-separated: png,pdf,svg")
     ] = "png",
+    force: Annotated[bool, typer.Option("--force", help="replace an existing report")] = False,
 ) -> None:
-    """Figures (paper Figs 4, 6-9, 11-14, 16-19), RMS and chattering tables, index.md."""
+    """Figures (paper Figs 4, 6-9, 11-14, 16-19), RMS and chattering tables, index.md.
+
+    The report is built under a temporary name and renamed into place when complete; an
+    existing report is replaced only with --force.
+    """
     try:
         fmts = parse_formats(formats)
     except ValueError as exc:
@@ -35,7 +47,11 @@ def report_command(
     if not folder.is_dir():
         raise fail(f"{folder}: {'not a folder' if folder.exists() else 'no such folder'}")
     target = out if out is not None else folder / "report"
-    report = build_report(folder, target, fmts)
+    check_out_dir(target, f"--out {target}" if out is not None else str(target))
+    if target.exists() and not force:
+        raise OutputError(f"{target}: a report exists already (use --force to replace it)")
+    with _progress() as (started, advance):
+        report = build_report(folder, target, fmts, advance=advance, started=started)
     for problem in report.problems:
         print(f"afvsc: {problem}", file=sys.stderr)
     if not report.groups and not report.sweeps:
@@ -56,6 +72,30 @@ def report_command(
     console.print(f"report: {target / 'index.md'} ({len(report.files)} files)", highlight=False)
 
 
+@contextmanager
+def _progress() -> Iterator[tuple[Callable[[int], None], Callable[[], None]]]:
+    """(started(steps), advance()) for build_report: on a terminal a spinner while the run
+    folders are read, then a bar; else nothing."""
+    console = progress_console()
+    with ExitStack() as stack:
+        ticks: list[Callable[[], None]] = []
+        reading = console.status("report: reading the run folders") if console.is_terminal else None
+        if reading is not None:
+            stack.enter_context(reading)
+
+        def started(steps: int) -> None:
+            if reading is not None:
+                reading.stop()
+            if console.is_terminal:
+                bar = stack.enter_context(
+                    weighted_progress(console, [1] * steps, "report", "steps")
+                )
+                if bar is not None:
+                    ticks.append(bar.done)
+
+        yield started, lambda: ticks[0]() if ticks else None
+
+
 # The terminal table: the Markdown table's columns, shorter (the files keep them all).
 SHORT = {"controller": "controller", "status": "status", "RMS xy_e [m]": "xy_e [m]",
          "paper [m]": "paper", "ratio": "ratio", "RMS theta_e [rad]": "theta_e [rad]",
@@ -72,7 +112,8 @@ def _rich(table: Table, short: dict[str, str] = SHORT) -> RichTable:
     shown = [i for i, h in enumerate(table.headers) if h in short]
     rt = RichTable(title=escape(table.title), caption=escape(table.caption))
     for i in shown:
-        rt.add_column(escape(short[table.headers[i]]), justify="left" if i < 3 else "right")
+        rt.add_column(escape(short[table.headers[i]]), justify="left" if i < 3 else "right",
+                      overflow="fold")  # fmt: skip
     for cells in table.cells:
         rt.add_row(*(escape(cells[i]) for i in shown))
     return rt

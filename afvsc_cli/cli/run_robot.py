@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -11,20 +12,25 @@ import typer
 from rich.console import Console
 from rich.text import Text
 
-from ..config import load_experiment
+from ..config import default_experiment_path, load_experiment
 from ..errors import ConfigError
 from ..robot.client import Peer
-from ..robot.session import Interrupted, SessionOptions, SessionResult, run_session
+from ..robot.control_loop import LiveStatus
+from ..robot.session import Interrupted, SessionOptions, SessionResult, Tracking, run_session
 from ..sim.budget import check_robot_run, duration_field
 from .common import fail, reports_errors
+from .progress import LiveLine, progress_console
 
 
 @reports_errors
 def run_robot_command(
-    config: Annotated[Path, typer.Argument(help="experiment YAML file")],
     port: Annotated[
         str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
     ],
+    config: Annotated[
+        Path | None,
+        typer.Argument(help="experiment YAML file (default: the paper's, configs/eight.yaml)"),
+    ] = None,
     controller: Annotated[
         str | None,
         typer.Option("--controller", help="controller to run (default: the first in the file)"),
@@ -36,17 +42,24 @@ def run_robot_command(
         typer.Option("--baud", min=1, help="serial baud rate (default: run_robot.baud, else 9600)"),
     ] = None,
     dry_run: Annotated[
-        bool, typer.Option("--dry-run", help="connect and log SIPs, motors off, nothing sent")
+        bool,
+        typer.Option(
+            "--dry-run",
+            help="connect and log SIPs and what the controller would command; motors stay "
+            "off, no motion command is sent (PULSE keeps the link alive)",
+        ),
     ] = False,
-    force: Annotated[bool, typer.Option("--force", help="replace an existing run folder")] = False,
 ) -> None:
     """Track the experiment's trajectory on a robot (or MobileSim/AMRISim, or the emulator).
 
+    Each run gets its own folder, OUT/<name>/robot/<controller>/<UTC time>/ (dry-run/
+    instead of robot/ for a dry run); on a terminal a live line shows how it goes.
     Exit code 0 completed, 1 aborted (tracking bound, link lost, error) or the robot not seen
     at rest after the stop, 2 bad input or no
     connection, 128+N on signal N (129 SIGHUP, 130 Ctrl-C, 131 SIGQUIT, 143 SIGTERM).
     Every way out stops the robot; the console says in red when it was not seen at rest.
     """
+    config = config or default_experiment_path()
     experiment = load_experiment(config)
     name = controller or experiment.controllers[0].name
     try:
@@ -60,11 +73,15 @@ def run_robot_command(
         print(f"connected to {peer.name} ({peer.robot_class} {peer.subclass}) on {port}: "
               f"{scenario} scenario, controller {name}{mode}; writing {path}", flush=True)  # fmt: skip
 
-    opts = SessionOptions(port=port, out=out, force=force, dry_run=dry_run, baud=baud)
+    opts = SessionOptions(port=port, out=out, dry_run=dry_run, baud=baud)
+    line = LiveLine(progress_console())
+    drive = Tracking(run, opts, live=lambda status: line.show(live_text(status)))
     try:
-        result = run_session(run, opts, warn, started)
+        result = run_session(run, opts, warn, started, drive)
     except Interrupted as exc:
         raise fail(f"interrupted ({exc}) before the run started", 128 + exc.signum) from None
+    finally:
+        line.close()
     s = result.summary
     end_of_run(
         result,
@@ -98,6 +115,14 @@ def end_of_run(result: SessionResult, completed: Callable[[], str], what: str) -
 def _red(line: str, stream: TextIO) -> None:
     """One line in red where the stream is a terminal (plain text otherwise)."""
     Console(file=stream, highlight=False, soft_wrap=True).print(Text(line, style="bold red"))
+
+
+def live_text(s: LiveStatus) -> str:
+    """The live line: elapsed of total time, the errors, the SIP rate and the latency."""
+    latency = "-" if math.isnan(s.latency) else f"{1000.0 * s.latency:.1f} ms"
+    rate = "-" if math.isnan(s.sip_rate) else f"{s.sip_rate:.1f}/s"
+    return (f"t {s.t:5.1f} of {s.duration:g} s  xy_e {s.xy_e:.3f} m  theta_e {s.theta_e:+.3f} rad"
+            f"  SIP {rate}  latency {latency}")  # fmt: skip
 
 
 def warn(message: str) -> None:

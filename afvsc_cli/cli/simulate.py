@@ -2,20 +2,29 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
-from ..config import load_experiment
-from ..errors import ConfigError
+from ..config import Experiment, load_experiment
+from ..errors import ConfigError, SimulationError
 from ..paper import paper_rms
 from ..sim.budget import check_run, duration_field
-from ..sim.run_folders import check_writable, run_dir, summary_document, write_run
+from ..sim.run_folders import check_out_dir, check_writable, run_dir, summary_document, write_run
 from ..sim.simulator import simulate
-from .common import reports_errors
+from .common import fail, reports_errors
+from .progress import progress_console, weighted_progress
+
+EXIT_RUN_FAILED = 1
+
+# two-line headers with units: the table fits 80 columns
+HEADERS = ("controller", "RMS xy_e\n[m]", "paper\n[m]", "RMS theta_e\n[rad]", "paper\n[rad]",
+           "TV omega_c\n[rad/s²]", "length\n[s]")  # fmt: skip
 
 
 @reports_errors
@@ -28,7 +37,11 @@ def simulate_command(
     duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
     force: Annotated[bool, typer.Option("--force", help="replace existing run folders")] = False,
 ) -> None:
-    """Simulate the experiment: CSV time series, summary.json and config.yaml per controller."""
+    """Simulate the experiment: CSV time series, summary.json and config.yaml per controller.
+
+    A controller whose run fails (singular control law, non-finite value) is named on
+    stderr and the exit code is 1; the other controllers' runs are written all the same.
+    """
     experiment = load_experiment(config)
     names = controller or [c.name for c in experiment.controllers]
     try:
@@ -39,39 +52,50 @@ def simulate_command(
         raise ConfigError(f"{config}: {exc}") from None
     targets = [run_dir(out, r, r.controllers[0].name) for r in runs]
     for target in targets:  # refuse before computing anything
+        check_out_dir(target, f"--out {out}")
         check_writable(target, force)
     table = Table(title=f"{experiment.name}: RMS of the errors, {experiment.scenario} scenario")
-    for col in (
-        "controller",
-        "xy_e [m]",
-        "paper",
-        "theta_e [rad]",
-        "paper",
-        "TV(omega_c) [rad/s²]",
-        "run length",
-    ):
+    for col in HEADERS:
         first = col == "controller"
-        table.add_column(col, justify="left" if first else "right", no_wrap=first)
-    written = []
-    for run, target in zip(runs, targets):
-        result = simulate(run)
-        summary = summary_document(run, result.summary(), result.status)
-        write_run(target, run, result.columns, result.data, summary, force)
-        c = run.controllers[0]
-        paper = paper_rms(run.scenario, c.kind, run.trajectory.kind)
-        table.add_row(
-            c.name,
-            f"{summary['rms_xy_e']:.4f}",
-            f"{paper[1]:.4f}" if paper else "-",
-            f"{summary['rms_theta_e']:.4f}",
-            f"{paper[2]:.4f}" if paper else "-",
-            f"{summary['chattering_omega_c']:.3g}",
-            f"{summary['duration']:g} s",
-        )
-        written.append(f"{c.name}: {target}")
-        if paper:
-            table.caption = f"paper: {paper[0]}; TV = total variation per second (chattering)"
+        table.add_column(escape(col), justify="left" if first else "right", no_wrap=not first)
+    written, failed = [], []
+    with weighted_progress(progress_console(), [r.control_steps for r in runs], "simulate") as bar:
+        for run, target in zip(runs, targets):
+            name = run.controllers[0].name
+            try:
+                result = simulate(run, bar.advance if bar else None)
+            except SimulationError as exc:
+                failed.append(f"{config}: controller {name}: {exc}")
+            else:
+                summary = summary_document(run, result.summary(), result.status)
+                write_run(target, run, result.columns, result.data, summary, force)
+                _add_row(table, run, summary)
+                written.append(f"{name}: {target}")
+            if bar:
+                bar.done()
     console = Console()
-    console.print(table)
+    if written:
+        console.print(table)
     for line in written:
         console.print(line, highlight=False)
+    if failed:  # one line per failed run, the last with the exit code
+        for line in failed[:-1]:
+            print(f"afvsc: {line}", file=sys.stderr)
+        kept = f"; the other {len(written)} run(s) were written" if written else ""
+        raise fail(f"{failed[-1]}{kept}", EXIT_RUN_FAILED)
+
+
+def _add_row(table: Table, run: Experiment, summary: dict[str, Any]) -> None:
+    c = run.controllers[0]
+    paper = paper_rms(run.scenario, c.kind, run.trajectory.kind)
+    table.add_row(
+        c.name,
+        f"{summary['rms_xy_e']:.4f}",
+        f"{paper[1]:.4f}" if paper else "-",
+        f"{summary['rms_theta_e']:.4f}",
+        f"{paper[2]:.4f}" if paper else "-",
+        f"{summary['chattering_omega_c']:.3g}",
+        f"{summary['duration']:g}",
+    )
+    if paper:
+        table.caption = f"paper: {paper[0]}; TV = total variation per second (chattering)"

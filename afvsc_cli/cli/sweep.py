@@ -4,17 +4,19 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from ..config import load_experiment
 from ..errors import ConfigError
 from ..sim.budget import check_study, duration_field
-from ..studies.executors import Outcome, evaluate, make_executor
-from ..studies.sweep import Variant, build_spec, variants
+from ..sim.run_folders import check_out_dir
+from ..studies.executors import Outcome, evaluate, make_executor, plan
+from ..studies.sweep import SweepSpec, Variant, build_spec, variants
 from ..studies.sweep_results import (
     SweepFolder,
     aggregate,
@@ -26,7 +28,7 @@ from ..studies.sweep_results import (
     to_markdown,
 )
 from .common import reports_errors
-from .progress import run_progress
+from .progress import progress_console, run_progress
 
 
 @reports_errors
@@ -69,14 +71,18 @@ def sweep_command(
     experiment = load_experiment(config)
     spec = build_spec(str(config), experiment.sweep, set_ or (), seeds, controller or (), name)
     runs = variants(experiment, spec, str(config), duration)
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers: must be >= 1, got {workers}")
     try:  # every run length within the memory budget, with the runs computed at once
         check_study([v.experiment for v in runs], duration_field(duration), workers or 1)
     except ConfigError as exc:
         raise ConfigError(f"{config}: {exc}") from None
     target = out / experiment.name / "sweep" / spec.folder_name(experiment)
-    check_sweep_dir(target, force)  # refuse before computing anything
+    check_out_dir(target, f"--out {out}")  # refuse before computing anything
+    check_sweep_dir(target, force)
+    plan([v.experiment for v in runs], engine, 1, keep_runs)  # --engine checked, nothing run
     executor = make_executor(workers, scheduler)
-    console = Console(stderr=True)
+    console = progress_console()
     started = time.perf_counter()
     with SweepFolder(target, force) as folder:
         width = len(str(len(runs) - 1))
@@ -106,42 +112,84 @@ def sweep_command(
             "sweep.yaml", dump_yaml(spec_document(spec, str(config), experiment, len(runs)))
         )
         folder.commit()
-    _print_summary(
-        Console(), runs, outcomes, agg, reasons, target, time.perf_counter() - started, title
-    )
+    wall = time.perf_counter() - started
+    _print_summary(Console(), spec, runs, outcomes, table, agg, reasons, target, wall, title)
+
+
+SHOWN = (("rms_xy_e", "RMS xy_e\n[m]"), ("rms_theta_e", "RMS theta_e\n[rad]"),
+         ("chattering_omega_c", "TV omega_c\n[rad/s²]"))  # fmt: skip
+MAX_ROWS = 60
+
+
+def _cell(r: dict[str, Any]) -> str:
+    """mean ± half the 95% interval of the mean, over the seeds of one grid point."""
+    if r["n"] == 0:
+        return "-"
+    half = (r["ci95_high"] - r["ci95_low"]) / 2.0
+    return f"{r['mean']:.4g}\n± {half:.2g}" if r["n"] > 1 else f"{r['mean']:.4g}"
+
+
+def summary_table(
+    spec: SweepSpec, table_rows: list[dict[str, Any]], agg: list[dict[str, Any]], title: str
+) -> Table:
+    """The terminal table: a grid's runs one per grid point (their values, not statistics
+    across the grid); with seeds, each grid point's mean ± 95% interval over the seeds."""
+    axes = [a.path for a in spec.axes if len(a.values) > 1]  # one value: in the caption
+    table = Table(title=title)
+    table.add_column("controller", overflow="fold", min_width=10)
+    for path in axes:
+        table.add_column(escape(path), overflow="fold")
+    if spec.seeds:
+        table.add_column("runs", justify="right")
+    for _, header in SHOWN:
+        table.add_column(escape(header), justify="right")
+    if spec.seeds:
+        groups: dict[tuple[Any, ...], dict[str, dict[str, Any]]] = {}
+        for r in agg:
+            groups.setdefault(tuple(r[k] for k in ("controller", *axes)), {})[r["metric"]] = r
+        shown: list[list[str]] = []
+        for key, metrics in groups.items():
+            first = metrics[SHOWN[0][0]]
+            n = f"{first['n']}" + (f" ({first['failed']} failed)" if first["failed"] else "")
+            shown.append([*map(_text, key), n, *(_cell(metrics[m]) for m, _ in SHOWN)])
+    else:
+        shown = []
+        for r in table_rows:
+            ok = r["status"] == "completed"
+            cells = [f"{r[m]:.4g}" if ok else r["status"] for m, _ in SHOWN]
+            shown.append([r["controller"], *(_text(r[p]) for p in axes), *cells])
+    for cells in shown[:MAX_ROWS]:
+        table.add_row(*map(escape, cells))
+    fixed = [f"{a.path} = {_text(a.values[0])}" for a in spec.axes if len(a.values) == 1]
+    notes = ["; ".join(fixed)] if fixed else []
+    if spec.seeds:
+        notes.append(f"mean ± half the 95% interval of the mean over {spec.seeds} seed(s)")
+    if len(shown) > MAX_ROWS:
+        notes.append(f"first {MAX_ROWS} of {len(shown)} rows: see sweep.csv, aggregate.md")
+    table.caption = escape("; ".join(notes)) if notes else None
+    return table
+
+
+def _text(value: Any) -> str:
+    """A grid value as it was meant (12 significant digits); empty: not this controller's."""
+    if value is None or value == "":
+        return "-"
+    return f"{value:.12g}" if isinstance(value, float) else str(value)
 
 
 def _print_summary(
     console: Console,
+    spec: SweepSpec,
     runs: list[Variant],
     outcomes: list[Outcome],
-    agg: list[dict[str, object]],
+    table_rows: list[dict[str, Any]],
+    agg: list[dict[str, Any]],
     reasons: list[str],
     target: Path,
     wall: float,
     title: str,
 ) -> None:
-    shown = [r for r in agg if r["metric"] in ("rms_xy_e", "rms_theta_e", "chattering_omega_c")]
-    table = Table(title=title)
-    keys = [k for k in shown[0] if k not in ("metric",) and k not in _STAT_KEYS] if shown else []
-    for col in (*keys, "metric", "n", "failed", "mean", "std", "95% CI of the mean"):
-        table.add_column(col, justify="left" if col in (*keys, "metric") else "right")
-    for r in shown[:60]:
-        ci = "-" if r["n"] == 0 else f"[{r['ci95_low']:.4g}, {r['ci95_high']:.4g}]"
-        mean = "-" if r["n"] == 0 else f"{r['mean']:.4g}"
-        std = "-" if r["n"] == 0 else f"{r['std']:.3g}"
-        table.add_row(
-            *(str(r[k]) for k in keys),
-            str(r["metric"]),
-            str(r["n"]),
-            str(r["failed"]),
-            mean,
-            std,
-            ci,
-        )
-    if len(shown) > 60:
-        table.caption = f"first 60 of {len(shown)} rows: see aggregate.md"
-    console.print(table)
+    console.print(summary_table(spec, table_rows, agg, title))
     failed = [o for o in outcomes if o.status == "failed"]
     single = sum(o.engine == "single" for o in outcomes)
     if single and reasons:
@@ -155,6 +203,3 @@ def _print_summary(
             highlight=False,
         )
     console.print(f"{len(runs)} runs in {wall:.1f} s: {target}", highlight=False)
-
-
-_STAT_KEYS = ("n", "failed", "mean", "std", "ci95_low", "ci95_high", "p2.5", "p97.5", "min", "max")

@@ -13,7 +13,7 @@ from rich.table import Table
 from ..config import dump_experiment, load_experiment
 from ..errors import ConfigError, OutputError
 from ..sim.budget import check_run, duration_field
-from ..sim.run_folders import write_text_atomic
+from ..sim.run_folders import check_out_dir, folder_built_aside
 from ..studies.executors import make_executor
 from ..studies.tune import Problem, TuneResult, tune, tune_settings
 from .common import reports_errors
@@ -48,7 +48,8 @@ def tune_command(
     force: Annotated[bool, typer.Option("--force", help="replace an existing tune folder")] = False,
 ) -> None:
     """Minimise J = rms_xy_e/0.01 m + rms_theta_e/0.01 rad (+ W chattering_omega_c) over the
-    bounded gains; write the best gains as a ready-to-run config.yaml and tune.json."""
+    bounded gains; write the best gains as a ready-to-run config.yaml (experiment name
+    <name>-tuned, so its runs get folders of their own) and tune.json."""
     experiment = load_experiment(config)
     chosen = tune_settings(experiment, str(config), controller, bound or (), chattering_weight,
                            maxiter, popsize, seed, within_limits)  # fmt: skip
@@ -58,6 +59,7 @@ def tune_command(
     except ConfigError as exc:
         raise ConfigError(f"{config}: {exc}") from None
     target = out / experiment.name / "tune" / name
+    check_out_dir(target, f"--out {out}")
     if target.exists() and not force:
         raise OutputError(f"{target}: a tune folder exists already (use --force to replace it)")
     executor = make_executor(workers)
@@ -76,9 +78,17 @@ def tune_command(
     result = tune(problem, report=report, **settings)
     doc = _document(result, problem, config, settings)
     header = "".join(f"# {line}\n" for line in _header(result, problem, config, settings))
-    write_text_atomic(target / "config.yaml", header + dump_experiment(result.best))
-    write_text_atomic(target / "tune.json", json.dumps(doc, indent=2) + "\n")
+    # its own name: simulating the tuned config never lands in the original's run folders
+    tuned = result.best.model_copy(update={"name": tuned_name(experiment.name)})
+    with folder_built_aside(target) as tmp:
+        (tmp / "config.yaml").write_text(header + dump_experiment(tuned), encoding="utf-8")
+        (tmp / "tune.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     _print(Console(), result, target)
+
+
+def tuned_name(name: str) -> str:
+    """The experiment name of a tuned config: `<name>-tuned`."""
+    return f"{name}-tuned"
 
 
 def _header(r: TuneResult, problem: Problem, config: Path, settings: dict[str, int]) -> list[str]:

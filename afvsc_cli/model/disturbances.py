@@ -46,6 +46,18 @@ def torque_series(d: Disturbances, n: int, dt: float) -> np.ndarray:
     return out
 
 
+def random_sources(d: Disturbances, odometry: Odometry | None = None) -> list[str]:
+    """The random sources a run draws from `d.seed` (empty: the seed changes nothing)."""
+    sources = []
+    if any(d.torque.noise.std):
+        sources.append("disturbances.torque.noise")
+    if any(d.velocity_noise):
+        sources.append("disturbances.velocity_noise")
+    if odometry is not None and odometry.heading_random_walk:
+        sources.append("realistic.firmware.odometry.heading_random_walk")
+    return sources
+
+
 def step_disturbances(
     d: Disturbances, n: int, dt: float, odometry: Odometry | None = None
 ) -> list[StepDisturbance] | None:

@@ -20,6 +20,8 @@ if TYPE_CHECKING:
 
 SETS = ("NB", "NM", "NS", "ZE", "PS", "PM", "PB")
 MAX_POINTS = 4000  # per line, for drawing only
+# beta_n weigh the compensation F_hat of (30)-(31): comp1 in m/s, comp2 in rad/s
+BETA_LABELS = {1: "beta1 [m/s]", 2: "beta2 [rad/s]"}
 
 
 def beta_columns(columns: Sequence[str], surface: int) -> list[int]:
@@ -80,6 +82,7 @@ def beta_figure(runs: Sequence[tuple[str, Sequence[str], np.ndarray]], title: st
                 f"{name}: beta{n} (surface sigma{n}*), max |beta| = {peak:.3g}", fontsize=9
             )
             ax.set_xlabel("t [s]")
+            ax.set_ylabel(BETA_LABELS[n])
             ax.grid(True, linewidth=0.3)
     axes[0][1].legend(fontsize=7, ncol=4, loc="best")
     fig.suptitle(title or "AFVSC consequents beta of (31), adapted by (35)", fontsize=11)

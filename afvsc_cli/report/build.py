@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import OutputError
-from ..sim.run_folders import write_text_atomic
+from ..sim.run_folders import folder_built_aside, write_text_atomic
 from .beta_figures import beta_columns, draw_beta_runs
 from .comparison import Comparison, comparison_table, pair_runs
 from .index import GroupFiles, comparison_section, index_markdown
-from .runs import load_runs
+from .runs import Loaded, load_runs
 from .sweep_figures import draw_sweep, find_sweep_folders, sweep_samples
 from .tables import (
     Group,
@@ -52,21 +53,61 @@ def parse_formats(text: str) -> tuple[str, ...]:
     return names
 
 
-def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int = 0) -> Report:
-    """Load every run under root and write the report to out (nothing if no run loads).
+def report_steps(groups: int, sweeps: int, comparisons: int) -> int:
+    """How many times build_report calls `advance`: tables, figures, beta per group, one per
+    model-beside-robot experiment and per sweep folder, index.md."""
+    from .figures import TOPICS  # matplotlib: only once there is something to draw
 
-    workers: processes drawing figures; 0 means one per CPU.
+    return groups * (2 + len(TOPICS) + 1) + comparisons + sweeps + 1
+
+
+def build_report(
+    root: Path,
+    target: Path,
+    formats: tuple[str, ...],
+    workers: int = 0,
+    advance: Callable[[], None] | None = None,
+    started: Callable[[int], None] | None = None,
+) -> Report:
+    """Load every run under root and write the report to target (nothing if no run loads).
+
+    The report is built in a temporary folder beside target and renamed into place when
+    complete: an interrupted report leaves the previous one (or none) as it was.
+    workers: processes drawing figures; 0 means one per CPU. started(steps) is told how
+    many times advance() will be called, before the first.
     """
-    loaded = load_runs(root, exclude=out)
+    loaded = load_runs(root, exclude=target)
     groups = group_runs(loaded.runs)
-    sweep_dirs = find_sweep_folders(root, exclude=out)
+    sweep_dirs = find_sweep_folders(root, exclude=target)
     samples = [s for folder in sweep_dirs for s in sweep_samples(folder, root)]
     comparisons = pair_runs(loaded.runs, samples)
-    written: list[Path] = []
     if not groups and not sweep_dirs:
-        return Report(out, groups, loaded.problems, written)
+        return Report(target, groups, loaded.problems, [])
+    if started is not None:
+        experiments = len(dict.fromkeys(c.experiment for c in comparisons))
+        started(report_steps(len(groups), len(sweep_dirs), experiments))
+    tick = advance or (lambda: None)
+    with folder_built_aside(target) as out:
+        report = _write_report(
+            root, out, formats, workers, (loaded, groups, sweep_dirs, comparisons), tick
+        )
+    report.files = [target / p.relative_to(out) for p in report.files]
+    report.out = target
+    return report
+
+
+def _write_report(
+    root: Path,
+    out: Path,
+    formats: tuple[str, ...],
+    workers: int,
+    found: tuple[Loaded, list[Group], list[Path], list[Comparison]],
+    tick: Callable[[], None],
+) -> Report:
     from .figures import render_all  # matplotlib only once there is something to draw
 
+    loaded, groups, sweep_dirs, comparisons = found
+    written: list[Path] = []
     files = [GroupFiles() for _ in groups]
     try:
         for group, gf in zip(groups, files):
@@ -75,8 +116,9 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
                 paths = _write_table(table, out / group.folder, name, label)
                 written += paths
                 gf.tables[name] = [p.relative_to(out).as_posix() for p in paths]
+                tick()
         jobs = [(g, out / g.folder) for g in groups]
-        for gf, figures in zip(files, render_all(jobs, formats, workers or _cpus())):
+        for gf, figures in zip(files, render_all(jobs, formats, workers or _cpus(), tick)):
             for topic, paths in figures.items():
                 written += paths
                 gf.figures[topic] = [p.relative_to(out).as_posix() for p in paths]
@@ -85,6 +127,7 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
             written += paths
             if paths:
                 gf.figures["beta"] = [p.relative_to(out).as_posix() for p in paths]
+            tick()
         sections = []
         for experiment in dict.fromkeys(c.experiment for c in comparisons):
             paths, section = _draw_comparisons(
@@ -92,17 +135,20 @@ def build_report(root: Path, out: Path, formats: tuple[str, ...], workers: int =
             )
             written += paths
             sections.append(section)
+            tick()
         sweeps = []
         for folder in sweep_dirs:
             rel = folder.relative_to(root).as_posix() if folder != root else folder.name
             paths = draw_sweep(folder, out / "sweeps" / rel, formats)
             written += paths
             sweeps.append((rel, paths))
+            tick()
         index = out / "index.md"
         listed = [(rel, [p.relative_to(out).as_posix() for p in paths]) for rel, paths in sweeps]
         text = index_markdown(str(root), groups, files, loaded.problems, listed, sections)
         write_text_atomic(index, text)
         written.append(index)
+        tick()
     except OSError as exc:
         where = exc.filename or out
         raise OutputError(f"{where}: cannot write the report: {exc.strerror or exc}") from None

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -93,10 +93,14 @@ def _render_task(task: tuple[int, str, tuple[str, ...]]) -> list[Path]:
 
 
 def render_all(
-    jobs: list[tuple[Group, Path]], formats: tuple[str, ...], workers: int
+    jobs: list[tuple[Group, Path]],
+    formats: tuple[str, ...],
+    workers: int,
+    advance: Callable[[], None] = lambda: None,
 ) -> list[dict[str, list[Path]]]:
     """Every figure of every (group, folder); per group, topic -> files. Figures are drawn
-    in `workers` forked processes where the platform forks, else one after the other."""
+    in `workers` forked processes where the platform forks, else one after the other;
+    advance() is called as each figure is saved."""
     tasks = [(i, topic, formats) for i in range(len(jobs)) for topic in TOPICS]
     workers = min(workers, len(tasks))
     global _JOBS
@@ -105,15 +109,20 @@ def render_all(
         if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
             ctx = multiprocessing.get_context("fork")
             with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-                results = list(pool.map(_render_task, tasks))
+                results = [_advanced(r, advance) for r in pool.map(_render_task, tasks)]
         else:
-            results = [_render_task(t) for t in tasks]
+            results = [_advanced(_render_task(t), advance) for t in tasks]
     finally:
         _JOBS = []
     out: list[dict[str, list[Path]]] = [{} for _ in jobs]
     for (i, topic, _), paths in zip(tasks, results):
         out[i][topic] = paths
     return out
+
+
+def _advanced(paths: list[Path], advance: Callable[[], None]) -> list[Path]:
+    advance()
+    return paths
 
 
 def save_atomic(fig: Figure, path: Path, ext: str) -> None:
@@ -173,6 +182,58 @@ def _line(ax: Axes, run: Run, x: str, y: str, **style: Any) -> None:
         ax.plot(run.column(x), run.column(y), **style)
 
 
+# Six and more lines stay apart by their dash pattern as well as their colour.
+LINESTYLES: tuple[Any, ...] = ("-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)))
+# y-limits from the well-behaved series: a series whose 1-99% span is more than this many
+# times the typical one (the lower median) is drawn clipped and marked in the legend.
+ROBUST_PERCENTILES = (1.0, 99.0)
+OUTLIER_SPAN = 4.0
+CLIPPED = " (clipped)"
+
+
+def _styles(group: Group) -> list[dict[str, Any]]:
+    """colour and line style per run."""
+    return [
+        {"color": c, "linestyle": LINESTYLES[i % len(LINESTYLES)]}
+        for i, c in enumerate(_colours(group))
+    ]
+
+
+def robust_limits(
+    series: list[np.ndarray],
+    always: list[np.ndarray] = (),  # type: ignore[assignment]
+) -> tuple[tuple[float, float] | None, list[int]]:
+    """(y-limits, indices of the series they clip) from the well-behaved series, or (None, [])
+    when none stands out. `always` (the reference) is inside the limits whatever it does."""
+    finite = [y[np.isfinite(y)] for y in series]
+    widths = [float(np.subtract(*np.percentile(y, ROBUST_PERCENTILES)[::-1])) if y.size else 0.0
+              for y in finite]  # fmt: skip
+    if len(widths) < 2:
+        return None, []
+    typical = sorted(widths)[(len(widths) - 1) // 2]
+    good = [i for i, w in enumerate(widths) if w <= OUTLIER_SPAN * typical and finite[i].size]
+    if len(good) == len(series) or not good or typical <= 0.0:
+        return None, []
+    kept = [finite[i] for i in good] + [y[np.isfinite(y)] for y in always]
+    lo, hi = (
+        min(float(y.min()) for y in kept if y.size),
+        max(float(y.max()) for y in kept if y.size),
+    )
+    pad = 0.05 * (hi - lo) or 0.05 * max(abs(hi), 1.0)
+    lo, hi = lo - pad, hi + pad
+    clipped = [i for i, y in enumerate(finite) if y.size and (y.min() < lo or y.max() > hi)]
+    return (lo, hi), clipped
+
+
+def _clip_axes(ax: Axes, group: Group, column: str, reference: str | None = None) -> set[int]:
+    """Limit ax to the well-behaved runs' `column`; return the runs drawn clipped."""
+    always = [group.runs[0].column(reference)] if reference else []
+    limits, clipped = robust_limits([r.column(column) for r in group.runs], always)
+    if limits is not None:
+        ax.set_ylim(*limits)
+    return set(clipped)
+
+
 def _colours(group: Group) -> list[Any]:
     n = len(group.runs)
     if n <= 10:
@@ -202,13 +263,16 @@ def _figure(
     return fig, margins
 
 
-def _path(ax: Axes, group: Group, with_runs: bool) -> None:
+def _path(ax: Axes, group: Group, with_runs: bool, clipped: Collection[int] = ()) -> None:
     ref = group.runs[0]
     ax.plot(ref.column("x_r"), ref.column("y_r"), label="reference", **REF_STYLE)
     if with_runs:
-        for run, c in zip(group.runs, _colours(group)):
-            _line(ax, run, "x", "y", color=c, linewidth=1.0, label=run.label)
-            ax.plot(run.column("x")[:1], run.column("y")[:1], "o", color=c, markersize=4)
+        for i, (run, style) in enumerate(zip(group.runs, _styles(group))):
+            label = run.label + (CLIPPED if i in clipped else "")
+            _line(ax, run, "x", "y", linewidth=1.0, label=label, **style)
+            ax.plot(
+                run.column("x")[:1], run.column("y")[:1], "o", color=style["color"], markersize=4
+            )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -252,32 +316,40 @@ def draw_reference(group: Group, into: Into = None) -> Figure | SubFigure:
 
 
 def draw_tracking(group: Group, into: Into = None) -> Figure | SubFigure:
-    """Figs 6/11/16: path vs reference (a), posture errors x_e, y_e, theta_e (b)."""
+    """Figs 6/11/16: path vs reference (a), posture errors x_e, y_e, theta_e (b), their
+    y-limits from the well-behaved runs (a lost run is drawn clipped and marked)."""
     fig, margins = _figure(12, 6.5, len(group.runs) + 1, into)
     gs = fig.add_gridspec(3, 2, width_ratios=(1.1, 1), **margins)
     ax = fig.add_subplot(gs[:, 0])
-    _path(ax, group, with_runs=True)
-    ax.set_title("(a) trajectory tracking", fontsize=10)
     names = [("x_e", "x_e [m]"), ("y_e", "y_e [m]"), ("theta_e", "theta_e [rad]")]
     axes = _time_axes(fig, [gs[i, 1] for i in range(3)], [n[1] for n in names])
-    for run, c in zip(group.runs, _colours(group)):
+    clipped = set().union(*(_clip_axes(a, group, col) for a, (col, _) in zip(axes, names)))
+    _path(ax, group, with_runs=True, clipped=clipped)
+    ax.set_title("(a) trajectory tracking", fontsize=10)
+    for run, style in zip(group.runs, _styles(group)):
         for a, (col, _) in zip(axes, names):
-            _line(a, run, "t", col, color=c, linewidth=0.9)
+            _line(a, run, "t", col, linewidth=0.9, **style)
     axes[0].set_title("(b) posture tracking errors", fontsize=10)
     return _finish(fig, [ax, *axes], len(group.runs) + 1)
 
 
 def draw_velocities(group: Group, into: Into = None) -> Figure | SubFigure:
-    """Figs 7/12/17: control velocities (a), executed velocities vs reference (b)."""
+    """Figs 7/12/17: control velocities (a), executed velocities vs reference (b). Each
+    panel's y-limits come from its well-behaved series; a run drawn clipped (a wound-up
+    controller's commands) says so in the legend."""
     fig, margins = _figure(12, 6.5, len(group.runs) + 1, into)
     gs = fig.add_gridspec(2, 2, **margins)
     left = _time_axes(fig, [gs[0, 0], gs[1, 0]], ["v_c [m/s]", "omega_c [rad/s]"])
     right = _time_axes(fig, [gs[0, 1], gs[1, 1]], ["v [m/s]", "omega [rad/s]"])
-    for run, c in zip(group.runs, _colours(group)):
-        _line(left[0], run, "t", "v_c", color=c, linewidth=0.8, label=run.label)
-        _line(left[1], run, "t", "omega_c", color=c, linewidth=0.8)
-        _line(right[0], run, "t", "v", color=c, linewidth=0.8)
-        _line(right[1], run, "t", "omega", color=c, linewidth=0.8)
+    panels = ((left[0], "v_c", "v_r"), (left[1], "omega_c", "omega_r"), (right[0], "v", "v_r"),
+              (right[1], "omega", "omega_r"))  # fmt: skip
+    clipped: set[int] = set()
+    for ax, col, ref_col in panels:
+        clipped |= _clip_axes(ax, group, col, ref_col)
+    for i, (run, style) in enumerate(zip(group.runs, _styles(group))):
+        label = {"label": run.label + (CLIPPED if i in clipped else "")}
+        for ax, col, _ in panels:
+            _line(ax, run, "t", col, linewidth=0.8, **style, **(label if ax is left[0] else {}))
     ref = group.runs[0]
     _line(left[0], ref, "t", "v_r", label="reference v_r, omega_r", **REF_STYLE)
     for a, col in ((left[1], "omega_r"), (right[0], "v_r"), (right[1], "omega_r")):
@@ -292,9 +364,11 @@ def draw_surfaces(group: Group, into: Into = None) -> Figure | SubFigure:
     fig, margins = _figure(11, 6.5, len(group.runs) + 2, into)
     gs = fig.add_gridspec(2, 1, **margins)
     axes = _time_axes(fig, [gs[0], gs[1]], ["sigma1, sigma1* [m]", "sigma2, sigma2* [m & rad]"])
-    for run, c in zip(group.runs, _colours(group)):
+    clipped = _clip_axes(axes[0], group, "sigma1") | _clip_axes(axes[1], group, "sigma2")
+    for j, (run, c) in enumerate(zip(group.runs, _colours(group))):
+        label = run.label + (CLIPPED if j in clipped else "")
         for a, i in zip(axes, (1, 2)):
-            _line(a, run, "t", f"sigma{i}", color=c, linewidth=0.9, label=run.label)
+            _line(a, run, "t", f"sigma{i}", color=c, linewidth=0.9, label=label)
             _line(a, run, "t", f"sigma{i}_star", color=c, linewidth=0.9, linestyle="--")
     axes[0].plot([], [], color="0.3", label="solid: sigma (10)")
     axes[0].plot([], [], color="0.3", linestyle="--", label="dashed: sigma* (24)")

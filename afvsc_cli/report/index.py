@@ -3,6 +3,7 @@ our result differs in kind from the paper's claim. Pure (returns text)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -93,41 +94,66 @@ def _who_tracks_better(claim: Claim, vsc: Run, afvsc: Run) -> list[str]:
 
 
 def _chattering(claim: Claim, vsc: Run, afvsc: Run) -> str:
+    """The paper's chattering claim against ours, on the command where the pair differs
+    most, with the numbers, in the direction the numbers go."""
     rough, smooth = (vsc, afvsc) if claim.chatters == "vsc" else (afvsc, vsc)
-    ratios = {
-        cmd: getattr(rough, f"chattering_{cmd}") / max(getattr(smooth, f"chattering_{cmd}"), 1e-300)
-        for cmd in ("v_c", "omega_c")
-    }
-    cmd = max(ratios, key=lambda k: ratios[k])
-    numbers = (
-        f"TV({cmd}) {_name(rough.kind)} {getattr(rough, f'chattering_{cmd}'):.4g}, "
-        f"{_name(smooth.kind)} {getattr(smooth, f'chattering_{cmd}'):.4g}, "
-        f"{ratios[cmd]:.3g} times"
-    )
+    tv = {cmd: (getattr(rough, f"chattering_{cmd}"), getattr(smooth, f"chattering_{cmd}"))
+          for cmd in ("v_c", "omega_c")}  # fmt: skip
+    ratios = {cmd: a / max(b, 1e-300) for cmd, (a, b) in tv.items()}
+    cmd = max(ratios, key=lambda k: abs(math.log(max(ratios[k], 1e-300))))
+    a, b = tv[cmd]
+    r, s = _name(rough.kind), _name(smooth.kind)
+    numbers = f"TV({cmd}) {r} {a:.4g}, {s} {b:.4g}"
+    paper = f"the paper finds {r}'s commands chatter and {s}'s smooth"
     if ratios[cmd] >= CHATTER_FACTOR:
+        return f"Agrees: {r}'s commands chatter, {s}'s are smooth: {r}'s {_times(ratios[cmd])} {s}'s ({numbers})."
+    if ratios[cmd] <= 1.0 / CHATTER_FACTOR:
         return (
-            f"Agrees: {_name(rough.kind)}'s commands chatter, {_name(smooth.kind)}'s are "
-            f"smooth ({numbers})."
+            f"**Differs in kind:** {paper}; in ours it is the other way round: {s}'s "
+            f"{_times(1.0 / ratios[cmd])} {r}'s ({numbers})."
         )
     return (
-        f"**Differs in kind:** the paper finds {_name(rough.kind)}'s commands chatter and "
-        f"{_name(smooth.kind)}'s smooth; ours differ by less than {CHATTER_FACTOR:g} times "
-        f"({numbers})."
+        f"**Differs in kind:** {paper}; in ours their chattering is of the same order, "
+        f"within a factor {CHATTER_FACTOR:g} on both commands: {r}'s {_times(ratios[cmd])} "
+        f"{s}'s ({numbers})."
     )
+
+
+def _times(ratio: float) -> str:
+    """'TV is 56 times', 'TV is 0.5 times': the ratio in words (a TV of ... is ... times)."""
+    return f"TV is {ratio:.3g} times"
+
+
+# Ours within this factor of the paper's RMS (either way) is a difference of degree.
+DEGREE_FACTOR = 2.0
 
 
 def _ranking(group: Group) -> list[str]:
-    """Which of all our runs tracks best, and the spread of ours / paper."""
+    """Which of all our runs tracks best, and ours / paper over the figures the paper gives."""
     out = []
     if len(group.runs) > 1:
         best = min(group.runs, key=lambda r: r.rms_xy_e)
         out.append(f"Lowest RMS xy_e here: `{best.label}` ({best.rms_xy_e:.4f} m).")
-    ratios = [float(c) for row in rms_table(group).raw for c in (row[5], row[8]) if c]
-    if ratios:
-        out.append(
-            f"Ours / paper, over the RMS figures the paper gives: {min(ratios):.2f}-"
-            f"{max(ratios):.2f} (a difference of degree, not of kind)."
-        )
+    ratios = [
+        (float(c), row[0], signal)
+        for row in rms_table(group).raw
+        for c, signal in ((row[5], "xy_e"), (row[8], "theta_e"))
+        if c
+    ]
+    if not ratios:
+        return out
+    lo, hi = min(q for q, _, _ in ratios), max(q for q, _, _ in ratios)
+    span = f"Ours / paper over the {len(ratios)} RMS figure(s) the paper gives: {lo:.2f}-{hi:.2f}"
+    far = [x for x in ratios if not 1.0 / DEGREE_FACTOR <= x[0] <= DEGREE_FACTOR]
+    if not far:
+        out.append(f"{span}, all within a factor {DEGREE_FACTOR:g}: a difference of degree.")
+        return out
+    q, label, signal = max(far, key=lambda x: abs(math.log(x[0])))
+    out.append(
+        f"{span}; {len(far)} of them beyond a factor {DEGREE_FACTOR:g}, the farthest "
+        f"`{label}`'s RMS {signal} at {q:.2f} times the paper's: more than a difference of "
+        "degree."
+    )
     return out
 
 

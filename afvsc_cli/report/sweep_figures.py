@@ -95,7 +95,7 @@ def _failed_note(rows: Sequence[dict[str, str]]) -> str:
 
 def _axis_figure(rows: list[dict[str, str]], axis: str, values: list[Any], title: str) -> Figure:
     """Each metric against one axis: mean per controller, band from min to max of the rest."""
-    labels = [str(v) for v in values]
+    labels = [f"{v:.12g}" if isinstance(v, float) else str(v) for v in values]
     numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
     xs = [float(v) for v in values] if numeric else list(range(len(values)))
     fig = _figure(4.2 * len(PANELS), 3.6)
@@ -128,6 +128,10 @@ def _axis_figure(rows: list[dict[str, str]], axis: str, values: list[Any], title
 
 
 def _same(cell: str, label: str) -> bool:
+    """Whether a row's cell is the grid value; an empty cell (a field the run's controller
+    does not have) holds at every value."""
+    if cell == "":
+        return True
     a, b = _value(cell), _value(label)
     return a == b if math.isfinite(a) and math.isfinite(b) else cell == label
 
@@ -165,17 +169,15 @@ def draw_sweep(sweep_dir: Path, out_dir: Path, formats: Sequence[str] = ("png",)
     if not rows:
         raise OutputError(f"{sweep_dir / 'sweep.csv'}: no runs")
     out_dir.mkdir(parents=True, exist_ok=True)
-    name = sweep_dir.name
     grid = {path: list(vals) for path, vals in (spec.get("set") or {}).items() if len(vals) > 1}
+    title = sweep_title(spec)
     written: list[Path] = []
     for axis, values in grid.items():
-        fig = _axis_figure(rows, axis, values, f"{spec.get('experiment', '')}: {name}")
-        written += _save(fig, out_dir, f"sweep-{name}-vs-{_slug(axis)}", formats)
+        fig = _axis_figure(rows, axis, values, title)
+        written += _save(fig, out_dir, f"vs-{_slug(axis)}", formats)
     if (spec.get("seeds") or 0) > 1:
-        fig = _box_figure(
-            rows, list(grid), f"{spec.get('experiment', '')}: {name}, {spec['seeds']} seeds"
-        )
-        written += _save(fig, out_dir, f"sweep-{name}-boxes", formats)
+        fig = _box_figure(rows, list(grid), f"{title}: spread over {spec['seeds']} seeds")
+        written += _save(fig, out_dir, "boxes", formats)
     return written
 
 
@@ -201,3 +203,14 @@ def sweep_samples(sweep_dir: Path, root: Path) -> list[SweepSample]:
         failed = tuple(_value(r.get("duration", "")) for r in members if r.get("status") != "completed")  # fmt: skip
         out.append(SweepSample(rel, str(spec.get("experiment", "")), controller, done, failed))
     return out
+
+
+def sweep_title(spec: dict[str, Any]) -> str:
+    """'eight: controllers[*].k[0] (2 values), robot.mass ~ normal(...), 2 seeds': what was
+    swept, from sweep.yaml (the folder, named by a digest unless --name, holds the files)."""
+    parts = [f"{path} ({len(vals)} values)" for path, vals in (spec.get("set") or {}).items()]
+    parts += [f"{path} ~ {dist}" for path, dist in (spec.get("draw") or {}).items()]
+    if spec.get("seeds"):
+        parts.append(f"{spec['seeds']} seeds")
+    head = f"{spec.get('experiment', '')}: " + (f"{spec['name']}, " if spec.get("name") else "")
+    return head + ("sweep of " + ", ".join(parts) if parts else "sweep")

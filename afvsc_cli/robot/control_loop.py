@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -152,6 +152,18 @@ def command_link(
     return CommandLink(True, float(min(vel)), float(min(rvel)))
 
 
+@dataclass(frozen=True)
+class LiveStatus:
+    """What a live display shows after each row: time, errors, link rate and latency."""
+
+    t: float
+    duration: float
+    xy_e: float
+    theta_e: float
+    sip_rate: float  # SIPs per second over the last few cycles (nan before two)
+    latency: float  # SIP received to command written, s (nan when nothing is sent)
+
+
 def velocity_caps(
     experiment: Experiment, factors: ModelFactors, config: dict[str, Any]
 ) -> tuple[float, float]:
@@ -218,8 +230,10 @@ def control_loop(
     stop: StopFlag,
     cycle: float,
     dry_run: bool,
+    live: Callable[[LiveStatus], None] | None = None,
 ) -> LoopResult:
-    """Track the reference until its duration has elapsed or something aborts the run."""
+    """Track the reference until its duration has elapsed or something aborts the run;
+    `live` is told each row's status (a display: it must not raise)."""
     rr, res, caps = experiment.run_robot, LoopResult(), wire.caps
     ctrl = build_controller(experiment.controllers[0], caps)  # caps: conditional integration
     cs: Any = ctrl.initial_state()
@@ -269,6 +283,10 @@ def control_loop(
                 sip.stall,
             ))  # fmt: skip
             res.rows += 1
+            if live is not None:
+                recent = res.periods[-10:]
+                rate = len(recent) / sum(recent) if recent else math.nan
+                live(LiveStatus(t, duration, xy, te, rate, latency))
             for key, value in zip(SUMMARY_SERIES, (xy, te, cmd.v_c, cmd.omega_c, v, w)):
                 res.series[key].append(value)
             if too_far:

@@ -23,10 +23,11 @@ from typing import Any, Protocol
 from ..config import Experiment
 from ..errors import ConfigError, OutputError, ProtocolError
 from ..model.command_link import CommandLink
-from ..sim.run_folders import check_writable, run_dir, summary_document
+from ..sim.run_folders import check_writable, robot_run_dir, summary_document
 from .client import Peer, StopReport, handshake, open_session, rest_wait, safe_stop
 from .control_loop import (
     NOMINAL_CYCLE,
+    LiveStatus,
     LoopResult,
     StopFlag,
     columns_for,
@@ -152,11 +153,12 @@ class Tracking:
 
     experiment: Experiment
     opts: SessionOptions
+    live: Callable[[LiveStatus], None] | None = None  # told each row's status (a display)
 
     def folder(self, peer: Peer, scenario: str) -> Path:
-        return run_dir(
-            self.opts.out, self.experiment, self.experiment.controllers[0].name, scenario
-        )
+        """A new folder per run, never a simulated run's (robot/ or dry-run/, time-stamped)."""
+        name = self.experiment.controllers[0].name
+        return robot_run_dir(self.opts.out, self.experiment, name, self.opts.dry_run)
 
     def columns(self) -> tuple[str, ...]:
         return columns_for(self.experiment)
@@ -169,7 +171,7 @@ class Tracking:
         stop: StopFlag, cycle: float,
     ) -> LoopResult:  # fmt: skip
         return control_loop(
-            link, self.experiment, factors, wire, log, stop, cycle, self.opts.dry_run
+            link, self.experiment, factors, wire, log, stop, cycle, self.opts.dry_run, self.live
         )
 
     def summary(

@@ -6,6 +6,9 @@ import json
 import os
 import shutil
 import tempfile
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +26,87 @@ def run_dir(
 ) -> Path:
     """DIR/<name>/<scenario>/<controller>/."""
     return Path(out) / experiment.name / (scenario or experiment.scenario) / controller
+
+
+def robot_run_dir(
+    out: Path, experiment: Experiment, controller: str, dry_run: bool, stamp: str | None = None
+) -> Path:
+    """DIR/<name>/robot/<controller>/<UTC time>/ (dry-run/ for a dry run): a folder per robot
+    run, never a simulated run's; a second run in the same second gets a -2, -3 suffix."""
+    stamp = stamp or time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    base = Path(out) / experiment.name / ("dry-run" if dry_run else "robot") / controller
+    path, n = base / stamp, 1
+    while path.exists():
+        n += 1
+        path = base / f"{stamp}-{n}"
+    return path
+
+
+def check_out_dir(path: Path, what: str | None = None) -> None:
+    """Refuse, before any work, an output path that cannot become a folder: a file on its
+    way, or a folder where nothing can be created (probed by creating and removing one).
+    `what` names the option in the message (default `--out PATH`)."""
+    path = Path(path)
+    what = what or f"--out {path}"
+    probe = path
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise OutputError(f"{what}: {probe} is a file, not a folder")
+    try:
+        tempfile.TemporaryDirectory(prefix=".afvsc-probe-", dir=probe).cleanup()
+    except OSError as exc:
+        raise OutputError(f"{what}: cannot write in {probe}: {exc.strerror or exc}") from None
+
+
+def make_parents(path: Path) -> list[Path]:
+    """Create path's missing parent folders; return them, deepest first, for remove_empty."""
+    missing = []
+    parent = Path(path).parent
+    while not parent.exists() and parent.parent != parent:
+        missing.append(parent)
+        parent = parent.parent
+    parent = Path(path).parent
+    parent.mkdir(parents=True, exist_ok=True)
+    return missing
+
+
+def remove_empty(folders: list[Path]) -> None:
+    """Remove the folders make_parents created, where they are still empty."""
+    for folder in folders:
+        try:
+            folder.rmdir()
+        except OSError:
+            return
+
+
+def replace_folder(new: Path, path: Path) -> None:
+    """Rename `new` to `path`; an existing `path` is moved aside first and removed after."""
+    if path.exists():
+        old = path.with_name(f".{path.name}.replaced")
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(path, old)
+        os.replace(new, path)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(new, path)
+
+
+@contextmanager
+def folder_built_aside(path: Path) -> Iterator[Path]:
+    """Yield a temporary folder beside `path` to fill; when the block ends normally it
+    replaces `path` in one rename. On any failure (an error, Ctrl-C) it is removed, with
+    any parent folder created for it, and `path` stays as it was."""
+    created = make_parents(path)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
+    tmp.chmod(0o755)
+    try:
+        yield tmp
+        replace_folder(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        remove_empty(created)
+        raise
 
 
 def check_writable(path: Path, force: bool) -> None:
@@ -82,21 +166,7 @@ def write_run(
     """Write a complete run folder: built in a temporary folder, then renamed into place, so
     an interrupted write never leaves a folder that looks complete."""
     check_writable(path, force)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
-    tmp.chmod(0o755)
-    try:
+    with folder_built_aside(path) as tmp:
         write_csv(tmp / "timeseries.csv", columns, data)
         (tmp / "config.yaml").write_text(dump_experiment(experiment), encoding="utf-8")
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-        if path.exists():
-            old = path.with_name(f".{path.name}.replaced")
-            shutil.rmtree(old, ignore_errors=True)
-            os.replace(path, old)
-            os.replace(tmp, path)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, path)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -84,13 +85,16 @@ class _Run:
     disturbance: list[StepDisturbance] | None
 
 
-def simulate(experiment: Experiment) -> SimulationResult:
+def simulate(
+    experiment: Experiment, progress: Callable[[int], None] | None = None
+) -> SimulationResult:
     """Run the experiment's first (usually only) controller over its sampling grid; a run
-    that would not fit in memory is refused first (sim/budget.py)."""
+    that would not fit in memory is refused first (sim/budget.py). `progress(rows)` is told
+    of every PROGRESS_EVERY rows computed (for a display)."""
     check_run(experiment)
     try:
         with np.errstate(all="ignore"):  # non-finite values are caught below, with where
-            return _simulate(experiment, general=False)
+            return _simulate(experiment, general=False, progress=progress)
     except (ArithmeticError, ValueError) as exc:  # e.g. math.floor(nan), float overflow
         raise SimulationError(
             f"the run failed numerically ({type(exc).__name__}: {exc}): are the configured "
@@ -98,10 +102,33 @@ def simulate(experiment: Experiment) -> SimulationResult:
         ) from None
 
 
-def _simulate(experiment: Experiment, general: bool) -> SimulationResult:
+PROGRESS_EVERY = 500
+
+
+class _Reporting:
+    """A controller that counts its steps for a progress display, else the same controller."""
+
+    def __init__(self, ctrl: Any, progress: Callable[[int], None]) -> None:
+        self._ctrl, self._progress, self._steps = ctrl, progress, 0
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._ctrl, name)
+
+    def step(self, *args: Any) -> Any:
+        self._steps += 1
+        if self._steps % PROGRESS_EVERY == 0:
+            self._progress(PROGRESS_EVERY)
+        return self._ctrl.step(*args)
+
+
+def _simulate(
+    experiment: Experiment, general: bool, progress: Callable[[int], None] | None = None
+) -> SimulationResult:
     """`general` forces the general loop even where the ideal scenario's fast one applies."""
     started = time.perf_counter()
-    ctrl = build_controller(experiment.controllers[0], experiment.command_limits)
+    ctrl: Any = build_controller(experiment.controllers[0], experiment.command_limits)
+    if progress is not None:
+        ctrl = _Reporting(ctrl, progress)
     dt, n_sub, n = experiment.sampling.dt, experiment.substeps, experiment.control_steps
     realistic = experiment.scenario == "realistic"
     t = np.arange(n) * (n_sub * dt)

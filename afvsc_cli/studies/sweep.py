@@ -6,7 +6,9 @@ every controller (`controllers[*]`). `--set PATH=start:stop:count` is a grid axi
 (numpy.linspace), `PATH=v1,v2,...` a list of values, `PATH=v` one value, and
 `PATH~uniform(a,b)` or `PATH~normal(mu,sd)` a random draw. The run with seed s draws its
 values from numpy.random.default_rng(s) in the order the draws are listed, so a seed gives
-the same draws at every grid point, for every controller and on every executor.
+the same draws at every grid point, for every controller and on every executor. A run with
+random sources (torque or velocity noise, odometric drift) simulates with
+disturbances.seed = run_seed(disturbances.seed, s): each seed its own noise, reproducible.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import yaml
 
 from ..config import Experiment, GridRange, SweepSection, parse_experiment
 from ..errors import ConfigError
+from ..model.disturbances import random_sources
 from ..sim.budget import check_study_size
 
 Key = str | int
@@ -50,6 +53,15 @@ def parse_path(path: str, what: str | None = None) -> tuple[Key, ...]:
     if not keys or pos != len(path) or not isinstance(keys[0], str):
         raise ConfigError(f"{what or path}: not a field path (write e.g. controllers[1].k[0])")
     return tuple(keys)
+
+
+GRID_DIGITS = 12
+
+
+def meant(value: float) -> float:
+    """A grid value as the grid meant it: linspace's 0.15000000000000002 is 0.15 (rounded to
+    12 significant digits), the same in the run, sweep.csv, sweep.yaml and figure labels."""
+    return float(f"{value:.{GRID_DIGITS}g}")
 
 
 def _number(text: str, what: str) -> float:
@@ -117,7 +129,7 @@ def parse_values(path: str, spec: Any, what: str | None = None) -> Axis:
         if n < 1:
             raise ConfigError(f"{what}: empty range (the count must be >= 1)")
         check_study_size(n, what)
-        values = [float(v) for v in np.linspace(lo, hi, n)]
+        values = [meant(float(v)) for v in np.linspace(lo, hi, n)]
     elif ":" in spec and not spec.strip().startswith("["):
         raise ConfigError(f"{what}: a range is start:stop:count")
     elif spec.strip().startswith("["):
@@ -181,8 +193,15 @@ class SweepSpec:
         return hashlib.sha256(blob.encode()).hexdigest()
 
     def folder_name(self, experiment: Experiment) -> str:
-        """The sweep's output folder: its name, else a digest of the spec and the config."""
-        return self.name or f"sweep-{self.digest(experiment)[:10]}"
+        """The sweep's output folder: its name, else what is swept and a short digest of the
+        spec and the config (two different sweeps never share a folder)."""
+        if self.name:
+            return self.name
+        what = [re.sub(r"[^A-Za-z0-9]+", "_", p).strip("_") for p in params_of(self)]
+        if self.seeds:
+            what.append(f"{self.seeds}seeds")
+        head = "-".join(what)[:60] or "runs"
+        return f"{head}-{self.digest(experiment)[:8]}"
 
 
 def build_spec(
@@ -230,6 +249,7 @@ class Variant:
     params: dict[str, Any]
     seed: int | None
     experiment: Experiment = field(repr=False)
+    unused: tuple[str, ...] = ()  # swept paths that do not touch this controller's run
 
 
 def resolve(data: dict[str, Any], keys: tuple[Key, ...], path: str) -> list[tuple[Key, ...]]:
@@ -323,8 +343,7 @@ def variants(
         experiment.controller(n)  # a clear error for an unknown controller
     seeds: list[int | None] = list(range(spec.seeds)) if spec.seeds else [None]
     runs = len(names) * len(seeds) * math.prod(len(a.values) for a in spec.axes)
-    check_study_size(runs, f"{source}: the sweep")  # before building any of them
-    combos = list(itertools.product(*(a.values for a in spec.axes)))
+    check_study_size(runs, f"{source}: the sweep")  # before building any of them (at most)
     draws = {s: _draw_values(spec.draws, s) for s in seeds}
     full: dict[str, Experiment] = {}  # validated once per set of values, for every controller
 
@@ -333,19 +352,57 @@ def variants(
             full[key] = overridden(base, params, source)
         return full[key]
 
+    for path in params_of(spec):  # a path naming no controller is an error, not a no-op
+        try:
+            resolve(base, parse_path(path), path)
+        except ConfigError as exc:
+            raise ConfigError(f"{source}: {exc}") from None
     out: list[Variant] = []
     for name in names:
-        for combo in combos:
+        index = [c.name for c in experiment.controllers].index(name)
+        unused = tuple(p for p in params_of(spec) if not applies_to(p, name, index))
+        axes = [a for a in spec.axes if a.path not in unused]  # the others: one run, not one
+        for combo in itertools.product(*(a.values for a in axes)):  # per value that it ignores
             for seed in seeds:
-                params = {a.path: v for a, v in zip(spec.axes, combo)}
+                params = {a.path: v for a, v in zip(axes, combo)}
                 params.update(draws[seed])
                 exp = build(params, json.dumps(params, sort_keys=True, default=str))
                 try:
-                    run = exp.for_controller(name, duration)
+                    run = seeded(exp.for_controller(name, duration), seed)
                 except ConfigError as exc:
                     raise ConfigError(f"{source}: {exc}") from None
-                out.append(Variant(len(out), name, params, seed, run))
+                out.append(Variant(len(out), name, params, seed, run, unused))
     return out
+
+
+def params_of(spec: SweepSpec) -> list[str]:
+    """The swept field paths: grid axes, then random draws."""
+    return [a.path for a in spec.axes] + [d.path for d in spec.draws]
+
+
+def applies_to(path: str, controller: str, index: int) -> bool:
+    """Whether a field path sets something of the run of this controller: a path into
+    `controllers[...]` names one controller (by name or index) or all (`*`)."""
+    keys = parse_path(path)
+    if keys[0] != "controllers" or len(keys) < 2:
+        return True
+    return keys[1] in ("*", controller, index)
+
+
+def run_seed(base: int, seed: int) -> int:
+    """disturbances.seed of the sweep run with seed s: the first 32-bit word of
+    numpy.random.SeedSequence([disturbances.seed, s]), so that each of N seeds gets its own
+    noise and the configured seed still selects the family."""
+    return int(np.random.SeedSequence([base, seed]).generate_state(1)[0])
+
+
+def seeded(run: Experiment, seed: int | None) -> Experiment:
+    """The run with its sweep seed driving every random source it has (none: unchanged)."""
+    odometry = run.realistic.firmware.odometry if run.scenario == "realistic" else None
+    if seed is None or not random_sources(run.disturbances, odometry):
+        return run
+    d = run.disturbances.model_copy(update={"seed": run_seed(run.disturbances.seed, seed)})
+    return run.model_copy(update={"disturbances": d})
 
 
 def _draw_values(draws: Sequence[Draw], seed: int | None) -> dict[str, float]:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 import shutil
 import tempfile
 from collections.abc import Sequence
@@ -18,7 +17,13 @@ import yaml
 from .. import __version__
 from ..errors import OutputError
 from ..sim.batch import METRICS
-from ..sim.run_folders import summary_document, write_run
+from ..sim.run_folders import (
+    make_parents,
+    remove_empty,
+    replace_folder,
+    summary_document,
+    write_run,
+)
 from .executors import Outcome
 from .sweep import SweepSpec, Variant
 
@@ -54,7 +59,7 @@ def rows(
         row: dict[str, Any] = {"run": v.index, "controller": v.controller}
         if spec.seeds:
             row["seed"] = v.seed
-        row.update({p: v.params[p] for p in params})
+        row.update({p: None if p in v.unused else v.params[p] for p in params})  # None: ""
         row["status"] = o.status
         row.update(o.metrics)
         row.update(
@@ -122,17 +127,27 @@ def aggregate(spec: SweepSpec, table: Sequence[dict[str, Any]]) -> list[dict[str
 
 
 def to_markdown(spec: SweepSpec, agg: Sequence[dict[str, Any]], title: str) -> str:
+    """aggregate.md. With seeds: per grid point, the mean, its 95% interval and the spread
+    over the seeds. Without: per controller, the range over the grid (statistics across grid
+    values would mean nothing; sweep.csv has each grid point)."""
     keys = group_columns(spec)
-    head = [*keys, "metric", "n", "failed", "mean", "std", "95% CI of the mean", "2.5-97.5%"]
+    spread = ["mean", "std", "95% CI of the mean", "2.5-97.5%"]
+    head = [*keys, "metric", "n", "failed", *(spread if spec.seeds else ["min", "max"])]
     lines = [f"# {title}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in agg:
         cells = [str(r[k]) for k in keys] + [r["metric"], str(r["n"]), str(r["failed"])]
+        if not spec.seeds:
+            cells += [f"{r[s]:.4g}" if not math.isnan(r[s]) else "-" for s in ("min", "max")]
+            lines.append("| " + " | ".join(cells) + " |")
+            continue
         cells += [f"{r[s]:.4g}" if not math.isnan(r[s]) else "-" for s in ("mean", "std")]
         cells.append(
             "-" if math.isnan(r["ci95_low"]) else f"[{r['ci95_low']:.4g}, {r['ci95_high']:.4g}]"
         )
         cells.append("-" if math.isnan(r["p2.5"]) else f"[{r['p2.5']:.4g}, {r['p97.5']:.4g}]")
         lines.append("| " + " | ".join(cells) + " |")
+    if not spec.seeds and spec.axes:
+        lines += ["", "min, max: the range over the grid's points; sweep.csv has each point."]
     failed = sum(r["failed"] for r in agg if r["metric"] == METRICS[0])
     if failed:
         lines += [
@@ -150,7 +165,9 @@ def spec_document(spec: SweepSpec, source: str, experiment: Any, n_runs: int) ->
         "experiment_sha256": experiment.sha256(),
         **spec.as_dict(),
         "runs": n_runs,
-        "seed_rule": "run with seed s: numpy.random.default_rng(s), draws in the order listed",
+        "seed_rule": "run with seed s: numpy.random.default_rng(s), draws in the order listed; "
+        "a run with random sources gets disturbances.seed = the first 32-bit word of "
+        "numpy.random.SeedSequence([disturbances.seed, s])",
         "version": __version__,
     }
 
@@ -167,7 +184,8 @@ class SweepFolder:
     def __init__(self, path: Path, force: bool = False) -> None:
         check_sweep_dir(path, force)
         self.path = path
-        path.parent.mkdir(parents=True, exist_ok=True)
+        self.created = make_parents(path)  # removed again unless the sweep completes
+        self.committed = False
         self.tmp = Path(
             tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
         )
@@ -178,6 +196,8 @@ class SweepFolder:
 
     def __exit__(self, *exc: object) -> None:
         shutil.rmtree(self.tmp, ignore_errors=True)  # gone already after a commit
+        if not self.committed:
+            remove_empty(self.created)
 
     def write_text(self, name: str, text: str) -> None:
         (self.tmp / name).write_text(text, encoding="utf-8")
@@ -199,14 +219,8 @@ class SweepFolder:
         write_run(self.tmp / "runs" / folder, v.experiment, o.columns, o.data, doc)
 
     def commit(self) -> None:
-        if self.path.exists():
-            old = self.path.with_name(f".{self.path.name}.replaced")
-            shutil.rmtree(old, ignore_errors=True)
-            os.replace(self.path, old)
-            os.replace(self.tmp, self.path)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(self.tmp, self.path)
+        replace_folder(self.tmp, self.path)
+        self.committed = True
 
 
 def dump_yaml(doc: dict[str, Any]) -> str:

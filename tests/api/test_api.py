@@ -161,8 +161,8 @@ def test_a_failing_controller_raises_like_the_cli_or_is_kept(tmp_path):
     config = tmp_path / "torque.yaml"
     config.write_text(text.replace("duration: 50.0", "duration: 30.0"))
     cli = run_cli("simulate", config, "--out", tmp_path / "out")
-    assert cli.returncode == 2
-    reason = cli.stderr[cli.stderr.index("t=") :].strip()  # the simulator's own words
+    assert cli.returncode == 1  # a run failed; the other controller's run was written
+    reason = cli.stderr[cli.stderr.index("t=") :].split("; the other")[0].strip()
     assert "singular" in reason
     with pytest.raises(afvsc.SimulationError) as caught:
         afvsc.simulate(config)
@@ -175,9 +175,7 @@ def test_a_failing_controller_raises_like_the_cli_or_is_kept(tmp_path):
     with pytest.raises(afvsc.SimulationError, match="singular"):
         afvsc.tracking_figure(kept)
     assert kept["afvsc"].status == "completed"
-    alone = run_cli("simulate", config, "--controller", "afvsc", "--out", tmp_path / "out")
-    assert alone.returncode == 0, alone.stderr
-    folder = tmp_path / "out" / "eight" / "ideal" / "afvsc"
+    folder = tmp_path / "out" / "eight" / "ideal" / "afvsc"  # written by the CLI all the same
     csv = kept["afvsc"].to_csv(tmp_path / "afvsc.csv")
     assert csv.read_bytes() == (folder / "timeseries.csv").read_bytes()
 

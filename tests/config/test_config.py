@@ -2,8 +2,9 @@ import math
 from pathlib import Path
 
 import pytest
+import yaml
 
-from afvsc_cli.config import json_schema, load_experiment
+from afvsc_cli.config import json_schema, load_experiment, parse_experiment
 from afvsc_cli.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -139,3 +140,45 @@ def test_schema_accepts_every_shipped_config_and_states_the_limits():
         ".robot.colour: not in the schema",
         ".run_robot.link_timeout: breaks maximum",
     ]
+
+
+FRIENDLY = [
+    (lambda d: d["controllers"][0].update(kind="vcs"),
+     "controllers[0].kind: unknown kind 'vcs' (expected one of vsc, afvsc, vsc_boundary_layer, kanayama, super_twisting)"),
+    (lambda d: d["controllers"][0].pop("kind"),
+     "controllers[0].kind: required field is missing (it selects the section's kind)"),
+    (lambda d: d.update(plant={"kind": "dynamc"}),
+     "plant.kind: unknown kind 'dynamc' (expected one of kinematic, dynamic)"),
+    (lambda d: d["trajectory"].update(kind="square"),
+     "trajectory.kind: unknown kind 'square' (expected one of eight, circle, line)"),
+    (lambda d: d.update(scenario="ideall"), "scenario: must be 'ideal' or 'realistic', got 'ideall'"),
+    (lambda d: d.update(name="my eight"),
+     "name: 'my eight' may hold only letters, digits, '_', '.' and '-'"),
+    (lambda d: d["sampling"].update(command_delay=1.5), "sampling.command_delay: must be a whole number"),
+    (lambda d: d["trajectory"].update(initial_error=[1]), "trajectory.initial_error: needs 3 items, got 1"),
+    (lambda d: d.update(tune={"bounds": {"k[0]": [1, 2, 3]}}),
+     "tune.bounds.k[0]: takes at most 2 item(s), got 3"),
+    (lambda d: d.update(sweep={"set": {"a": {"start": 1}}}), "sweep.set.a.stop: required field is missing"),
+    (lambda d: d.update(sweep={"set": {"a": None}}), "sweep.set.a: must be a list, a mapping or a string"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("change", "message"), FRIENDLY)
+def test_validation_messages_are_plain_words(change, message):
+    """No pydantic wording ('Input tag ... does not match', type names) reaches the user."""
+    data = yaml.safe_load(BASE)
+    change(data)
+    with pytest.raises(ConfigError) as info:
+        parse_experiment(data, "x.yaml")
+    assert str(info.value) == f"x.yaml: {message}"
+
+
+def test_the_shipped_default_experiment_is_configs_eight_yaml():
+    """run-robot without CONFIG runs the copy inside the package; configs/ is its editable
+    twin and must not drift from it."""
+    from afvsc_cli.config import default_experiment_path
+
+    shipped = default_experiment_path()
+    assert shipped.is_file() and shipped.parent.name == "data"
+    assert shipped.read_bytes() == (ROOT / "configs" / "eight.yaml").read_bytes()
+    assert 'afvsc_cli = ["data/*.yaml"]' in (ROOT / "pyproject.toml").read_text()

@@ -123,3 +123,89 @@ def test_thinning_keeps_every_extreme():
 def test_group_folder_is_a_safe_path():
     g = Group("my exp/1", "ideal", [])
     assert g.folder == "my_exp_1/ideal"
+
+
+def test_chattering_wording_goes_the_way_the_numbers_go():
+    """eight/realistic as measured: the paper has VSC chattering, ours has AFVSC's v_c
+    chattering 56 times more than VSC's: said so, not 'less than 10 times'."""
+    out = verdicts(
+        run("vsc", "realistic", tv=(0.2611, 1.0)), run("afvsc", "realistic", tv=(14.74, 2.0))
+    )
+    (line,) = [v for v in out if "TV(" in v]
+    assert line == (
+        "**Differs in kind:** the paper finds VSC's commands chatter and AFVSC's smooth; in ours "
+        "it is the other way round: AFVSC's TV is 56.5 times VSC's (TV(v_c) VSC 0.2611, AFVSC 14.74)."
+    )
+    same = verdicts(run("vsc", tv=(3.0, 4.0)), run("afvsc", tv=(1.0, 1.0)))[2]
+    assert same.startswith("**Differs in kind:**") and "of the same order" in same
+    assert "VSC's TV is 4 times AFVSC's (TV(omega_c) VSC 4, AFVSC 1)" in same
+    agree = verdicts(run("vsc", tv=(5.0, 120.0)), run("afvsc", tv=(1.0, 1.0)))[2]
+    assert agree == (
+        "Agrees: VSC's commands chatter, AFVSC's are smooth: VSC's TV is 120 times AFVSC's "
+        "(TV(omega_c) VSC 120, AFVSC 1)."
+    )
+
+
+def test_ours_over_the_paper_is_called_degree_only_within_a_factor_two():
+    # Table 4: VSC 0.0358 m / 0.0725 rad, AFVSC 0.0382 m / 0.0828 rad
+    near = verdicts(
+        run("vsc", xy=0.0393, th=0.0490, tv=(9, 90)), run("afvsc", xy=0.0328, th=0.0462)
+    )
+    assert near[-1] == (
+        "Ours / paper over the 4 RMS figure(s) the paper gives: 0.56-1.10, all within a factor 2: "
+        "a difference of degree."
+    )
+    far = verdicts(run("vsc", xy=0.03, th=1.331, tv=(9, 90)), run("afvsc", xy=0.0317, th=0.0462))
+    assert far[-1] == (
+        "Ours / paper over the 4 RMS figure(s) the paper gives: 0.56-18.36; 1 of them beyond a "
+        "factor 2, the farthest `vsc`'s RMS theta_e at 18.36 times the paper's: more than a "
+        "difference of degree."
+    )
+
+
+def _velocity_run(name, v_c, kind="vsc"):
+    t = np.arange(len(v_c)) * 0.1
+    data = np.zeros((len(t), len(COLUMNS)))
+    for col, values in (("t", t), ("v_c", v_c), ("omega_c", 0.5 * np.sin(t)),
+                        ("v", np.clip(v_c, -1, 1)), ("omega", 0.5 * np.sin(t)),
+                        ("v_r", 0.3 + 0.1 * np.sin(t)), ("omega_r", 0.5 * np.sin(t))):  # fmt: skip
+        data[:, COLUMNS.index(col)] = values
+    r = run(kind, "realistic", name=name)
+    r.data, r.columns = data, COLUMNS
+    return r
+
+
+def test_axis_limits_come_from_the_well_behaved_series():
+    from afvsc_cli.report.figures import robust_limits
+
+    t = np.linspace(0, 50, 501)
+    calm = [0.3 + 0.1 * np.sin(t + k) for k in range(5)]
+    wound = 40.0 * np.sin(3 * t)
+    limits, clipped = robust_limits([*calm, wound], [0.3 + 0.05 * np.cos(t)])
+    assert clipped == [5] and -0.1 < limits[0] < 0.2 and 0.4 < limits[1] < 0.5
+    assert robust_limits(calm) == (None, [])  # nothing stands out: matplotlib's own limits
+    assert robust_limits([calm[0], 3.0 * calm[1]]) == (None, [])  # 3 times: still in view
+
+
+def test_fig12_marks_clipped_runs_and_keeps_six_lines_apart():
+    from afvsc_cli.report.figures import draw_velocities
+
+    t = np.linspace(0, 50, 501)
+    runs = [_velocity_run(f"c{k}", 0.3 + 0.1 * np.sin(t + k)) for k in range(5)]
+    runs.append(_velocity_run("wound", 40.0 * np.sin(3 * t), "afvsc"))
+    fig = draw_velocities(Group("e", "realistic", runs))
+    labels = [x.get_text() for x in fig.legends[0].get_texts()]
+    assert "wound (clipped)" in labels and "c0" in labels and "c0 (clipped)" not in labels
+    top = fig.axes[0]
+    assert top.get_ylim()[1] < 1.0  # the five calm runs fill the panel
+    styles = {(str(ln.get_color()), str(ln.get_linestyle())) for ln in top.get_lines()[:6]}
+    assert len(styles) == 6 and len({s[1] for s in styles}) >= 4
+
+
+def test_beta_figure_labels_its_y_axes():
+    from afvsc_cli.report.beta_figures import beta_figure
+
+    columns = ["t", *(f"beta{n}_{m}" for n in (1, 2) for m in range(1, 8))]
+    data = np.column_stack([np.arange(5.0), np.ones((5, 14))])
+    fig = beta_figure([("afvsc", columns, data)], "t")
+    assert [ax.get_ylabel() for ax in fig.axes[:2]] == ["beta1 [m/s]", "beta2 [rad/s]"]

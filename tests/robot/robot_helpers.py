@@ -126,6 +126,19 @@ def config_with(tmp: Path, run_robot: str, name: str = "x.yaml") -> Path:
     return path
 
 
+def robot_runs(out: Path, controller: str = "vsc", dry_run: bool = False) -> list[Path]:
+    """The run folders of `run-robot --out out`: OUT/eight/robot/<controller>/<time>/."""
+    base = Path(out) / "eight" / ("dry-run" if dry_run else "robot") / controller
+    return sorted(p for p in base.glob("*") if p.is_dir()) if base.is_dir() else []
+
+
+def robot_run(out: Path, controller: str = "vsc", dry_run: bool = False) -> Path:
+    """The one run folder of a single `run-robot` under out."""
+    runs = robot_runs(out, controller, dry_run)
+    assert len(runs) == 1, runs
+    return runs[0]
+
+
 def wait_for_rows(csv: Path, rows: int, timeout: float = 20) -> None:
     end = time.monotonic() + timeout
     while time.monotonic() < end:

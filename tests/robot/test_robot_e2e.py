@@ -5,6 +5,7 @@ import contextlib
 import json
 import os
 import pty
+import re
 import signal
 import socket
 import subprocess
@@ -20,10 +21,11 @@ from robot_helpers import (
     emulator,
     fake_peer,
     recv_until_closed,
+    robot_run,
+    robot_runs,
     run_afvsc,
     stop_sequence,
     the_run,
-    wait_for_rows,
 )
 
 from afvsc_cli.robot.protocol import codec
@@ -67,7 +69,7 @@ def test_ten_seconds_of_the_eight_over_a_pty(ten_second_runs):
     assert r["code"] == 0, r["stderr"]
     assert r["where"].startswith("/dev/")
     assert "realistic scenario" in r["stdout"] and "completed: 100 rows" in r["stdout"]
-    run = ten_second_runs["out"] / "eight" / "realistic" / "afvsc"
+    run = robot_run(ten_second_runs["out"], "afvsc")
     assert sorted(p.name for p in run.iterdir()) == ["config.yaml", "summary.json", "timeseries.csv"]  # fmt: skip
     summary, columns, data = check_run_folder(run)
     assert summary["status"] == "completed" and summary["abort_reason"] is None
@@ -91,7 +93,7 @@ def test_ten_seconds_of_the_eight_over_tcp(ten_second_runs):
     r = ten_second_runs["tcp"]
     assert r["code"] == 0, r["stderr"]
     assert r["where"].startswith("tcp://127.0.0.1:")
-    summary, _, _ = check_run_folder(ten_second_runs["out"] / "eight" / "realistic" / "vsc")
+    summary, _, _ = check_run_folder(robot_run(ten_second_runs["out"], "vsc"))
     assert summary["status"] == "completed" and 99 <= summary["steps"] <= 101
     assert summary["rms_xy_e"] < 0.15 and summary["checksum_errors"] == 0
     assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
@@ -108,8 +110,7 @@ def test_emulator_killed_mid_run_aborts_and_keeps_the_rows(tmp_path):
     with emulator(tmp_path, "--pty") as emu:
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
-        csv = out / "eight" / "realistic" / "vsc" / "timeseries.csv"
-        wait_for_rows(csv, 8)
+        csv = the_run(out, rows=8) / "timeseries.csv"
         emu.proc.kill()  # SIGKILL: no goodbye
         _, err = client.communicate(timeout=15)
     assert client.returncode == 1, err
@@ -153,8 +154,7 @@ def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp
     with emulator(tmp_path, "--pty") as emu:
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--out", tmp_path / "a"),
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
-        csv = tmp_path / "a" / "eight" / "realistic" / "vsc" / "timeseries.csv"
-        wait_for_rows(csv, 10)
+        csv = the_run(tmp_path / "a", rows=10) / "timeseries.csv"
         client.kill()
         client.wait(5)
         r = run_afvsc(
@@ -168,7 +168,7 @@ def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp
     assert len(rows) > 10 and all(len(row.split(",")) == len(rows[0].split(",")) for row in rows)
     assert lines.count("OPEN 1") == 2 and "CLOSE 1" in lines[: lines.index("OPEN 1", 4)]
     # the robot had moved: odometry restarts at SETO, with no jump from a stale SIP
-    _, columns, data = check_run_folder(tmp_path / "b" / "eight" / "realistic" / "vsc")
+    _, columns, data = check_run_folder(robot_run(tmp_path / "b"))
     x, y = data[:, columns.index("x")], data[:, columns.index("y")]
     assert data[0, columns.index("xy_e")] == pytest.approx(0.25)
     assert x[0] == y[0] == 0.0 and np.hypot(np.diff(x), np.diff(y)).max() < 0.1
@@ -185,7 +185,7 @@ def test_dry_run_never_enables_the_motors(tmp_path):
         line.startswith(("VEL", "RVEL", "SETA")) for line in lines
     )
     assert "PULSE" in lines and lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
-    summary, _, data = check_run_folder(tmp_path / "o" / "eight" / "realistic" / "vsc")
+    summary, _, data = check_run_folder(robot_run(tmp_path / "o", dry_run=True))
     assert summary["dry_run"] is True and summary["steps"] >= 9
 
 
@@ -202,7 +202,7 @@ def test_tracking_error_bound_aborts(tmp_path):
         "ENABLE 0",
         "CLOSE 1",
     ]
-    summary, _, _ = check_run_folder(tmp_path / "o" / "eight" / "realistic" / "vsc")
+    summary, _, _ = check_run_folder(robot_run(tmp_path / "o"))
     assert summary["status"] == "aborted" and summary["steps"] == 1
 
 
@@ -239,7 +239,7 @@ def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
                 "run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o"
             )
     assert r.returncode == 0, r.stderr
-    summary, _, _ = check_run_folder(tmp_path / "o" / "eight" / "realistic" / "vsc")
+    summary, _, _ = check_run_folder(robot_run(tmp_path / "o"))
     assert summary["checksum_errors"] >= 3 and summary["bytes_discarded"] > 100
     assert summary["status"] == "completed" and summary["steps"] >= 15
 
@@ -353,29 +353,38 @@ def test_no_valid_sip_after_open_is_a_lost_link(tmp_path, after_open):
     with fake_peer(serve) as url:
         r = run_afvsc("run-robot", config, "--port", url, "--out", tmp_path / "o")
     assert r.returncode == 1 and "link lost: no valid SIP for 0.5 s" in r.stderr, r.stderr
-    summary = json.loads(
-        (tmp_path / "o" / "eight" / "realistic" / "vsc" / "summary.json").read_text()
-    )
+    summary = json.loads((robot_run(tmp_path / "o") / "summary.json").read_text())
     assert summary["status"] == "aborted" and summary["steps"] == 0
     assert (summary["bad_sips"] > 3) == bool(after_open)
 
 
-def test_existing_run_folder_is_kept_without_force(tmp_path):
-    run = tmp_path / "o" / "eight" / "realistic" / "vsc"
-    run.mkdir(parents=True)
-    (run / "keep.txt").write_text("earlier run")
+def test_every_robot_run_has_a_folder_of_its_own_beside_the_simulated_runs(tmp_path):
+    """A simulated run, two robot runs and a dry run of the same experiment and controller:
+    four folders, none replaced, no --force needed."""
+    out = tmp_path / "o"
+    sim = out / "eight" / "realistic" / "vsc"
+    sim.mkdir(parents=True)
+    (sim / "keep.txt").write_text("a simulated run")
     with emulator(tmp_path, "--tcp", "0") as emu:
-        args = ("run-robot", EIGHT, "--port", emu.where, "--duration", 0.5, "--out", tmp_path / "o")
-        r = run_afvsc(*args)
-        _one_line_exit_2(r, "--force")
-        assert (run / "keep.txt").exists()
-        assert run_afvsc(*args, "--force").returncode == 0
-        time.sleep(0.3)
-        lines = emu.lines()
-    assert not (run / "keep.txt").exists() and (run / "summary.json").exists()
-    # the refused run was checked before OPEN: a handshake, then nothing
-    assert lines[:4] == ["SYNC0", "SYNC1", "SYNC2", "SYNC0"]
-    assert lines.count("OPEN 1") == lines.count("ENABLE 1") == lines.count("CLOSE 1") == 1
+        args = ("run-robot", EIGHT, "--port", emu.where, "--duration", 0.5, "--out", out)
+        for extra in ((), (), ("--dry-run",)):
+            r = run_afvsc(*args, *extra)
+            assert r.returncode == 0, r.stderr
+    assert (sim / "keep.txt").read_text() == "a simulated run"
+    runs = robot_runs(out)
+    assert len(runs) == 2 and all((run / "summary.json").exists() for run in runs)
+    assert all(re.fullmatch(r"\d{8}T\d{6}Z(-\d+)?", run.name) for run in runs)
+    assert len(robot_runs(out, dry_run=True)) == 1
+
+
+def test_run_robot_without_a_config_runs_the_shipped_experiment(tmp_path):
+    """`afvsc run-robot --port X`, as the design card writes it, from a folder with no configs/."""
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        r = subprocess.run(afvsc_cmd("run-robot", "--port", emu.where, "--duration", 0.5),
+                           capture_output=True, text=True, timeout=60, cwd=tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    summary, _, _ = check_run_folder(robot_run(tmp_path / "results"))
+    assert summary["experiment"] == "eight" and summary["controller"] == "vsc"
 
 
 def test_out_that_is_a_file_is_refused_before_the_port_opens(tmp_path):
@@ -389,3 +398,17 @@ def test_emulator_bad_options(tmp_path):
     _one_line_exit_2(r, "exactly one of --pty and --tcp")
     r = run_afvsc("emulate-robot", "--pty", "--model", "amigo")
     _one_line_exit_2(r, "unknown robot model 'amigo'")
+
+
+def test_run_robot_shows_a_live_line_on_a_terminal_only(tmp_path):
+    from terminal_helpers import on_a_terminal
+
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        args = ("run-robot", "--port", emu.where, "--duration", 1.5, "--out", tmp_path / "o")
+        code, text = on_a_terminal(*args)
+        piped = run_afvsc(*args)
+    assert code == 0, text
+    line = r"t +\d\.\d of 1\.5 s  xy_e \d\.\d{3} m  theta_e [+-]\d\.\d{3} rad  SIP \d+\.\d/s  latency \d+\.\d ms"
+    assert re.search(line, text), text
+    assert piped.returncode == 0 and piped.stderr == "" and "latency" not in piped.stdout
+    assert len(piped.stdout.splitlines()) == 2  # connected, completed: nothing else

@@ -19,6 +19,12 @@ TINY = ["--set", "controllers[*].k[0]=0.05:0.2:2", "--set", "trajectory.initial_
         "--set", "robot.mass~normal(150, 10)", "--seeds", "2", "--duration", "2"]  # fmt: skip
 
 
+# 130 (128 + SIGINT), or death by SIGINT, which a shell also shows as 130: CPython run with
+# -m exits by the signal once a KeyboardInterrupt has crossed an exec() of source text (a
+# dataclass being built in a lazy import, say), even when the program handled it.
+INTERRUPTED = (130, -2)
+
+
 def afvsc(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "afvsc_cli", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, timeout=180)  # fmt: skip
@@ -88,7 +94,7 @@ def test_sweep_refuses_to_overwrite_without_force(tiny, tmp_path):
 def test_draw_sweep_writes_metric_and_box_figures(tiny, tmp_path):
     folder, _ = tiny
     paths = draw_sweep(folder, tmp_path / "fig", ("png",))
-    assert [p.name for p in paths] == ["sweep-tiny-vs-controllers_k_0.png", "sweep-tiny-boxes.png"]
+    assert [p.name for p in paths] == ["vs-controllers_k_0.png", "boxes.png"]
     assert all(p.stat().st_size > 10_000 for p in paths)
 
 
@@ -182,4 +188,84 @@ def test_afvsc_report_draws_sweeps_and_leaves_their_kept_runs_to_them(tiny, tmp_
     assert "## Sweeps" in index and "eight/sweep/tiny" in index
     assert "0 run(s)" in index  # the 8 kept runs are the sweep's, not report groups
     figures = sorted(p.name for p in (tmp_path / "report" / "sweeps").rglob("*.png"))
-    assert figures == ["sweep-tiny-boxes.png", "sweep-tiny-vs-controllers_k_0.png"]
+    assert figures == ["boxes.png", "vs-controllers_k_0.png"]
+
+
+def test_a_runs_seed_drives_its_noise(tmp_path):
+    """--seeds N on a config with velocity noise: N different runs, each reproducible by its
+    config.yaml (disturbances.seed derived from the configured seed and the run's)."""
+    config = tmp_path / "noisy.yaml"
+    config.write_text(EIGHT.read_text() + "disturbances:\n  velocity_noise: [0.02, 0.05]\n")
+    args = (
+        "sweep",
+        config,
+        "--controller",
+        "vsc",
+        "--seeds",
+        "3",
+        "--duration",
+        "1",
+        "--keep-runs",
+    )
+    r = afvsc(*args, "--name", "n", "--out", tmp_path / "a")
+    assert r.returncode == 0, r.stderr
+    folder = tmp_path / "a" / "eight" / "sweep" / "n"
+    rows = _rows(folder)
+    assert len({row["rms_xy_e"] for row in rows}) == 3
+    seeds = [
+        load_experiment(run / "config.yaml").disturbances.seed
+        for run in sorted((folder / "runs").iterdir())
+    ]
+    assert len(set(seeds)) == 3 and 0 not in seeds
+    single = simulate(
+        load_experiment(sorted((folder / "runs").iterdir())[1] / "config.yaml")
+    ).summary()
+    assert float(rows[1]["rms_xy_e"]) == pytest.approx(single["rms_xy_e"], abs=1e-12)
+    assert afvsc(*args, "--name", "n", "--out", tmp_path / "b").returncode == 0
+    assert (tmp_path / "b" / "eight" / "sweep" / "n" / "sweep.csv").read_text() == (
+        folder / "sweep.csv"
+    ).read_text()
+    assert "SeedSequence" in yaml.safe_load((folder / "sweep.yaml").read_text())["seed_rule"]
+
+
+def test_grid_values_fields_of_other_controllers_and_names_read_right(tmp_path):
+    r = afvsc("sweep", EIGHT, "--set", "controllers[afvsc].k[0]=0.05:0.25:5", "--duration", "1",
+              "--out", tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    (folder,) = (tmp_path / "eight" / "sweep").iterdir()
+    assert folder.name.startswith("controllers_afvsc_k_0-") and "sweep-" not in folder.name
+    rows = _rows(folder)
+    vsc = [row for row in rows if row["controller"] == "vsc"]
+    assert len(vsc) == 1 and vsc[0]["controllers[afvsc].k[0]"] == ""  # VSC has no afvsc gain
+    values = [row["controllers[afvsc].k[0]"] for row in rows if row["controller"] == "afvsc"]
+    assert values == ["0.05", "0.1", "0.15", "0.2", "0.25"]
+    spec_text = (folder / "sweep.yaml").read_text()
+    assert "0.15000000000000002" not in spec_text and "- 0.15\n" in spec_text
+    assert all(len(line) <= 80 for line in r.stdout.splitlines()), r.stdout
+    assert "mean" not in r.stdout and "0.15 " in r.stdout  # one row per grid point
+    paths = draw_sweep(folder, tmp_path / "fig", ("png",))
+    assert [p.name for p in paths] == ["vs-controllers_afvsc_k_0.png"]
+
+
+def test_a_rejected_option_leaves_nothing_and_shows_no_progress(tmp_path):
+    r = afvsc("sweep", EIGHT, "--seeds", "2", "--engine", "turbo", "--out", tmp_path / "o")
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr == "afvsc: --engine: must be one of auto, batch, single, got 'turbo'\n"
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_interrupted_sweep_leaves_no_folder(tmp_path):
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "afvsc_cli", "sweep", EIGHT, "--seeds", "400",
+                             "--engine", "single", "--out", tmp_path / "o"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    end = time.monotonic() + 60
+    while time.monotonic() < end and not list((tmp_path / "o").rglob("*.partial")):
+        time.sleep(0.02)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode in INTERRUPTED, err
+    assert not (tmp_path / "o").exists()

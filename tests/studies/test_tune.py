@@ -44,6 +44,7 @@ def test_tiny_tune_end_to_end_writes_a_config_that_simulates(tmp_path):
     )
     assert tuned.controller("vsc") == load_experiment(EIGHT).controller("vsc")
     assert (folder / "config.yaml").read_text().startswith("# afvsc tune")
+    assert tuned.name == "eight-tuned"  # its runs never land in the paper's run folders
     r = afvsc(
         "simulate",
         folder / "config.yaml",
@@ -56,7 +57,7 @@ def test_tiny_tune_end_to_end_writes_a_config_that_simulates(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     summary = json.loads(
-        (tmp_path / "sim" / "eight" / "ideal" / "afvsc" / "summary.json").read_text()
+        (tmp_path / "sim" / "eight-tuned" / "ideal" / "afvsc" / "summary.json").read_text()
     )
     assert summary["rms_xy_e"] == pytest.approx(doc["tuned"]["rms_xy_e"], abs=1e-9)
     r = afvsc(
