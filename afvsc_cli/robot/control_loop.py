@@ -284,8 +284,8 @@ def control_loop(
             ))  # fmt: skip
             res.rows += 1
             if live is not None:
-                recent = res.periods[-10:]
-                rate = len(recent) / sum(recent) if recent else math.nan
+                span = sum(res.periods[-10:])  # zero when a flood brings SIPs at once
+                rate = min(len(res.periods), 10) / span if span > 0 else math.nan
                 live(LiveStatus(t, duration, xy, te, rate, latency))
             for key, value in zip(SUMMARY_SERIES, (xy, te, cmd.v_c, cmd.omega_c, v, w)):
                 res.series[key].append(value)
