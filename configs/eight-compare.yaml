@@ -1,6 +1,6 @@
 # The paper's controllers against the other known chattering remedies (docs/rivals.md), in
-# the realistic scenario of configs/eight-realistic.yaml. Switch on the disturbances below
-# (or set scenario: ideal) to ask under which conditions each one wins.
+# the realistic scenario of configs/eight-realistic.yaml (a physical drive). Switch on the
+# disturbances below (or set scenario: ideal) to ask under which conditions each one wins.
 name: eight-compare
 trajectory:
   kind: eight
@@ -28,14 +28,22 @@ scenario: realistic
 realistic:
   quantise_commands: true   # VEL in whole mm/s, RVEL in whole deg/s, clamped to the caps
   feedback: odometry        # the controller sees only the reported odometry (or true_pose)
-  firmware:                 # the robot's velocity handling: AMRISim's PowerBot model
+  firmware:                 # the robot's velocity handling (docs/realistic.md)
+    preset: powerbot        # a physical drive: the same caps and ramps as AMRISim's model,
+    drive: dynamic          # ramps every dt under the PD loop and body dynamics
+    reversal: ramp          # a reversal is ramped through zero
+    snap: [0.0, 0.0]
     max_v: 2.0              # m/s, set-point cap
-    max_omega: 1.74         # rad/s, set-point cap (99 deg/s as whole protocol units)
-    trans_accel: 0.3        # m/s^2, set-point ramp speeding up
-    trans_decel: 0.6        # m/s^2, slowing down or reversing
-    rot_accel: 1.74         # rad/s^2
-    rot_decel: 1.74         # rad/s^2
-    velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps
+    max_omega: 1.7454       # rad/s (100 deg/s)
+    trans_accel: 0.3        # m/s^2, the robot's own ramps (until SETA/SETRA change them)
+    trans_decel: 0.6        # m/s^2
+    rot_accel: 1.7453       # rad/s^2
+    rot_decel: 1.7453       # rad/s^2
+    timing:                 # drawn per run from disturbances.seed
+      phase: [0.0, 1.0]     # where in the cycle a command takes over, fraction of a cycle
+      phase_walk: 0.0
+      late_window: 0.0
+    velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps (dynamic)
       kind: dynamic
       pd_output: acceleration   # docs/model.md, gap 5
       kp_v: 40.0            # Table 3
@@ -46,12 +54,19 @@ realistic:
       eta_omega: 1.0
       saturate_torque: true # wheel torques clipped to robot.max_wheel_torque
       initial_velocity: [0.0, 0.0]
-    odometry:               # dead reckoning from the wheel encoders, as the SIP reports it
+    odometry:               # the pose as the SIP reports it (dynamic: dead reckoning)
       quantise: true        # whole encoder ticks, whole SIP units
       encoder_tick: 0.0005813    # m per tick (assumed: the SIP position unit)
       position_unit: 0.0005813   # m per SIP x/y unit (DistConvFactor 0.5813 mm)
       angle_unit: 0.0015339807878856412  # rad per SIP heading unit (2 pi / 4096)
-      heading_random_walk: 0.0   # rad/sqrt(s) random drift of the heading (seeded)
+      heading_random_walk: 0.0   # rad/sqrt(s) random drift of the heading (dynamic only)
+robot_settings:             # what the client sets on the robot: run-robot sends it and
+  max_v: 2.0                # simulate simulates it. Caps on the commands sent, m/s, rad/s:
+  max_omega: 1.7454         # the robot's own 2 m/s and 100 deg/s
+  trans_accel: null         # no SETA/SETRA: the robot keeps its own ramps
+  trans_decel: null
+  rot_accel: null
+  rot_decel: null
 disturbances:               # none by default; e.g. payload_mass: 100, slip: [0.05, 0.0]
   seed: 0
   payload_mass: 0.0         # kg, 0-100 (Table 6)

@@ -1,7 +1,7 @@
-# AFVSC on a real control loop: the realistic scenario of configs/eight-realistic.yaml
-# (100 ms packet cycle, one cycle of delay, the firmware's caps and ramps), the paper's gains
-# and initial error; VSC, AFVSC as published, and AFVSC with each remedy against the windup
-# of (35). docs/windup.md; `afvsc report` draws beta over time.
+# AFVSC on a real control loop: the paper's Section 5.2 on AMRISim's velocity handling (the
+# setting of configs/eight-amrisim.yaml: 100 ms packet cycle, the fitted timing, the robot's own
+# caps and ramps), the paper's gains and initial error; VSC, AFVSC as published, and AFVSC with
+# each remedy against the windup of (35). docs/windup.md; `afvsc report` draws beta over time.
 name: eight-windup
 trajectory:
   kind: eight
@@ -29,14 +29,22 @@ scenario: realistic
 realistic:
   quantise_commands: true   # VEL in whole mm/s, RVEL in whole deg/s, clamped to the caps
   feedback: odometry        # the controller sees only the reported odometry (or true_pose)
-  firmware:                 # the robot's velocity handling: AMRISim's PowerBot model
-    max_v: 2.0              # m/s, set-point cap
-    max_omega: 1.74         # rad/s, set-point cap (99 deg/s as whole protocol units)
-    trans_accel: 0.3        # m/s^2, set-point ramp speeding up
-    trans_decel: 0.6        # m/s^2, slowing down or reversing
-    rot_accel: 1.74         # rad/s^2
-    rot_decel: 1.74         # rad/s^2
-    velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps
+  firmware:                 # the robot's velocity handling (docs/realistic.md)
+    preset: amrisim         # fitted to AMRISim's PowerBot (data/amrisim, `afvsc identify`)
+    drive: kinematic        # set-points executed exactly, one Euler step per 100 ms cycle
+    reversal: at_once_to_negative  # + to - at once; - to + ramped at the deceleration
+    snap: [0.01, 0.05]      # m/s, rad/s: nearly equal magnitudes are taken at once
+    max_v: 2.0              # m/s, the robot's own set-point cap
+    max_omega: 1.7454       # rad/s (100 deg/s)
+    trans_accel: 0.3        # m/s^2, the robot's own ramps (until SETA/SETRA change them)
+    trans_decel: 0.6        # m/s^2
+    rot_accel: 1.7453       # rad/s^2 (100 deg/s^2)
+    rot_decel: 1.7453       # rad/s^2
+    timing:                 # drawn per run from disturbances.seed
+      phase: [0.0, 1.0]     # the robot's cycle against the client's, fraction of a cycle
+      phase_walk: 0.01      # its random walk per cycle
+      late_window: 0.15     # below this phase a command waits one more cycle
+    velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps (dynamic)
       kind: dynamic
       pd_output: acceleration   # docs/model.md, gap 5
       kp_v: 40.0            # Table 3
@@ -47,12 +55,19 @@ realistic:
       eta_omega: 1.0
       saturate_torque: true # wheel torques clipped to robot.max_wheel_torque
       initial_velocity: [0.0, 0.0]
-    odometry:               # dead reckoning from the wheel encoders, as the SIP reports it
+    odometry:               # the pose as the SIP reports it (dynamic: dead reckoning)
       quantise: true        # whole encoder ticks, whole SIP units
       encoder_tick: 0.0005813    # m per tick (assumed: the SIP position unit)
       position_unit: 0.0005813   # m per SIP x/y unit (DistConvFactor 0.5813 mm)
       angle_unit: 0.0015339807878856412  # rad per SIP heading unit (2 pi / 4096)
-      heading_random_walk: 0.0   # rad/sqrt(s) random drift of the heading (seeded)
+      heading_random_walk: 0.0   # rad/sqrt(s) random drift of the heading (dynamic only)
+robot_settings:             # what the client sets on the robot: run-robot sends it and
+  max_v: 2.0                # simulate simulates it. Caps on the commands sent, m/s, rad/s:
+  max_omega: 1.7454         # the robot's own 2 m/s and 100 deg/s
+  trans_accel: null         # no SETA/SETRA: the robot keeps its own ramps
+  trans_decel: null
+  rot_accel: null
+  rot_decel: null
 disturbances:               # none here; docs/realistic.md says what each does
   seed: 0
   payload_mass: 0.0         # kg, 0-100 (Table 6)

@@ -10,6 +10,8 @@ tables is typed by hand.
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import re
 import sys
@@ -18,10 +20,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from afvsc_cli.config import Experiment, load_experiment
 from afvsc_cli.errors import SimulationError
 from afvsc_cli.paper import paper_rms
 from afvsc_cli.sim.simulator import simulate
+from afvsc_cli.studies.sweep import apply_overrides
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -110,34 +115,128 @@ def ideal() -> str:
     return _table(header, rows)
 
 
+def _preset(exp: Experiment, preset: str) -> Experiment:
+    """The experiment with another firmware preset (its section reset to the preset's)."""
+    data = apply_overrides(exp.as_dict(), [("realistic.firmware.preset", preset)])
+    return Experiment.model_validate(data)
+
+
 def realistic() -> str:
-    exp = _load("eight-realistic.yaml")
-    ideal_runs = _summaries(_ideal(exp))
+    amrisim = _load("eight-amrisim.yaml")
+    physical = _load("eight-realistic.yaml")
+    ideal_runs = _summaries(_ideal(amrisim))
+    a_runs, p_runs = _summaries(amrisim), _summaries(physical)
     rows = []
-    for name, s in _summaries(exp).items():
-        i = ideal_runs[name]
-        paper = paper_rms("realistic", exp.controller(name).kind, exp.trajectory.kind)
+    for name in a_runs:
+        i, a, p = ideal_runs[name], a_runs[name], p_runs[name]
+        paper = paper_rms("realistic", amrisim.controller(name).kind, amrisim.trajectory.kind)
         ref = f"{paper[1]:.4f} / {paper[2]:.4f}" if paper else "-"
         rows.append(
             [
                 name,
-                f"{_f(i['rms_xy_e'])} / {_f(s['rms_xy_e'])} ({_f(s['rms_xy_e_odometric'])})",
-                f"{_f(i['rms_theta_e'])} / {_f(s['rms_theta_e'])} "
-                f"({_f(s['rms_theta_e_odometric'])})",
-                _f(s["chattering_omega_c"], 3),
-                _f(s["chattering_omega"], 3),
+                f"{_f(i['rms_xy_e'])} / {_f(a['rms_xy_e'])} / {_f(p['rms_xy_e'])}",
+                f"{_f(i['rms_theta_e'])} / {_f(a['rms_theta_e'])} / {_f(p['rms_theta_e'])}",
+                f"{_f(a['chattering_omega_c'], 3)} / {_f(p['chattering_omega_c'], 3)}",
                 ref,
             ]
         )
     header = [
-        "controller",
-        "xy_e [m] ideal / realistic (odometric)",
-        "theta_e [rad] ideal / realistic (odometric)",
-        "TV omega_c [rad/s²]",
-        "TV executed omega [rad/s²]",
+        "controller (seed 0)",
+        "xy_e [m] ideal / AMRISim-like / physical drive",
+        "theta_e [rad] ideal / AMRISim-like / physical drive",
+        "TV omega_c [rad/s²] AMRISim-like / physical",
         "paper (Table 5) xy_e / theta_e",
     ]
     return _table(header, rows)
+
+
+SEEDS = 200  # runs per controller and setting in the distribution tables
+
+
+def _over_seeds(exp: Experiment, name: str, seeds: int = SEEDS) -> dict[str, list[float]]:
+    """Each metric of `name`'s runs over seeds 0..seeds-1 (disturbances.seed: the timing);
+    a run stopped by the singular region counts as lost, with NaN errors."""
+    out: dict[str, list[float]] = {
+        k: [] for k in ("rms_xy_e", "rms_theta_e", "chattering_omega_c", "lost")
+    }
+    base = exp.for_controller(name)
+    for seed in range(seeds):
+        data = apply_overrides(base.as_dict(), [("disturbances.seed", seed)])
+        try:
+            s = simulate(Experiment.model_validate(data)).summary()
+        except SimulationError:
+            s = {"rms_xy_e": math.nan, "rms_theta_e": math.nan, "chattering_omega_c": math.nan,
+                 "lost": 1.0}  # fmt: skip
+        for k in out:
+            out[k].append(float(s[k]))
+    return out
+
+
+def _dist(values: list[float], digits: int = 3) -> str:
+    a = np.array([v for v in values if math.isfinite(v)])
+    if not a.size:
+        return "-"
+    lo, med, hi = np.percentile(a, [10, 50, 90])
+    return f"{med:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def amrisim_lap() -> str:
+    """VSC on the paper's eight: simulate's distribution beside the recorded AMRISim lap."""
+    lap = json.loads((ROOT / "data/amrisim/eight-vsc-amrisim-ramps/summary.json").read_text())
+    d = _over_seeds(_load("eight-amrisim.yaml"), "vsc")
+    rows = []
+    for metric, label in (("rms_xy_e", "xy_e [m]"), ("rms_theta_e", "theta_e [rad]")):
+        med = float(np.median(d[metric]))
+        rows.append(
+            [label, f"{lap[metric]:.4f}", _dist(d[metric], 4), f"{med / lap[metric] - 1:+.1%}"]
+        )
+    header = [
+        "VSC, one 50 s lap",
+        "AMRISim (recorded run-robot lap)",
+        f"simulate, median [10-90%] of {SEEDS} seeds",
+        "median / recorded - 1",
+    ]
+    return _table(header, rows)
+
+
+DIST_SETTINGS = {
+    "AMRISim-like, its own ramps (eight-windup.yaml)": ("eight-windup.yaml", None, "own"),
+    "AMRISim-like, run-robot's SETA/SETRA and caps": ("eight-windup.yaml", None, "fast"),
+    "physical drive (preset powerbot), own ramps": ("eight-windup.yaml", "powerbot", "own"),
+}
+FAST_SETTINGS = {"max_v": 0.8, "max_omega": 1.5, "trans_accel": 1.0, "trans_decel": 1.0,
+                 "rot_accel": 5.0, "rot_decel": 5.0}  # fmt: skip
+
+
+def distributions() -> str:
+    parts = []
+    header = [
+        "controller",
+        "xy_e [m] median [10-90%]",
+        "theta_e [rad] median [10-90%]",
+        "TV omega_c median [10-90%]",
+        "lost",
+    ]
+    for label, (config, preset, settings) in DIST_SETTINGS.items():
+        exp = _load(config)
+        if preset is not None:
+            exp = _preset(exp, preset)
+        if settings == "fast":
+            exp = _with(exp, robot_settings=FAST_SETTINGS)
+        rows = []
+        for c in exp.controllers:
+            d = _over_seeds(exp, c.name)
+            rows.append(
+                [
+                    c.name,
+                    _dist(d["rms_xy_e"]),
+                    _dist(d["rms_theta_e"]),
+                    _dist(d["chattering_omega_c"], 2),
+                    f"{100 * np.mean(d['lost']):.0f}%",
+                ]
+            )
+        parts.append(f"{label}, {SEEDS} seeds:\n\n" + _table(header, rows))
+    return "\n\n".join(parts)
 
 
 def compare() -> str:
@@ -193,10 +292,12 @@ def disturbances() -> str:
 
 
 SETTING_LABELS = {
-    "realistic": "Realistic scenario (`afvsc simulate configs/eight-windup.yaml`):",
-    "velocity limits only": "The same loop with only the velocity limits (100 ms, one cycle "
-    "of delay, the firmware's caps, its set-point ramps lifted to 100 m/s² and rad/s²; the "
-    "motors' torque limits stay):",
+    "amrisim": "AMRISim-like velocity handling, seed 0 (`afvsc simulate configs/eight-windup.yaml`):",
+    "realistic": "A physical drive, seed 0 (the same file with `realistic.firmware.preset: "
+    "powerbot`):",
+    "velocity limits only": "The physical drive with only the velocity limits (100 ms, one "
+    "cycle of delay and its phase, the caps, the set-point ramps lifted to 100 m/s² and "
+    "rad/s²; the motors' torque limits stay):",
     "kinematic, 100 ms, delay 1": "The kinematic plant at 100 ms with one cycle of delay and "
     "nothing limiting the velocities:",
     "ideal": "The ideal scenario (`configs/eight.yaml`'s setting: 5 ms, no delay):",
@@ -210,9 +311,11 @@ def _settings(exp: Experiment) -> dict[str, Experiment]:
     fast = {k: 100.0 for k in ("trans_accel", "trans_decel", "rot_accel", "rot_decel")}
     kinematic = _with(exp, scenario="ideal")
     kinematic = Experiment.model_validate(kinematic.as_dict() | {"plant": {"kind": "kinematic"}})
+    physical = _preset(exp, "powerbot")
     return {
-        "realistic": exp,
-        "velocity limits only": _with(exp, realistic={"firmware": fast}),
+        "amrisim": exp,
+        "realistic": physical,
+        "velocity limits only": _with(physical, realistic={"firmware": fast}),
         "kinematic, 100 ms, delay 1": kinematic,
         "ideal": _ideal(exp),
     }
@@ -280,17 +383,24 @@ def sweep() -> str:
         rows.append(
             [
                 ", ".join(f"{k} {v}" for k, v in option.items()),
-                f"{i['rms_xy_e'] / published['rms_xy_e'] - 1:+.1%} / "
+                i.reason
+                if isinstance(i, _Stopped)
+                else f"{i['rms_xy_e'] / published['rms_xy_e'] - 1:+.1%} / "
                 f"{i['rms_theta_e'] / published['rms_theta_e'] - 1:+.1%}",
-                f"{a['rms_theta_e']:.3f}, {a['chattering_omega_c'] / tv_real:.3f}, "
+                a.reason
+                if isinstance(a, _Stopped)
+                else f"{a['rms_theta_e']:.3f}, {a['chattering_omega_c'] / tv_real:.3f}, "
                 f"{a['max_abs_beta']:.3g}",
-                f"{b['rms_theta_e']:.3f}, {b['chattering_omega_c'] / tv_limits:.3f}",
+                b.reason
+                if isinstance(b, _Stopped)
+                else f"{b['rms_theta_e']:.3f}, {b['chattering_omega_c'] / tv_limits:.3f}",
             ]
         )
     header = [
         "AFVSC option",
         "ideal: change of xy_e / theta_e RMS",
-        f"realistic: theta_e (VSC {vsc['realistic']['rms_theta_e']:.3f}), TV / VSC's, max abs beta",
+        f"physical drive: theta_e (VSC {vsc['realistic']['rms_theta_e']:.3f}), TV / VSC's, "
+        "max abs beta",
         f"velocity limits only: theta_e (VSC {vsc['velocity limits only']['rms_theta_e']:.3f}), "
         "TV / VSC's",
     ]
@@ -305,6 +415,8 @@ REGIONS: dict[str, tuple[str, Callable[[], str]]] = {
     "compare": ("docs/rivals.md", compare),
     "windup": ("docs/windup.md", windup),
     "sweep": ("docs/windup.md", sweep),
+    "amrisim_lap": ("docs/realistic.md", amrisim_lap),
+    "distributions": ("docs/windup.md", distributions),
 }
 
 

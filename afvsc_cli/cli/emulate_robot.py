@@ -8,9 +8,10 @@ from typing import Annotated, Any
 
 import typer
 
+from ..config import FIRMWARE_PRESETS, Firmware, load_experiment
 from ..errors import ProtocolError
-from ..robot.emulator import WATCHDOG, EmulatedRobot
-from ..robot.emulator_transport import EventLog, Stop, serve_pty, serve_tcp
+from ..robot.emulator import SIP_PERIOD, WATCHDOG, EmulatedRobot
+from ..robot.emulator_transport import PHYSICS_DT, EventLog, Stop, serve_pty, serve_tcp
 from ..robot.protocol.sip import model_factors
 from .common import fail, reports_errors
 
@@ -44,6 +45,21 @@ def emulate_robot_command(
             "first STOP of a session, s",
         ),
     ] = 0.0,
+    preset: Annotated[
+        str | None,
+        typer.Option("--preset", help="firmware preset: amrisim (default) or powerbot"),
+    ] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            "--config",
+            help="take the robot, realistic.firmware, command delay and disturbances.seed "
+            "from this experiment file (what `simulate` of it runs)",
+        ),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option("--seed", min=0, help="seed of the timing (default 0)")
+    ] = None,
 ) -> None:
     """Emulate a robot: handshake, commands, a SIP every 100 ms, motion from the firmware model.
 
@@ -56,7 +72,29 @@ def emulate_robot_command(
         factors = model_factors(model)
     except ProtocolError as exc:
         raise fail(f"--model: {exc}") from None
-    robot = EmulatedRobot(factors, watchdog=watchdog, ignore_stop=ignore_stop)
+    if preset is not None and preset not in FIRMWARE_PRESETS:
+        raise fail(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
+    if preset is not None and config is not None:
+        raise fail("give at most one of --preset and --config")
+    if config is not None:
+        e = load_experiment(config)
+        if abs(e.sampling.dt - PHYSICS_DT) > 1e-12 or abs(e.control_period - SIP_PERIOD) > 1e-12:
+            raise fail(
+                f"--config {config}: the emulator steps at {PHYSICS_DT:g} s with a "
+                f"{SIP_PERIOD:g} s cycle (sampling.dt and control_period must match)"
+            )
+        robot = EmulatedRobot(
+            factors, e.robot, e.realistic.firmware, watchdog=watchdog, ignore_stop=ignore_stop,
+            command_delay=e.command_delay,
+            seed=e.disturbances.seed if seed is None else seed,
+            substeps=round(SIP_PERIOD / PHYSICS_DT),
+        )  # fmt: skip
+    else:
+        firmware = Firmware(preset=preset or "amrisim")
+        robot = EmulatedRobot(
+            factors, firmware=firmware, watchdog=watchdog, ignore_stop=ignore_stop, seed=seed or 0,
+            substeps=round(SIP_PERIOD / PHYSICS_DT),
+        )  # fmt: skip
     stop = Stop()
 
     def on_signal(signum: int, frame: Any) -> None:

@@ -7,6 +7,7 @@ import typer
 from .. import __version__
 from .emulate_robot import emulate_robot_command
 from .help import Command
+from .identify import identify_command
 from .probe import probe_command
 from .report import report_command
 from .run_robot import run_robot_command
@@ -31,6 +32,7 @@ app.command("emulate-robot", cls=Command)(emulate_robot_command)
 app.command("probe", cls=Command)(probe_command)
 app.command("sweep", cls=Command)(sweep_command)
 app.command("tune", cls=Command)(tune_command)
+app.command("identify", cls=Command)(identify_command)
 
 
 def _version(value: bool) -> None:

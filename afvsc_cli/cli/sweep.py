@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import Annotated, Any
@@ -144,6 +145,7 @@ def summary_table(
     for _, header in SHOWN:
         table.add_column(escape(header), justify="right")
     if spec.seeds:
+        table.add_column("lost", justify="right")  # xy_e above 0.5 m for > 10 s (summary.py)
         groups: dict[tuple[Any, ...], dict[str, dict[str, Any]]] = {}
         for r in agg:
             groups.setdefault(tuple(r[k] for k in ("controller", *axes)), {})[r["metric"]] = r
@@ -151,7 +153,9 @@ def summary_table(
         for key, metrics in groups.items():
             first = metrics[SHOWN[0][0]]
             n = f"{first['n']}" + (f" ({first['failed']} failed)" if first["failed"] else "")
-            shown.append([*map(_text, key), n, *(_cell(metrics[m]) for m, _ in SHOWN)])
+            lost = first["lost_share"]
+            share = "-" if math.isnan(lost) else f"{100 * lost:.0f}%"
+            shown.append([*map(_text, key), n, *(_cell(metrics[m]) for m, _ in SHOWN), share])
     else:
         shown = []
         for r in table_rows:

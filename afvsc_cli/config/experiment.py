@@ -26,6 +26,7 @@ from .controllers import (  # noqa: F401 (re-exported: the controller models)
 from .scenarios import Disturbances, Odometry
 
 NAME_PATTERN = r"^[A-Za-z0-9_.-]+$"  # experiment names: safe in a folder name
+UnitInterval = Annotated[float, Field(ge=0.0, le=1.0)]
 
 # --- trajectory ------------------------------------------------------------------------
 
@@ -172,23 +173,162 @@ class DynamicPlant(Model):
 Plant = Annotated[KinematicPlant | DynamicPlant, Field(discriminator="kind")]
 
 
+class FirmwareTiming(Model):
+    """When a command takes effect, cycle by cycle (scenario: realistic and the emulator).
+
+    The robot's own cycle is not in phase with the client's: a command sent after SIP j is
+    in force from `sampling.command_delay` cycles later plus the phase, a fraction of a
+    cycle; while the phase is below `late_window` the robot picks the command up one cycle
+    later still. Each run draws its starting phase uniformly from `phase` and lets it walk
+    by a normal step of `phase_walk` per cycle, from `disturbances.seed` (stream 5).
+    """
+
+    phase: tuple[UnitInterval, UnitInterval] = Field(
+        (0.0, 1.0), description="[low, high): range of the per-run phase draw, cycles"
+    )
+    phase_walk: NonNegative = Field(
+        0.01, description="std of the phase's change per cycle (random walk), cycles"
+    )
+    late_window: UnitInterval = Field(
+        0.15, description="phase below which a command waits one more cycle, cycles"
+    )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> FirmwareTiming:
+        if self.phase[0] > self.phase[1]:
+            raise ValueError("phase: needs low <= high")
+        return self
+
+
+# Presets of the firmware section: `preset: NAME` fills every key the file does not give.
+# amrisim: fitted to recordings of AMRISim's PowerBot (data/amrisim, `afvsc identify`);
+# powerbot: a physical drive, the same caps and default ramps with a reversal ramped
+# through zero and the PD loop and body dynamics under the set-points.
+FIRMWARE_PRESETS: dict[str, dict[str, Any]] = {
+    "amrisim": {
+        "drive": "kinematic",
+        "reversal": "at_once_to_negative",
+        "snap": (0.01, 0.05),
+        "max_v": 2.0,
+        "max_omega": 1.7454,
+        "trans_accel": 0.3,
+        "trans_decel": 0.6,
+        "rot_accel": 1.7453,
+        "rot_decel": 1.7453,
+        "timing": {"phase": (0.0, 1.0), "phase_walk": 0.01, "late_window": 0.15},
+    },
+    "powerbot": {
+        "drive": "dynamic",
+        "reversal": "ramp",
+        "snap": (0.0, 0.0),
+        "max_v": 2.0,
+        "max_omega": 1.7454,
+        "trans_accel": 0.3,
+        "trans_decel": 0.6,
+        "rot_accel": 1.7453,
+        "rot_decel": 1.7453,
+        "timing": {"phase": (0.0, 1.0), "phase_walk": 0.0, "late_window": 0.0},
+    },
+}
+
+
 class Firmware(Model):
     """The robot controller's velocity handling between a client's commands and the wheels.
 
-    Defaults are AMRISim's PowerBot model (PioneerRobotModels.world.inc, see
-    docs/protocol.md section 6): set-points capped at 2.0 m/s and 1.74 rad/s,
-    ramped at 0.3 m/s^2 up, 0.6 m/s^2 down and 1.74 rad/s^2 until SETA/SETRA change them.
-    Underneath, the PD loop and body dynamics of `velocity_loop`, torques saturated.
+    Each cycle the firmware caps the commanded velocities, moves its set-points toward them
+    (accelerations while speeding up, decelerations while slowing down, `reversal` for a
+    command of the opposite sign, `snap` for a change between nearly equal magnitudes),
+    and drives the robot: `kinematic` executes the set-points exactly, one forward-Euler
+    step per packet cycle (AMRISim moves its robot so); `dynamic` ramps every dt under the
+    PD loop and body dynamics of `velocity_loop`, torques saturated (a physical drive).
+    `preset` fills the keys not given (FIRMWARE_PRESETS; default amrisim, docs/realistic.md).
     """
 
+    preset: Literal["amrisim", "powerbot"] = Field(
+        "amrisim", description="named set of the values below; keys given in the file win"
+    )
+    drive: Literal["kinematic", "dynamic"] = Field(
+        "kinematic", description="set-points executed exactly per cycle, or PD loop + dynamics"
+    )
+    reversal: Literal["at_once", "ramp", "at_once_to_negative"] = Field(
+        "at_once_to_negative",
+        description="a command of the opposite sign: taken at once; ramped through zero "
+        "(deceleration to zero, then acceleration); or at once from positive to negative "
+        "and ramped at the deceleration from negative to positive (AMRISim)",
+    )
+    snap: tuple[NonNegative, NonNegative] = Field(
+        (0.01, 0.05),
+        description="[m/s, rad/s]: a command whose magnitude is within this of the "
+        "set-point's is taken at once",
+    )
     max_v: Positive = Field(2.0, le=10.0, description="set-point cap, m/s")
-    max_omega: Positive = Field(1.74, le=20.0, description="set-point cap, rad/s")
+    max_omega: Positive = Field(1.7454, le=20.0, description="set-point cap, rad/s (100 deg/s)")
     trans_accel: Positive = Field(0.3, description="set-point ramp speeding up, m/s^2")
     trans_decel: Positive = Field(0.6, description="set-point ramp slowing down, m/s^2")
-    rot_accel: Positive = Field(1.74, description="rad/s^2")
-    rot_decel: Positive = Field(1.74, description="rad/s^2")
+    rot_accel: Positive = Field(1.7453, description="rad/s^2")
+    rot_decel: Positive = Field(1.7453, description="rad/s^2")
+    timing: FirmwareTiming = FirmwareTiming()
     velocity_loop: DynamicPlant = DynamicPlant(saturate_torque=True)
     odometry: Odometry = Odometry()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _fill_preset(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            preset = data.get("preset", "amrisim")
+            if isinstance(preset, str) and preset in FIRMWARE_PRESETS:
+                out = {**FIRMWARE_PRESETS[preset], **data}
+                timing = data.get("timing")
+                if isinstance(timing, dict):  # a partial timing keeps the preset's other keys
+                    out["timing"] = {**FIRMWARE_PRESETS[preset]["timing"], **timing}
+                return out
+        return data
+
+
+ACCELERATION_KEYS = ("trans_accel", "trans_decel", "rot_accel", "rot_decel")
+
+
+class RobotSettings(Model):
+    """What the client sets on the robot: `afvsc run-robot` sends it, and the realistic
+    scenario simulates the same (one source of truth for both), SI units.
+
+    Commands are capped at max_v / max_omega (and never above the robot's own caps) before
+    they leave as VEL in whole mm/s and RVEL in whole deg/s; each acceleration is sent as
+    SETA / SETRA (whole mm/s^2, deg/s^2), null = not sent, the robot keeps its own ramp.
+    """
+
+    max_v: Positive = Field(0.8, description="cap on |v| sent to the robot, m/s")
+    max_omega: Positive = Field(1.5, description="cap on |omega| sent to the robot, rad/s")
+    trans_accel: Positive | None = Field(
+        1.0, le=5.0, description="SETA acceleration, m/s^2 (null: not sent)"
+    )
+    trans_decel: Positive | None = Field(
+        1.0, le=5.0, description="SETA deceleration, m/s^2 (null: not sent)"
+    )
+    rot_accel: Positive | None = Field(
+        5.0, le=10.0, description="SETRA acceleration, rad/s^2 (null: not sent)"
+    )
+    rot_decel: Positive | None = Field(
+        5.0, le=10.0, description="SETRA deceleration, rad/s^2 (null: not sent)"
+    )
+
+    def sent_accelerations(self) -> dict[str, float]:
+        """The accelerations sent, as the protocol carries them (whole mm/s^2, deg/s^2)."""
+        out: dict[str, float] = {}
+        for key in ACCELERATION_KEYS:
+            value = getattr(self, key)
+            if value is not None:
+                out[key] = (
+                    _half_away(1000.0 * value) / 1000.0
+                    if key.startswith("trans")
+                    else math.radians(_half_away(math.degrees(value)))
+                )
+        return out
+
+
+def _half_away(x: float) -> float:
+    """Nearest whole number, halves away from zero (as every command, model/command_link)."""
+    return math.copysign(math.floor(abs(x) + 0.5), x)
 
 
 class Realistic(Model):
@@ -275,18 +415,9 @@ class TuneSection(Model):
 
 
 class RunRobot(Model):
-    """Limits and link settings of `afvsc run-robot`, SI units (sent as mm/s and deg/s).
+    """Safety and link settings of `afvsc run-robot`; what it sets on the robot (caps,
+    SETA/SETRA) is `robot_settings`, shared with the realistic scenario."""
 
-    The velocity caps default well below the PowerBot's maxima and may never exceed
-    `robot.max_linear_velocity` / `robot.max_angular_velocity` (checked on loading).
-    """
-
-    max_v: Positive = Field(0.8, description="cap on |v| sent to the robot, m/s")
-    max_omega: Positive = Field(1.5, description="cap on |omega| sent to the robot, rad/s")
-    trans_accel: Positive = Field(1.0, le=5.0, description="SETA acceleration, m/s^2")
-    trans_decel: Positive = Field(1.0, le=5.0, description="SETA deceleration, m/s^2")
-    rot_accel: Positive = Field(5.0, le=10.0, description="SETRA acceleration, rad/s^2")
-    rot_decel: Positive = Field(5.0, le=10.0, description="SETRA deceleration, rad/s^2")
     max_position_error: Positive = Field(
         1.0, le=100.0, description="abort when xy_e exceeds this, m (not in --dry-run)"
     )
@@ -302,6 +433,9 @@ class RunRobot(Model):
     baud: int | None = Field(
         None, gt=0, le=4_000_000, description="serial baud rate; default the model's (ARIA: 9600)"
     )
+
+
+_LEGACY_RUN_ROBOT_KEYS = ("max_v", "max_omega", *ACCELERATION_KEYS)
 
 
 # --- the experiment --------------------------------------------------------------------
@@ -323,7 +457,25 @@ class Experiment(Model):
     controllers: list[Controller] = Field(min_length=1)
     sweep: SweepSection | None = Field(None, exclude=True, description="afvsc sweep defaults")
     tune: TuneSection | None = Field(None, exclude=True, description="afvsc tune defaults")
-    run_robot: RunRobot = Field(RunRobot(), validate_default=True)
+    robot_settings: RobotSettings = Field(RobotSettings(), validate_default=True)
+    run_robot: RunRobot = RunRobot()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _legacy_run_robot(cls, data: Any) -> Any:
+        """Older files kept the caps and SETA/SETRA in run_robot: move them across."""
+        if not isinstance(data, dict) or not isinstance(data.get("run_robot"), dict):
+            return data
+        rr = dict(data["run_robot"])
+        moved = {k: rr.pop(k) for k in _LEGACY_RUN_ROBOT_KEYS if k in rr}
+        if not moved:
+            return data
+        if "robot_settings" in data:
+            raise ValueError(
+                f"run_robot.{next(iter(moved))}: the caps and accelerations belong in "
+                "robot_settings (give them once)"
+            )
+        return {**data, "run_robot": rr, "robot_settings": moved}
 
     @field_validator("controllers")
     @classmethod
@@ -334,9 +486,9 @@ class Experiment(Model):
             raise ValueError(f"controller names must be unique, repeated: {', '.join(dup)}")
         return v
 
-    @field_validator("run_robot")
+    @field_validator("robot_settings")
     @classmethod
-    def _below_robot_maxima(cls, v: RunRobot, info: ValidationInfo) -> RunRobot:
+    def _below_robot_maxima(cls, v: RobotSettings, info: ValidationInfo) -> RobotSettings:
         robot = info.data.get("robot")
         if robot is None:
             return v
@@ -365,7 +517,35 @@ class Experiment(Model):
                     f"disturbances.{needs[0]}: the kinematic plant has no dynamics "
                     "(use plant kind: dynamic or scenario: realistic)"
                 )
+        if self.scenario == "realistic" and self.realistic.firmware.drive == "kinematic":
+            if self.realistic.firmware.odometry.heading_random_walk:
+                raise ValueError(
+                    "realistic.firmware.odometry.heading_random_walk: the kinematic drive "
+                    "reports its true pose (no odometric drift; use drive: dynamic)"
+                )
+            needs = self.disturbances.dynamic_fields
+            if needs:
+                raise ValueError(
+                    f"disturbances.{needs[0]}: the kinematic drive of realistic.firmware has "
+                    "no dynamics (use drive: dynamic, e.g. preset: powerbot)"
+                )
         return self
+
+    @property
+    def firmware(self) -> Firmware:
+        """The realistic scenario's firmware as the run sets it up: its own ramps replaced by
+        the SETA/SETRA accelerations robot_settings sends (as the protocol carries them)."""
+        fw = self.realistic.firmware
+        sent = self.robot_settings.sent_accelerations()
+        return fw.model_copy(update=sent) if sent else fw
+
+    def command_caps(self, robot_caps: tuple[float, float] | None = None) -> tuple[float, float]:
+        """Caps on the commands sent: robot_settings', never above the firmware's own (or
+        `robot_caps`, what a real robot reports, in run-robot)."""
+        rs = self.robot_settings
+        if robot_caps is None:
+            robot_caps = (self.realistic.firmware.max_v, self.realistic.firmware.max_omega)
+        return min(rs.max_v, robot_caps[0]), min(rs.max_omega, robot_caps[1])
 
     @property
     def control_period(self) -> float:
@@ -393,17 +573,16 @@ class Experiment(Model):
 
     @property
     def command_limits(self) -> tuple[float, float]:
-        """|v_c|, |omega_c| beyond which a command saturates: the firmware's caps as the
-        protocol carries them (whole mm/s, deg/s) in the realistic scenario, Table 6's
-        maxima in the ideal one (where nothing clips them)."""
+        """|v_c|, |omega_c| beyond which a command saturates: the caps on the commands sent
+        (`command_caps` in whole mm/s and deg/s, as run-robot applies them) in the realistic
+        scenario, Table 6's maxima in the ideal one (where nothing clips them)."""
         if self.scenario == "ideal":
             return self.robot.max_linear_velocity, self.robot.max_angular_velocity
-        fw = self.realistic.firmware
+        cap_v, cap_omega = self.command_caps()
         if not self.realistic.quantise_commands:
-            return fw.max_v, fw.max_omega
-        return math.floor(fw.max_v * 1000.0) / 1000.0, math.radians(
-            math.floor(math.degrees(fw.max_omega))
-        )
+            return cap_v, cap_omega
+        deg = 180.0 / math.pi  # as model/command_link.py
+        return math.floor(cap_v * 1000.0) / 1000.0, math.floor(cap_omega * deg) / deg
 
     def controller(self, name: str) -> Any:
         """The controller named `name`; ConfigError listing the configured ones if none."""

@@ -1,8 +1,8 @@
 """Commands as the robot protocol carries them: VEL in mm/s and RVEL in deg/s.
 
-In the realistic scenario a command leaves the client as whole mm/s and deg/s (ARIA sends
-VEL and RVEL as integers, docs/protocol.md section 6), clamped to the
-firmware's caps as whole units (2000 mm/s, 99 deg/s for the AMRISim PowerBot).
+A command leaves the client as whole mm/s and deg/s (ARIA sends VEL and RVEL as integers,
+docs/protocol.md section 6), clamped to the caps on the commands sent (the experiment's
+`command_caps`: robot_settings', never above the robot's own) as whole units.
 
 One rule for `simulate` and `run-robot`: round to the nearest whole unit (halves away from
 zero), then clamp to the cap rounded down to whole units, so a command never goes out above
@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..config import Realistic
+from ..config import Experiment
 from ..ops import SCALAR, Ops
 
 _DEG = 180.0 / math.pi
@@ -40,11 +40,12 @@ class CommandLink:
         return cls(True, float(math.floor(max_v * 1000.0)), float(math.floor(max_omega * _DEG)))
 
     @classmethod
-    def from_config(cls, r: Realistic) -> CommandLink:
-        fw = r.firmware
-        if r.quantise_commands:
-            return cls.whole_units(fw.max_v, fw.max_omega)
-        return cls(False, fw.max_v * 1000.0, fw.max_omega * _DEG)
+    def from_experiment(cls, e: Experiment) -> CommandLink:
+        """The realistic scenario's link: the experiment's command caps (run-robot's)."""
+        cap_v, cap_omega = e.command_caps()
+        if e.realistic.quantise_commands:
+            return cls.whole_units(cap_v, cap_omega)
+        return cls(False, cap_v * 1000.0, cap_omega * _DEG)
 
     @property
     def caps(self) -> tuple[float, float]:

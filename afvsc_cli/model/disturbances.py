@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from ..config import FirmwareTiming
 from ..config.scenarios import Disturbances, Odometry, TorqueNoise
 from .plant import StepDisturbance
 
@@ -46,8 +47,11 @@ def torque_series(d: Disturbances, n: int, dt: float) -> np.ndarray:
     return out
 
 
-def random_sources(d: Disturbances, odometry: Odometry | None = None) -> list[str]:
-    """The random sources a run draws from `d.seed` (empty: the seed changes nothing)."""
+def random_sources(
+    d: Disturbances, odometry: Odometry | None = None, timing: FirmwareTiming | None = None
+) -> list[str]:
+    """The random sources a run draws from `d.seed` (empty: the seed changes nothing); the
+    realistic scenario's timing (model/command_timing.py) is one unless fixed."""
     sources = []
     if any(d.torque.noise.std):
         sources.append("disturbances.torque.noise")
@@ -55,6 +59,8 @@ def random_sources(d: Disturbances, odometry: Odometry | None = None) -> list[st
         sources.append("disturbances.velocity_noise")
     if odometry is not None and odometry.heading_random_walk:
         sources.append("realistic.firmware.odometry.heading_random_walk")
+    if timing is not None and (timing.phase[1] > timing.phase[0] or timing.phase_walk > 0):
+        sources.append("realistic.firmware.timing")
     return sources
 
 

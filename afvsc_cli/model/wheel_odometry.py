@@ -70,12 +70,16 @@ class DeadReckoning:
 
     def report(self, s: OdometryState, ops: Ops = SCALAR) -> tuple[Any, Any, Any]:
         """The pose as a SIP carries it (rounded to whole units), unwrapped heading."""
+        return self.quantised(s.x, s.y, s.theta, ops)
+
+    def quantised(self, x: Any, y: Any, theta: Any, ops: Ops = SCALAR) -> tuple[Any, Any, Any]:
+        """A pose in whole SIP units (unchanged when quantise is off)."""
         c = self.config
         if not c.quantise:
-            return s.x, s.y, s.theta
+            return x, y, theta
         pu, au = c.position_unit, c.angle_unit
         return (
-            pu * ops.floor(s.x / pu + 0.5),
-            pu * ops.floor(s.y / pu + 0.5),
-            au * ops.floor(s.theta / au + 0.5),
+            pu * ops.floor(x / pu + 0.5),
+            pu * ops.floor(y / pu + 0.5),
+            au * ops.floor(theta / au + 0.5),
         )

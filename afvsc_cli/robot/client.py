@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..config import RunRobot
+from ..config import RobotSettings
 from ..errors import ProtocolError, RobotLinkError
 from ..model.command_link import round_half_away
 from .port import Link
@@ -131,17 +131,19 @@ def open_session(link: Link, peer: Peer) -> Peer:
     return peer
 
 
-def prepare_motion(link: Link, settings: RunRobot, dry_run: bool) -> None:
-    """Reset odometry; unless dry-running, enable the motors and set the ramp limits."""
+def prepare_motion(link: Link, settings: RobotSettings, dry_run: bool) -> None:
+    """Reset odometry; unless dry-running, enable the motors and send the ramp limits that
+    robot_settings gives (SETA/SETRA; a null one is not sent: the robot keeps its own)."""
     link.send(codec.seto())
     if dry_run:
         return
     link.send(codec.enable(True))
-    whole = round_half_away  # the rule every command follows (model/command_link.py)
-    link.send(codec.seta(int(whole(1000.0 * settings.trans_accel))))
-    link.send(codec.seta(-int(whole(1000.0 * settings.trans_decel))))
-    link.send(codec.setra(int(whole(math.degrees(settings.rot_accel)))))
-    link.send(codec.setra(-int(whole(math.degrees(settings.rot_decel)))))
+    for key, value in settings.sent_accelerations().items():  # whole units already
+        sign = -1 if key.endswith("decel") else 1
+        if key.startswith("trans"):
+            link.send(codec.seta(sign * int(round_half_away(1000.0 * value))))
+        else:
+            link.send(codec.setra(sign * int(round_half_away(math.degrees(value)))))
 
 
 def _send_quietly(link: Link, data: bytes) -> bool:
@@ -152,14 +154,21 @@ def _send_quietly(link: Link, data: bytes) -> bool:
         return False
 
 
+# Decelerations assumed where robot_settings sent none (the robot kept its own, unknown
+# here): slower than any preset's, so the wait errs long.
+UNSENT_DECEL = (0.3, 0.8)  # m/s^2, rad/s^2
+
+
 def rest_wait(
-    speeds: tuple[float, float] | None, settings: RunRobot, caps: tuple[float, float]
+    speeds: tuple[float, float] | None, settings: RobotSettings, caps: tuple[float, float]
 ) -> float:
     """How long to wait for rest after STOP: the time the decelerations need to bring the
     last reported speeds (the caps if none was reported) to zero, times REST_WAIT_FACTOR,
     plus REST_WAIT_MARGIN for the SIPs that show it."""
     v, w = speeds if speeds is not None else caps
-    need = max(abs(v) / settings.trans_decel, abs(w) / settings.rot_decel)
+    trans = settings.trans_decel or UNSENT_DECEL[0]
+    rot = settings.rot_decel or UNSENT_DECEL[1]
+    need = max(abs(v) / trans, abs(w) / rot)
     return REST_WAIT_FACTOR * need + REST_WAIT_MARGIN
 
 

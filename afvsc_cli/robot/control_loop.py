@@ -1,12 +1,13 @@
 """`afvsc run-robot`: one controller driving a robot along the reference, one row per SIP.
 
 Per SIP (100 ms): odometric pose -> reference at t = time since the first SIP -> error (7)
--> the controller `simulate` uses -> clamp to run_robot's caps -> VEL (mm/s) and RVEL
+-> the controller `simulate` uses -> clamp to robot_settings' caps -> VEL (mm/s) and RVEL
 (deg/s) in one write -> one flushed row. The reference is placed rigidly (rotated and
 translated) so that the first odometric pose has exactly the configured error q_e(0).
 The controller's dt is the nominal SIP cycle times the number of cycles since the last SIP
-(1 unless SIPs were lost), not the jittery PC-side interval: the robot samples on its own
-clock, and the run stays reproducible.
+(1 unless SIPs were lost), not the jittery PC-side interval, and the reference's time t is
+the sum of those (whole cycles since the first SIP): the robot samples on its own clock,
+and the run stays reproducible (a run against the emulator repeats `simulate`).
 """
 
 from __future__ import annotations
@@ -138,10 +139,10 @@ class LoopResult:
 def command_link(
     experiment: Experiment, factors: ModelFactors, config: dict[str, Any]
 ) -> CommandLink:
-    """VEL/RVEL in whole mm/s and deg/s, capped at run_robot's caps and never above the
+    """VEL/RVEL in whole mm/s and deg/s, capped at robot_settings' caps and never above the
     robot's own (its model's maxima, its CONFIG's top speeds): the smallest, in whole units."""
-    rr = experiment.run_robot
-    own = CommandLink.whole_units(rr.max_v, rr.max_omega)
+    rs = experiment.robot_settings
+    own = CommandLink.whole_units(rs.max_v, rs.max_omega)
     vel = [own.max_vel, math.floor(factors.max_velocity)]
     rvel = [own.max_rvel, math.floor(factors.max_rot_velocity)]
     top_v, top_w = config.get("trans_vel_top", 0), config.get("rot_vel_top", 0)
@@ -241,16 +242,18 @@ def control_loop(
     duration = experiment.sampling.duration
     ref: PlacedReference | None = None
     t0 = t_prev = None
+    t_nominal = 0.0
     try:
-        prepare_motion(link, rr, dry_run)
+        prepare_motion(link, experiment.robot_settings, dry_run)
         for sip, t_rx in settled_sips(link, rr, stop, res, cycle, dry_run, factors):
             odo = odo.update(sip)
             if t0 is None or ref is None:
                 t0, ref = t_rx, PlacedReference(experiment, (odo.x, odo.y, odo.theta))
-            t = t_rx - t0
+            n_cycles = 1 if t_prev is None else max(1, round((t_rx - t_prev) / cycle))
+            t_nominal = 0.0 if t_prev is None else t_nominal + n_cycles * cycle
+            t = t_nominal  # the robot's clock: whole cycles since the first SIP
             if t >= duration - 0.5 * cycle:
                 return res
-            n_cycles = 1 if t_prev is None else max(1, round((t_rx - t_prev) / cycle))
             if t_prev is not None:
                 res.periods.append(t_rx - t_prev)
             t_prev = t_rx
@@ -342,6 +345,5 @@ def loop_timing(res: LoopResult, cycle: float) -> dict[str, Any]:
 
 def columns_for(experiment: Experiment) -> tuple[str, ...]:
     """simulate's columns, the controller's own (AFVSC betas), then the robot's."""
-    rr = experiment.run_robot
-    ctrl = build_controller(experiment.controllers[0], (rr.max_v, rr.max_omega))
+    ctrl = build_controller(experiment.controllers[0], experiment.command_caps())
     return COLUMNS + ctrl.extra_columns + ROBOT_COLUMNS

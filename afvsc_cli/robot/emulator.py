@@ -11,7 +11,8 @@ from __future__ import annotations
 import math
 
 from ..config import Firmware as FirmwareConfig
-from ..config import Robot
+from ..config import FirmwareTiming, Robot
+from ..model.command_timing import CycleTiming, draw_timing
 from ..model.firmware import Firmware, FirmwareState
 from ..model.posture import posture_error
 from .protocol import codec
@@ -19,6 +20,7 @@ from .protocol.codec import Cmd, Packet, frame, read_int_arg, split_vel2
 from .protocol.sip import ModelFactors, encode_config, encode_sip, identity_data, sip_from_motion
 
 EMULATOR_NAME = "afvsc-emulator"
+TIMING_CYCLES = 100_000  # cycles of drawn timing (2.8 h at 100 ms), then it repeats
 WATCHDOG = 2.0  # s without any packet: the robot stops (AMRISim's default period)
 SIP_PERIOD = 0.1  # s
 TEMPERATURE_NONE = -127  # what AMRISim sends without a temperature sensor
@@ -35,6 +37,9 @@ class EmulatedRobot:
         name: str = EMULATOR_NAME,
         watchdog: float = WATCHDOG,
         ignore_stop: float = 0.0,
+        command_delay: int = 1,
+        seed: int = 0,
+        substeps: int = 20,
     ) -> None:
         self.factors = factors
         self.name = name
@@ -43,6 +48,11 @@ class EmulatedRobot:
         self.firmware = Firmware(robot or Robot(), firmware or FirmwareConfig())
         self._loop = self.firmware.loop
         self.state: FirmwareState = self.firmware.initial_state(0.0, 0.0, 0.0)
+        self.command_delay = command_delay
+        self.substeps = substeps
+        timing: FirmwareTiming = self.firmware.config.timing
+        steps, _ = self.firmware.steps_per_cycle(substeps, SIP_PERIOD / substeps, SIP_PERIOD)
+        self.timing: CycleTiming = draw_timing(timing, seed, TIMING_CYCLES, steps)
         self.origin = (0.0, 0.0, 0.0)  # true pose where odometry reads zero (SETO)
         self.t = 0.0
         self.events: list[str] = []  # decoded commands and notable events, for the log
@@ -58,6 +68,10 @@ class EmulatedRobot:
         self.last_packet = self.t
         self.watchdog_tripped = False
         self.stop_ignored_until: float | None = None
+        self.cycle: int | None = None  # cycle index since the first motion command
+        self.step_in_cycle = 0
+        self.history: list[tuple[float, float]] = []  # command standing after each SIP
+        self.in_force = self.new = (0.0, 0.0)
 
     # --- commands --------------------------------------------------------------------
 
@@ -98,6 +112,8 @@ class EmulatedRobot:
         elif pid in (Cmd.VEL, Cmd.RVEL, Cmd.VEL2):
             if self.enabled:
                 self._velocity(pid, arg)
+                if self.cycle is None:  # the first motion command: the timing starts here
+                    self.cycle, self.history = 0, []
         elif pid in (Cmd.SETA, Cmd.SETRA) and arg:
             self._ramp(pid, arg)
         elif pid in (Cmd.STOP, Cmd.ESTOP) and self._ignores_stop():
@@ -106,6 +122,8 @@ class EmulatedRobot:
             self.v_cmd = self.omega_cmd = 0.0
             if pid == Cmd.ESTOP:  # maximum deceleration: the set-points drop at once
                 self.state = self.state._replace(v_set=0.0, omega_set=0.0)
+            self.in_force = self.new = (0.0, 0.0)  # STOP acts now, whatever the timing
+            self.cycle = None
         elif pid == Cmd.CONFIG:
             return [frame(codec.CONFIG_PACKET, self.config_data())]
         return []  # PULSE, OPEN again, SETV/SETRV (position moves only), unknown
@@ -138,7 +156,8 @@ class EmulatedRobot:
     # --- time and SIPs ---------------------------------------------------------------
 
     def advance(self, dt: float) -> None:
-        """Move the robot on by dt; the watchdog stops it after `watchdog` s of silence."""
+        """Move the robot on by one integration step dt (SIP_PERIOD / substeps); the watchdog
+        stops it after `watchdog` s of silence."""
         ignoring = self.stop_ignored_until is not None and self.t < self.stop_ignored_until
         silent = self.t - self.last_packet > self.watchdog
         if self.is_open and not self.watchdog_tripped and silent and not ignoring:
@@ -146,17 +165,43 @@ class EmulatedRobot:
             if self.v_cmd or self.omega_cmd:
                 self.events.append(f"watchdog: no command for {self.watchdog:g} s, stopping")
             self.v_cmd = self.omega_cmd = 0.0
-        v, w = (self.v_cmd, self.omega_cmd) if self.enabled else (0.0, 0.0)
-        _, self.state = self.firmware.step(self.state, v, w, dt, self._loop)
+            self.in_force = self.new = (0.0, 0.0)
+            self.cycle = None
+        i = self.step_in_cycle
+        if self.cycle is None:  # no timing (not yet commanded, stopped): the command as it is
+            cmd = (self.v_cmd, self.omega_cmd) if self.enabled else (0.0, 0.0)
+            self.in_force = self.new = cmd
+        elif i == 0:
+            k = self.timing.command_index(self.cycle % TIMING_CYCLES, self.command_delay)
+            self.new = self.history[k] if 0 <= k < len(self.history) else self.in_force
+        if self.cycle is not None and not self.enabled:
+            self.in_force = self.new = (0.0, 0.0)
+        steps, step_dt = self.firmware.steps_per_cycle(self.substeps, dt, SIP_PERIOD)
+        if steps == self.substeps or i == 0:  # the kinematic drive: one step per cycle
+            switch = (
+                0 if self.cycle is None else int(self.timing.switch[self.cycle % TIMING_CYCLES])
+            )
+            v, w = self.in_force if i < switch else self.new
+            _, self.state = self.firmware.step(self.state, v, w, step_dt, self._loop)
         self.t += dt
+        self.step_in_cycle = (i + 1) % self.substeps
+
+    def end_cycle(self) -> None:
+        """At each SIP: the command standing now is the one sent after the previous SIP."""
+        if self.cycle is not None:
+            self.history.append((self.v_cmd, self.omega_cmd) if self.enabled else (0.0, 0.0))
+            self.in_force = self.new
+            self.cycle += 1
+        self.step_in_cycle = 0
 
     def sip(self) -> bytes:
         """The SIP for the present state: odometry relative to the last SETO."""
         p = self.state.plant
         x, y, th = posture_error(*self.origin, p.x, p.y, p.theta)  # pose in the SETO frame
         f = self.factors
+        v, w = self.firmware.reported_velocities(self.state)
         sip = sip_from_motion(
-            x, y, th, p.v, p.omega, f,
+            x, y, th, v, w, f,
             battery=f.battery_dv, flags=1 if self.enabled else 0, gripper=0, analog=0,
             digital_in=0xFF, digital_out=0xFF, battery_x10=f.battery_dv, charge_state=0,
             fault_flags=0, lat_vel=0, temperature=TEMPERATURE_NONE, state_of_charge=0,

@@ -81,6 +81,7 @@ def _session(
             step += 1
             if step % steps_per_sip == 0 and robot.is_open:
                 write(robot.sip())
+                robot.end_cycle()
         if robot.events:
             log.write(robot)
 

@@ -36,19 +36,19 @@ PROBE_COLUMNS = (
     "lvel_mm_s", "rvel_mm_s", "x", "y", "theta", "v", "omega", "v_sent", "omega_sent",
     "latency", "battery", "stall",
 )  # fmt: skip
-STEP_SHARE_V = 0.5  # of run_robot.max_v: the translation steps (at most MAX_STEP_V)
-STEP_SHARE_OMEGA = 0.6  # of run_robot.max_omega: the rotation steps (at most MAX_STEP_OMEGA)
+STEP_SHARE_V = 0.5  # of robot_settings.max_v: the translation steps (at most MAX_STEP_V)
+STEP_SHARE_OMEGA = 0.6  # of robot_settings.max_omega: the rotation steps (at most MAX_STEP_OMEGA)
 MAX_STEP_V = 0.4  # m/s
 MAX_STEP_OMEGA = 1.0  # rad/s
 BEYOND_CAP = 1.3  # the rotation above the cap: this times the robot's cap ...
-BEYOND_LIMIT = 2.0  # ... and at most this times run_robot.max_omega
+BEYOND_LIMIT = 2.0  # ... and at most this times robot_settings.max_omega
 DEFAULT_MAX_DISTANCE = 1.5  # m from the start
 
 
 def probe_limits(experiment: Experiment, factors: ModelFactors, config: dict[str, Any]) -> Limits:
     """Step amplitudes inside run-robot's caps; the cap rotation above the robot's own cap
-    (its CONFIG rot_vel_top, else run_robot.max_omega), never above the model's maximum."""
-    rr = experiment.run_robot
+    (its CONFIG rot_vel_top, else robot_settings.max_omega), never above the model's maximum."""
+    rr = experiment.robot_settings
     top = config.get("rot_vel_top", 0)
     cap = math.radians(top) if isinstance(top, int) and top > 0 else rr.max_omega
     beyond = min(
@@ -173,7 +173,7 @@ def probe_loop(
     try:
         link.recording = []
         try:
-            prepare_motion(link, rr, False)
+            prepare_motion(link, probe.experiment.robot_settings, False)
         finally:
             probe.settings = settings_sent(b"".join(link.recording))
             link.recording = None

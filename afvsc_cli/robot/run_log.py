@@ -7,6 +7,7 @@ complete; `simulate`'s folders are written atomically instead (outputs.write_run
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import shutil
@@ -14,9 +15,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import yaml
+
 from ..config import Experiment, dump_experiment
-from ..errors import OutputError
+from ..errors import ConfigError, OutputError, ProtocolError
+from ..model.identification import Log
 from ..sim.run_folders import CSV_FORMAT, check_writable, write_text_atomic
+from .protocol.sip import model_factors
 
 
 class RunLog:
@@ -66,3 +72,153 @@ def _finite(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_finite(v) for v in value]
     return value
+
+
+# --- reading a run back for `afvsc identify` ----------------------------------------------
+
+ACCELERATION_KEYS = ("trans_accel", "trans_decel", "rot_accel", "rot_decel")
+
+
+def _read_yaml(path: Path) -> dict[str, Any]:
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f"{path}: cannot be read: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: must hold a mapping")
+    return data
+
+
+def _sent_accelerations(config: dict[str, Any]) -> dict[str, float]:
+    """SETA/SETRA a run sent, as the protocol carries them: `robot_settings` (null = not
+    sent), or `run_robot` in folders written before that section existed (always sent)."""
+    section: Any = config.get("robot_settings")
+    if not isinstance(section, dict):
+        section = config.get("run_robot")
+    if not isinstance(section, dict):
+        section = {}
+    out: dict[str, float] = {}
+    for key in ACCELERATION_KEYS:
+        value = section.get(key)
+        if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
+            out[key] = (
+                round(1000.0 * value) / 1000.0
+                if key.startswith("trans")
+                else math.radians(round(math.degrees(value)))
+            )
+    return out
+
+
+def read_velocity_log(path: Path) -> tuple[Log, dict[str, Any] | None]:
+    """A run for identification: a run folder (timeseries.csv, config.yaml) of `run-robot`
+    or `probe`, or a probe CSV (its SETA/SETRA from a settings.yaml beside it). Returns the
+    log and the run's config (as plain YAML) if it has one."""
+    config: dict[str, Any] | None = None
+    if path.is_dir():
+        csv_path, cfg_path = path / "timeseries.csv", path / "config.yaml"
+        if not csv_path.is_file():
+            raise ConfigError(f"{path}: no timeseries.csv (not a run folder)")
+        config = _read_yaml(cfg_path) if cfg_path.is_file() else None
+        sent = _sent_accelerations(config) if config else {}
+        summary = _read_json(path / "summary.json")
+        if isinstance(summary.get("settings_sent"), dict):  # a probe's: what really went out
+            sent = {
+                k: float(v)
+                for k, v in summary["settings_sent"].items()
+                if k in ACCELERATION_KEYS and isinstance(v, int | float) and v > 0
+            }
+    elif path.is_file():
+        csv_path = path
+        settings = path.parent / "settings.yaml"
+        table = _read_yaml(settings) if settings.is_file() else {}
+        entry = table.get(path.name, {})
+        if not isinstance(entry, dict):
+            raise ConfigError(f"{settings}: {path.name}: must be a mapping of accelerations")
+        sent = _sent_accelerations({"robot_settings": entry})
+    else:
+        raise ConfigError(f"{path}: no such run folder or file")
+    model = "powerbot"
+    if config and isinstance(config.get("robot"), dict):
+        model = str(config["robot"].get("model", model))
+    try:
+        factors = model_factors(model)
+    except ProtocolError as exc:
+        raise ConfigError(f"{path}: robot.model: {exc}") from None
+    columns, data = _read_csv(csv_path)
+    need_probe = ("cmd_vel", "cmd_rvel", "lvel", "rvel")
+    need_run = ("v_sent", "omega_sent", "v", "omega")
+    if all(f"{c}_{u}" in columns for c, u in zip(need_probe, ("mm_s", "deg_s", "mm_s", "mm_s"))):
+        columns = [_PROBE_NAMES.get(c, c) for c in columns]  # `afvsc probe`'s units in names
+    if all(c in columns for c in need_probe):
+        col = {c: data[:, columns.index(c)] for c in need_probe}
+        cmd_v, cmd_w = col["cmd_vel"] / 1000.0, np.radians(col["cmd_rvel"])
+        v = 0.5e-3 * (col["lvel"] + col["rvel"])
+        w = 0.5 * (col["rvel"] - col["lvel"]) * factors.diff_conv
+    elif all(c in columns for c in need_run):
+        cmd_v, cmd_w, v, w = (data[:, columns.index(c)] for c in need_run)
+    else:
+        raise ConfigError(
+            f"{csv_path}: needs the columns {', '.join(need_probe)} (a probe) or "
+            f"{', '.join(need_run)} (a run-robot run)"
+        )
+    if len(v) < 10:
+        raise ConfigError(f"{csv_path}: {len(v)} rows: too short to fit anything")
+    t = data[:, columns.index("t")] if "t" in columns else np.arange(len(v)) * 0.1
+    cycle = float(np.median(np.diff(t))) if len(t) > 1 else 0.1
+    cycle = round(cycle, 2) if abs(cycle - round(cycle, 2)) < 0.01 else cycle
+    name = str(path)
+    return Log(name, cmd_v, cmd_w, v, w, cycle, sent), config
+
+
+_PROBE_NAMES = {
+    "cmd_vel_mm_s": "cmd_vel",
+    "cmd_rvel_deg_s": "cmd_rvel",
+    "lvel_mm_s": "lvel",
+    "rvel_mm_s": "rvel",
+}
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    """summary.json as a mapping ({} if absent or unreadable: it is optional here)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    try:
+        with open(path, encoding="utf-8", newline="") as fh:
+            rows = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot be read: {exc}") from None
+    if not rows:
+        raise ConfigError(f"{path}: empty")
+    header = [h.strip() for h in rows[0]]
+    values = []
+    for i, row in enumerate(rows[1:], start=2):
+        if not row:
+            continue
+        try:
+            values.append([float(x) if x.strip() else math.nan for x in row])
+        except ValueError:
+            raise ConfigError(f"{path}:{i}: not a number in {row!r}") from None
+        if len(row) != len(header):
+            raise ConfigError(f"{path}:{i}: {len(row)} values for {len(header)} columns")
+    data = np.array(values, dtype=float).reshape(len(values), len(header))
+    for c in (
+        "cmd_vel",
+        "cmd_rvel",
+        "lvel",
+        "rvel",
+        "v_sent",
+        "omega_sent",
+        "v",
+        "omega",
+        *_PROBE_NAMES,
+    ):
+        if c in header and not np.all(np.isfinite(data[:, header.index(c)])):
+            k = int(np.argmax(~np.isfinite(data[:, header.index(c)])))
+            raise ConfigError(f"{path}:{k + 2}: column {c} is empty or not finite")
+    return header, data

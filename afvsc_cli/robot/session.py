@@ -231,7 +231,9 @@ def run_session(
                 res = drive.loop(link, factors, wire, log, flag, cycle)
             finally:
                 speeds = None if res is None else res.last_speeds
-                stop = safe_stop(link, factors, rest_wait(speeds, rr, caps), cycle)
+                stop = safe_stop(
+                    link, factors, rest_wait(speeds, experiment.robot_settings, caps), cycle
+                )
                 stopped = True
                 log.close()
             doc = drive.summary(res, cycle, caps, scenario)

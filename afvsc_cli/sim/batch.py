@@ -48,7 +48,7 @@ ARRAYABLE: frozenset[Path_] = frozenset(
 _KNOWN_KEYS: dict[str, frozenset[str]] = {
     where: frozenset(keys.split())
     for where, keys in {
-        "": "name trajectory sampling robot plant scenario controllers run_robot",  # run_robot: the robot link only
+        "": "name trajectory sampling robot plant scenario controllers run_robot robot_settings",  # robot only
         "trajectory": "kind initial_error x_amplitude y_amplitude period phase radius speed heading",
         "sampling": "dt duration",
         "robot": "model mass inertia wheel_radius half_wheel_separation com_offset "
@@ -132,6 +132,8 @@ def _at_default(where: str, key: str, value: Any, dt: float) -> bool:
     default = _AT_DEFAULT[where][key]
     if where == "" and key == "realistic":
         return True
+    if where == "" and key == "disturbances":  # the seed is inert with every source off
+        return {**value, "seed": 0} == default
     if key == "control_period":
         return value is None or value == dt
     return value in default if isinstance(default, tuple) else value == default

@@ -23,9 +23,10 @@ from ..config import Experiment
 from ..control.controllers import build_controller
 from ..errors import SimulationError
 from ..model.command_link import CommandLink
+from ..model.command_timing import draw_timing
 from ..model.disturbances import step_disturbances
 from ..model.firmware import Firmware
-from ..model.plant import StepDisturbance, build_plant
+from ..model.plant import PlantOutput, StepDisturbance, build_plant
 from ..model.posture import pose_from_error, posture_error
 from ..model.trajectory import reference
 from .budget import check_run
@@ -135,16 +136,22 @@ def _simulate(
     ref = reference(experiment.trajectory, t)
     ts, xr, yr, thr, vr, wr = (a.tolist() for a in (t, ref.x, ref.y, ref.theta, ref.v, ref.omega))
     odometry = experiment.realistic.firmware.odometry if realistic else None
+    steps, step_dt = n_sub, dt
+    if realistic:  # the kinematic drive takes one step per packet cycle
+        fw = Firmware(experiment.robot, experiment.firmware)
+        steps, step_dt = fw.steps_per_cycle(n_sub, dt, experiment.control_period)
     run = _Run(
         experiment,
         dt if n_sub == 1 else experiment.control_period,
         n_sub,
         ts, xr, yr, thr, vr, wr,
         pose_from_error(xr[0], yr[0], thr[0], *experiment.trajectory.initial_error),
-        step_disturbances(experiment.disturbances, n * n_sub, dt, odometry),
+        step_disturbances(experiment.disturbances, n * steps, step_dt, odometry),
     )  # fmt: skip
+    timing: dict[str, Any] = {}
     if realistic:
-        rows, extra = _run_realistic(run, ctrl), REALISTIC_COLUMNS
+        rows, timing = _run_realistic(run, ctrl)
+        extra = REALISTIC_COLUMNS
     else:
         fast = n_sub == 1 and experiment.command_delay == 0 and run.disturbance is None
         rows, extra = (
@@ -155,13 +162,20 @@ def _simulate(
     if not np.all(np.isfinite(data)):
         k = int(np.argmax(~np.all(np.isfinite(data), axis=1)))
         raise SimulationError(f"t={ts[k]:.4f} s: a logged value is not finite")
-    plant_cols = ("tau_r", "tau_l") if realistic else _plant_columns(experiment)
+    plant_cols = realistic_plant_columns(experiment) if realistic else _plant_columns(experiment)
     columns = COLUMNS + ctrl.extra_columns + plant_cols + extra
-    return SimulationResult(experiment, columns, data, time.perf_counter() - started)
+    return SimulationResult(
+        experiment, columns, data, time.perf_counter() - started, extra_summary=timing
+    )
 
 
 def _plant_columns(experiment: Experiment) -> tuple[str, ...]:
     return build_plant(experiment.plant, experiment.robot).extra_columns
+
+
+def realistic_plant_columns(experiment: Experiment) -> tuple[str, ...]:
+    """The drive's own columns: wheel torques on the dynamic drive, none on the kinematic."""
+    return Firmware(experiment.robot, experiment.realistic.firmware).loop.extra_columns
 
 
 def _run_ideal_fast(run: _Run, ctrl: Any) -> list[tuple[float, ...]]:
@@ -224,16 +238,25 @@ def _run_ideal(run: _Run, ctrl: Any) -> list[tuple[float, ...]]:
     return rows
 
 
-def _run_realistic(run: _Run, ctrl: Any) -> list[tuple[float, ...]]:
-    """Controller on odometry -> VEL/RVEL in protocol units -> delay -> firmware at dt."""
+def _run_realistic(run: _Run, ctrl: Any) -> tuple[list[tuple[float, ...]], dict[str, Any]]:
+    """Controller on odometry -> VEL/RVEL in protocol units -> the run's timing (delay,
+    phase, late cycles) -> firmware (per cycle on the kinematic drive, at dt on the dynamic).
+
+    Row j holds the state at t_j as the SIP of t_j reports it (odometric pose, the wheels'
+    velocities), the command computed there and, in `vel_cmd, rvel_cmd`, the command in
+    force over [t_j, t_j+1) after the cycle's switch. Also returns the drawn timing (the
+    phase at the start, the share of late cycles) for summary.json."""
     e = run.experiment
-    fw = Firmware(e.robot, e.realistic.firmware, e.disturbances)
-    loop, link = fw.loop, CommandLink.from_config(e.realistic)
-    dt, n_sub, dist = e.sampling.dt, run.n_sub, run.disturbance
+    fw = Firmware(e.robot, e.firmware, e.disturbances)
+    loop, link = fw.loop, CommandLink.from_experiment(e)
+    steps, step_dt = fw.steps_per_cycle(run.n_sub, e.sampling.dt, e.control_period)
+    timing = draw_timing(e.realistic.firmware.timing, e.disturbances.seed, len(run.t), steps)
+    dist, delay = run.disturbance, e.command_delay
     odometric = e.realistic.feedback == "odometry"
     fs = fw.initial_state(*run.start)
     cs: Any = ctrl.initial_state()
-    pending: deque[tuple[float, float]] = deque([(0.0, 0.0)] * e.command_delay)
+    sent: list[tuple[float, float]] = []
+    in_force: tuple[float, float] = (0.0, 0.0)  # (VEL, RVEL); the robot starts at rest
     rows: list[tuple[float, ...]] = []
     for j in range(len(run.t)):
         p = fs.plant
@@ -241,22 +264,30 @@ def _run_realistic(run: _Run, ctrl: Any) -> list[tuple[float, ...]]:
         if not math.isfinite(xt + yt + tht + p.v + p.omega):
             raise SimulationError(_where(run.t[j], p) + ": the state is not finite")
         x, y, th = fw.odometry_pose(fs) if odometric else (xt, yt, tht)
+        reported = PlantOutput(*fw.reported_velocities(fs))
         xe, ye, te, cmd, cs = _control(run, ctrl, cs, j, x, y, th, p)
-        wire = link.to_wire(cmd.v_c, cmd.omega_c)
-        if pending:
-            pending.append(wire)
-            wire = pending.popleft()
-        va, wa = link.to_si(*wire)
-        k0 = j * n_sub
-        out, fs = fw.step(fs, va, wa, dt, loop, disturbance=None if dist is None else dist[k0])
-        for k in range(k0 + 1, k0 + n_sub):
-            _, fs = fw.step(fs, va, wa, dt, loop, disturbance=None if dist is None else dist[k])
+        sent.append(link.to_wire(cmd.v_c, cmd.omega_c))
+        k = timing.command_index(j, delay)
+        new = sent[k] if k >= 0 else in_force
+        switch = int(timing.switch[j])
+        k0, extra = j * steps, ()
+        for i in range(steps):
+            va, wa = link.to_si(*(in_force if i < switch else new))
+            d = None if dist is None else dist[k0 + i]
+            out, fs = fw.step(fs, va, wa, step_dt, loop, disturbance=d)
+            if i == 0:
+                extra = out.extra
+        in_force = new
         xet, yet, tet = posture_error(xt, yt, tht, run.xr[j], run.yr[j], run.thr[j])
         rows.append(
-            _row(run, j, x, y, th, xe, ye, te, cmd, out)
-            + (*cmd.extra, *out.extra, xt, yt, tht, xet, yet, tet, math.hypot(xet, yet), *wire)
+            _row(run, j, x, y, th, xe, ye, te, cmd, reported)
+            + (*cmd.extra, *extra, xt, yt, tht, xet, yet, tet, math.hypot(xet, yet), *new)
         )
-    return rows
+    drawn = {
+        "timing_phase_start": float(timing.phase[0]),
+        "timing_late_share": float(timing.late.mean()),
+    }
+    return rows, drawn
 
 
 def _control(

@@ -27,6 +27,17 @@ from .metrics import (
 
 _USES_18 = ("vsc", "afvsc", "vsc_boundary_layer", "super_twisting")
 
+# A run has lost the trajectory when its xy_e (true) is above LOST_BOUND for more than
+# LOST_TIME of the run in all (a robot that winds up leaves the eight and may wander back):
+# the eight's lobes are 1.5 m across, a robot still tracking stays within a few tenths.
+LOST_BOUND = 0.5  # m
+LOST_TIME = 10.0  # s
+
+
+def off_track_time(xy_e: np.ndarray, period: float) -> float:
+    """Seconds of the run with xy_e above LOST_BOUND."""
+    return float(period * np.count_nonzero(xy_e > LOST_BOUND))
+
 
 def signal_metrics(
     col: Callable[[str], np.ndarray],
@@ -44,6 +55,8 @@ def signal_metrics(
     return {
         "rms_xy_e": rms(col("xy_e_true" if true else "xy_e")),
         "rms_theta_e": rms(col("theta_e_true" if true else "theta_e")),
+        "off_track_time": (off := off_track_time(col("xy_e_true" if true else "xy_e"), period)),
+        "lost": float(off > LOST_TIME),
         "rms_xy_e_odometric": rms(col("xy_e")),
         "rms_theta_e_odometric": rms(col("theta_e")),
         "chattering_v_c": total_variation_rate(v_c, duration),

@@ -25,6 +25,8 @@ from ..sim.batch import METRICS, simulate_batch, supported_key
 from ..sim.budget import series_chunk_size
 from ..sim.simulator import simulate
 
+# the single-run simulator's summary also has these (lost: sim/summary.py)
+RUN_METRICS = (*METRICS, "off_track_time", "lost")
 CHUNK_SIZE = 2048  # runs per batch: large enough to amortise numpy's per-call cost
 ENGINES = ("auto", "batch", "single")
 
@@ -131,14 +133,14 @@ def run_chunk(
     try:
         r = simulate(e)
     except SimulationError as exc:
-        nan = {m: math.nan for m in METRICS}
+        nan = {m: math.nan for m in RUN_METRICS}
         outcome = Outcome(i, nan, "failed", str(exc), "single", time.perf_counter() - started)
     else:
         summary = r.summary()
         data = r.data if keep_series else None
         outcome = Outcome(
             i,
-            {m: summary[m] for m in METRICS},
+            {m: summary[m] for m in RUN_METRICS},
             "completed",
             "",
             "single",

@@ -7,8 +7,9 @@ every controller (`controllers[*]`). `--set PATH=start:stop:count` is a grid axi
 `PATH~uniform(a,b)` or `PATH~normal(mu,sd)` a random draw. The run with seed s draws its
 values from numpy.random.default_rng(s) in the order the draws are listed, so a seed gives
 the same draws at every grid point, for every controller and on every executor. A run with
-random sources (torque or velocity noise, odometric drift) simulates with
-disturbances.seed = run_seed(disturbances.seed, s): each seed its own noise, reproducible.
+random sources (torque or velocity noise, odometric drift, the realistic scenario's drawn
+timing) simulates with disturbances.seed = run_seed(disturbances.seed, s): each seed its own
+noise and timing, the same for every controller, reproducible.
 """
 
 from __future__ import annotations
@@ -300,10 +301,12 @@ def _head(path: str, n: int) -> str:
 
 
 def apply_overrides(data: dict[str, Any], overrides: Iterable[tuple[str, Any]]) -> dict[str, Any]:
-    """A copy of an experiment dict with each (path, value) set; setting a `kind` first resets
-    its section to that kind's defaults, so `plant.kind=kinematic` drops the PD gains."""
+    """A copy of an experiment dict with each (path, value) set; setting a `kind` or a
+    `preset` first resets its section to that kind's or preset's defaults, so
+    `plant.kind=kinematic` drops the PD gains and `realistic.firmware.preset=powerbot`
+    takes the powerbot values."""
     data = copy.deepcopy(data)
-    ordered = sorted(overrides, key=lambda o: parse_path(o[0])[-1] != "kind")
+    ordered = sorted(overrides, key=lambda o: parse_path(o[0])[-1] not in ("kind", "preset"))
     for path, value in ordered:
         keys = parse_path(path)
         for concrete in resolve(data, keys, path):
@@ -311,7 +314,7 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[tuple[str, Any]]) 
             for k in concrete[:-1]:
                 parent = parent[k]
             last = concrete[-1]
-            if last == "kind" and isinstance(parent, dict):
+            if last in ("kind", "preset") and isinstance(parent, dict):
                 keep = {k: parent[k] for k in ("name",) if k in parent}
                 parent.clear()
                 parent.update(keep)
@@ -398,8 +401,10 @@ def run_seed(base: int, seed: int) -> int:
 
 def seeded(run: Experiment, seed: int | None) -> Experiment:
     """The run with its sweep seed driving every random source it has (none: unchanged)."""
-    odometry = run.realistic.firmware.odometry if run.scenario == "realistic" else None
-    if seed is None or not random_sources(run.disturbances, odometry):
+    realistic = run.scenario == "realistic"
+    odometry = run.realistic.firmware.odometry if realistic else None
+    timing = run.realistic.firmware.timing if realistic else None
+    if seed is None or not random_sources(run.disturbances, odometry, timing):
         return run
     d = run.disturbances.model_copy(update={"seed": run_seed(run.disturbances.seed, seed)})
     return run.model_copy(update={"disturbances": d})

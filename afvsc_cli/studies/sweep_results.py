@@ -24,13 +24,17 @@ from ..sim.run_folders import (
     summary_document,
     write_run,
 )
-from .executors import Outcome
+from .executors import RUN_METRICS, Outcome
 from .sweep import SweepSpec, Variant
 
 STATS: tuple[str, ...] = (
     "n",
     "failed",
     "mean",
+    "median",
+    "p10",
+    "p90",
+    "lost_share",
     "std",
     "ci95_low",
     "ci95_high",
@@ -61,7 +65,7 @@ def rows(
             row["seed"] = v.seed
         row.update({p: None if p in v.unused else v.params[p] for p in params})  # None: ""
         row["status"] = o.status
-        row.update(o.metrics)
+        row.update({m: o.metrics.get(m, math.nan) for m in RUN_METRICS})  # same columns always
         row.update(
             steps=s.steps,
             duration=s.dt * s.steps,
@@ -97,7 +101,9 @@ def describe(values: np.ndarray, failed: int) -> dict[str, Any]:
     if n:
         mean = float(np.mean(values))
         out.update(mean=mean, min=float(np.min(values)), max=float(np.max(values)))
-        out["p2.5"], out["p97.5"] = (float(q) for q in np.percentile(values, [2.5, 97.5]))
+        out["p2.5"], out["p10"], out["median"], out["p90"], out["p97.5"] = (
+            float(q) for q in np.percentile(values, [2.5, 10, 50, 90, 97.5])
+        )
         if n > 1:
             from scipy import stats  # slow to import: only when there is something to describe
 
@@ -110,7 +116,9 @@ def describe(values: np.ndarray, failed: int) -> dict[str, Any]:
 
 
 def aggregate(spec: SweepSpec, table: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per group and metric; failed runs are counted, never averaged."""
+    """One row per group and metric; failed runs are counted, never averaged. lost_share is
+    the share of the group's completed runs that lost the trajectory (sim/summary.py: xy_e
+    above 0.5 m for more than 10 s), on every metric's row; NaN where not measured."""
     keys = group_columns(spec)
     groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
     for r in table:
@@ -118,11 +126,13 @@ def aggregate(spec: SweepSpec, table: Sequence[dict[str, Any]]) -> list[dict[str
     out = []
     for gkey, members in groups.items():
         ok = [r for r in members if r["status"] == "completed"]
+        lost = np.array([r.get("lost", math.nan) for r in ok], dtype=float)
+        share = float(np.mean(lost)) if lost.size and np.all(np.isfinite(lost)) else math.nan
         for m in METRICS:
             vals = np.array([r[m] for r in ok], dtype=float)
-            out.append(
-                {**dict(zip(keys, gkey)), "metric": m, **describe(vals, len(members) - len(ok))}
-            )
+            row = {**dict(zip(keys, gkey)), "metric": m, **describe(vals, len(members) - len(ok))}
+            row["lost_share"] = share
+            out.append(row)
     return out
 
 
@@ -131,7 +141,7 @@ def to_markdown(spec: SweepSpec, agg: Sequence[dict[str, Any]], title: str) -> s
     over the seeds. Without: per controller, the range over the grid (statistics across grid
     values would mean nothing; sweep.csv has each grid point)."""
     keys = group_columns(spec)
-    spread = ["mean", "std", "95% CI of the mean", "2.5-97.5%"]
+    spread = ["median", "10-90%", "lost", "mean", "std", "95% CI of the mean", "2.5-97.5%"]
     head = [*keys, "metric", "n", "failed", *(spread if spec.seeds else ["min", "max"])]
     lines = [f"# {title}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in agg:
@@ -140,6 +150,9 @@ def to_markdown(spec: SweepSpec, agg: Sequence[dict[str, Any]], title: str) -> s
             cells += [f"{r[s]:.4g}" if not math.isnan(r[s]) else "-" for s in ("min", "max")]
             lines.append("| " + " | ".join(cells) + " |")
             continue
+        cells.append("-" if math.isnan(r["median"]) else f"{r['median']:.4g}")
+        cells.append("-" if math.isnan(r["p10"]) else f"[{r['p10']:.4g}, {r['p90']:.4g}]")
+        cells.append("-" if math.isnan(r["lost_share"]) else f"{100 * r['lost_share']:.0f}%")
         cells += [f"{r[s]:.4g}" if not math.isnan(r[s]) else "-" for s in ("mean", "std")]
         cells.append(
             "-" if math.isnan(r["ci95_low"]) else f"[{r['ci95_low']:.4g}, {r['ci95_high']:.4g}]"

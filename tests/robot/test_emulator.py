@@ -22,8 +22,11 @@ def send(robot, *packets):
 
 
 def run(robot, seconds):
+    """Advance as the transport does: 5 ms steps, a SIP (end of a cycle) every 100 ms."""
     for _ in range(round(seconds / DT)):
         robot.advance(DT)
+        if robot.step_in_cycle == 0:
+            robot.end_cycle()
 
 
 def opened(model="powerbot", **kw):
@@ -56,8 +59,8 @@ def test_velocity_needs_enable_and_follows_the_seta_ramp():
     run(robot, 0.5)
     assert robot.state.plant.v == pytest.approx(0.0)  # motors off: VEL dropped
     send(robot, codec.enable(True), codec.seta(500), codec.vel(300))
-    run(robot, 0.2)
-    assert robot.state.v_set == pytest.approx(0.1, abs=1e-9)  # 0.5 m/s^2 for 0.2 s
+    run(robot, 0.2)  # one cycle in flight, then one 0.1 s step of 0.5 m/s^2 (AMRISim-like)
+    assert robot.state.v_set == pytest.approx(0.05, abs=1e-9)
     run(robot, 1.0)
     assert robot.state.plant.v == pytest.approx(0.3, abs=0.01)
     send(robot, codec.seta(-200), codec.stop())
@@ -68,8 +71,8 @@ def test_velocity_needs_enable_and_follows_the_seta_ramp():
 def test_rvel_setra_and_estop():
     robot = opened()
     send(robot, codec.enable(True), codec.setra(90), codec.rvel(-30))
-    run(robot, 0.2)
-    assert robot.state.omega_set == pytest.approx(-math.radians(18), abs=1e-9)
+    run(robot, 0.2)  # one cycle in flight, one step of 90 deg/s^2
+    assert robot.state.omega_set == pytest.approx(-math.radians(9), abs=1e-9)
     run(robot, 1.0)
     assert robot.state.plant.omega == pytest.approx(-math.radians(30), abs=0.01)
     send(robot, codec.estop())
@@ -145,3 +148,18 @@ def test_sips_decode_to_the_true_motion_relative_to_seto():
     v, w = velocities(sip, f)
     assert v == pytest.approx(p.v, abs=1e-3) and w == pytest.approx(p.omega, abs=2e-3)
     assert sip.motors_enabled and sip.battery == 240
+
+
+def test_the_timing_follows_the_seed_and_a_late_cycle_holds_the_command():
+    from afvsc_cli.config import Firmware as FirmwareConfig
+
+    late_always = FirmwareConfig(timing={"late_window": 1.0})
+    robot = opened(firmware=late_always)
+    send(robot, codec.enable(True), codec.vel(300))
+    run(robot, 0.2)  # the command is one cycle later still: nothing yet
+    assert robot.state.v_set == 0.0
+    run(robot, 0.1)
+    assert robot.state.v_set == pytest.approx(0.03)
+    a = EmulatedRobot(model_factors("powerbot"), seed=1).timing.phase
+    b = EmulatedRobot(model_factors("powerbot"), seed=2).timing.phase
+    assert a[0] != b[0]

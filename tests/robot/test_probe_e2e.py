@@ -41,10 +41,15 @@ def sent(lines, name):
 
 @pytest.fixture(scope="module")
 def probes(tmp_path_factory):
-    """The whole schedule over a pty and the chatter alone over TCP, both at once."""
+    """The whole schedule over a pty and the chatter alone over TCP, both at once. The whole
+    schedule runs on the physical drive (preset powerbot): its random part retraces its path
+    only where reversals are handled alike both ways (not on AMRISim's rule)."""
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
-    with emulator(tmp / "p", "--pty") as pty_emu, emulator(tmp / "t", "--tcp", "0") as tcp_emu:
+    with (
+        emulator(tmp / "p", "--pty", "--preset", "powerbot") as pty_emu,
+        emulator(tmp / "t", "--tcp", "0") as tcp_emu,
+    ):
         clients = {
             kind: (emu, subprocess.Popen(
                 afvsc_cmd("probe", EIGHT, "--port", emu.where, "--seed", seed, *extra,

@@ -44,7 +44,7 @@ def test_velocity_caps_never_exceed_the_robot(eight):
     # in whole units, rounded down: 1.5 rad/s = 85.94 deg/s goes out as 85 deg/s
     assert velocity_caps(eight, f, {}) == pytest.approx((0.8, math.radians(85)))
     capped = eight.model_copy(
-        update={"run_robot": eight.run_robot.model_copy(update={"max_v": 2.0})}
+        update={"robot_settings": eight.robot_settings.model_copy(update={"max_v": 2.0})}
     )
     assert velocity_caps(capped, f, {})[0] == pytest.approx(1.2)
     assert velocity_caps(eight, f, {"trans_vel_top": 500, "rot_vel_top": 45}) == pytest.approx(
@@ -136,11 +136,14 @@ def test_robot_summary_metrics_from_its_series_by_hand(eight):
 @pytest.mark.parametrize(
     ("section", "message"),
     [
-        (
+        (  # caps in run_robot (files before robot_settings) are read as robot_settings
             "  max_v: 2.5\n",
-            r"run_robot: max_v = 2.5 m/s is above robot.max_linear_velocity = 2.1 m/s",
+            r"robot_settings: max_v = 2.5 m/s is above robot.max_linear_velocity = 2.1 m/s",
         ),
-        ("  max_omega: 6\n", r"run_robot: max_omega = 6 rad/s is above robot.max_angular_velocity"),
+        (
+            "  max_omega: 6\n",
+            r"robot_settings: max_omega = 6 rad/s is above robot.max_angular_velocity",
+        ),
         ("  top_speed: 1\n", r"run_robot.top_speed: unknown key"),
         ("  link_timeout: 0\n", r"run_robot.link_timeout: must be >= 0.2"),
         ("  link_timeout: 3600\n", r"run_robot.link_timeout: must be <= 10"),

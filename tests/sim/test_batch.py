@@ -124,11 +124,14 @@ def test_check_supported_names_what_it_does_not_cover_and_the_sweep_falls_back(e
     with pytest.raises(ConfigError, match="does not cover scenario 'realistic'"):
         check_supported(realistic)
     # a section the engine covers only at its default, set to a value that changes nothing
-    other = run.model_copy(update={"disturbances": Disturbances(seed=5)})
-    with pytest.raises(ConfigError, match="does not cover disturbances"):
+    # (a seed alone is inert with every random source off: the engine covers it)
+    check_supported(run.model_copy(update={"disturbances": Disturbances(seed=5)}))
+    limits = run.controllers[0].model_copy(update={"command_limits": (100.0, 100.0)})
+    other = run.model_copy(update={"controllers": [limits]})  # only for conditional integration
+    with pytest.raises(ConfigError, match="does not cover controllers"):
         check_supported(other)
     chunks, reasons = plan([run, other])
-    assert [c.batch for c in chunks] == [True, False] and "disturbances" in reasons[0]
+    assert [c.batch for c in chunks] == [True, False] and "command_limits" in reasons[0]
     outcomes, _ = evaluate([run, other], InProcess())
     assert [o.engine for o in outcomes] == ["batch", "single"]
     for m in METRICS:

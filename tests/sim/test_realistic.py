@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from afvsc_cli.config import KinematicPlant, load_experiment
+from afvsc_cli.config import Experiment, KinematicPlant, load_experiment
 from afvsc_cli.errors import ConfigError
 from afvsc_cli.sim.run_folders import CSV_FORMAT
 from afvsc_cli.sim.simulator import COLUMNS, REALISTIC_COLUMNS, _simulate, simulate
@@ -123,12 +123,14 @@ def test_ideal_vsc_agrees_with_a_loop_written_from_the_paper(eight):
     )
 
 
-def test_eight_realistic_yaml_is_the_amrisim_powerbot(realistic):
+def test_eight_realistic_yaml_is_a_physical_powerbot(realistic):
     assert realistic.scenario == "realistic"
     assert realistic.control_period == 0.1 and realistic.command_delay == 1
     assert realistic.substeps == 20 and realistic.control_steps == 500
     fw = realistic.realistic.firmware
-    assert (fw.max_v, fw.max_omega, fw.trans_accel, fw.trans_decel) == (2.0, 1.74, 0.3, 0.6)
+    assert fw.preset == "powerbot" and fw.drive == "dynamic" and fw.reversal == "ramp"
+    assert (fw.max_v, fw.max_omega, fw.trans_accel, fw.trans_decel) == (2.0, 1.7453, 0.3, 0.6)
+    assert realistic.robot_settings.trans_accel is None  # no SETA: the robot's own ramps
     assert fw.velocity_loop.saturate_torque and fw.odometry.quantise
     assert fw.odometry.angle_unit == pytest.approx(2 * math.pi / 4096)
 
@@ -155,10 +157,18 @@ def test_rows_are_packet_cycles_with_true_pose_columns(runs):
 
 
 def test_controller_sees_odometry_in_sip_units(runs):
+    """Whole SIP units of the robot's own frame: the start pose, where SETO zeroed it."""
     r = runs["vsc"]
     unit, angle = 0.0005813, 2 * math.pi / 4096
+    x0, y0, th0 = (r.column(c)[0] for c in ("x", "y", "theta"))
+    dx, dy = r.column("x") - x0, r.column("y") - y0
+    rel = {
+        "x": math.cos(th0) * dx + math.sin(th0) * dy,
+        "y": -math.sin(th0) * dx + math.cos(th0) * dy,
+        "theta": r.column("theta") - th0,
+    }
     for col, q in (("x", unit), ("y", unit), ("theta", angle)):
-        n = r.column(col) / q
+        n = rel[col] / q
         np.testing.assert_allclose(n, np.round(n), atol=1e-6)
     assert np.any(r.column("x") != r.column("x_true"))
 
@@ -167,10 +177,10 @@ def test_commands_arrive_as_integers_within_the_limits_one_cycle_late(runs):
     for r in runs.values():
         vel, rvel = r.column("vel_cmd"), r.column("rvel_cmd")
         assert np.all(vel == np.round(vel)) and np.all(rvel == np.round(rvel))
-        assert np.abs(vel).max() <= 2000 and np.abs(rvel).max() <= 99
+        assert np.abs(vel).max() <= 2000 and np.abs(rvel).max() <= 100
         assert vel[0] == 0.0 and rvel[0] == 0.0  # nothing has arrived at t = 0
-        sent_v = np.clip(_round(r.column("v_c")[:-1] * 1000), -2000, 2000)
-        sent_w = np.clip(_round(np.degrees(r.column("omega_c")[:-1])), -99, 99)
+        sent_v = _round(np.clip(r.column("v_c")[:-1], -2.0, 2.0) * 1000)  # robot_settings' caps
+        sent_w = _round(np.degrees(np.clip(r.column("omega_c")[:-1], -1.745, 1.745)))
         np.testing.assert_array_equal(vel[1:], sent_v)
         np.testing.assert_array_equal(rvel[1:], sent_w)
 
@@ -195,8 +205,12 @@ def test_afvsc_as_published_loses_the_eight_in_the_realistic_scenario(runs):
 
 
 def test_from_the_reference_pose_both_track_and_vsc_chatters_far_more(realistic):
-    exp = realistic.model_copy(update={"trajectory": realistic.trajectory.model_copy(
-        update={"initial_error": (0.0, 0.0, 0.0)})})  # fmt: skip
+    # with the command taking over at the start of its cycle (phase 0): at seed 0's phase
+    # (0.38 of a cycle more delay) AFVSC as published reaches the singular region of (18)
+    data = realistic.as_dict()
+    data["trajectory"]["initial_error"] = [0.0, 0.0, 0.0]
+    data["realistic"]["firmware"]["timing"]["phase"] = [0.0, 0.0]
+    exp = Experiment.model_validate(data)
     vsc = simulate(exp.for_controller("vsc")).summary()
     afvsc = simulate(exp.for_controller("afvsc")).summary()
     assert vsc["rms_xy_e"] < 0.1 and afvsc["rms_xy_e"] < 0.1

@@ -11,7 +11,7 @@ import yaml
 from afvsc_cli.config import load_experiment
 from afvsc_cli.report.sweep_figures import draw_sweep
 from afvsc_cli.sim.simulator import simulate
-from afvsc_cli.studies.sweep import SweepSpec, build_spec, variants
+from afvsc_cli.studies.sweep import SweepSpec, build_spec, run_seed, variants
 
 ROOT = Path(__file__).resolve().parents[2]
 EIGHT = ROOT / "configs" / "eight.yaml"
@@ -269,3 +269,34 @@ def test_an_interrupted_sweep_leaves_no_folder(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode in INTERRUPTED, err
     assert not (tmp_path / "o").exists()
+
+
+def test_seeds_draw_the_realistic_timing_paired_across_controllers():
+    """--seeds N on the realistic scenario: each seed its own timing (a disturbances.seed of
+    its own), the same timing for every controller of one seed."""
+    exp = load_experiment(ROOT / "configs" / "eight-amrisim.yaml")
+    runs = variants(exp, build_spec("x", None, seeds=4), "x", duration=2.0)
+    phase: dict[tuple[str, int], float] = {}
+    for v in runs:
+        assert v.experiment.disturbances.seed == run_seed(0, v.seed)
+        phase[(v.controller, v.seed)] = simulate(v.experiment).summary()["timing_phase_start"]
+    for seed in range(4):
+        assert phase[("vsc", seed)] == phase[("afvsc", seed)]
+    assert len({phase[("vsc", s)] for s in range(4)}) == 4
+
+
+def test_sweep_aggregate_reports_median_range_and_lost_share(tmp_path):
+    r = subprocess.run(
+        [sys.executable, "-m", "afvsc_cli", "sweep", str(ROOT / "configs" / "eight-amrisim.yaml"),
+         "--seeds", "3", "--duration", "3", "--out", str(tmp_path), "--name", "s"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    (folder,) = (tmp_path / "eight-amrisim" / "sweep").glob("s*")
+    agg = list(csv.DictReader((folder / "aggregate.csv").read_text().splitlines()))
+    row = next(a for a in agg if a["controller"] == "vsc" and a["metric"] == "rms_xy_e")
+    assert float(row["p10"]) <= float(row["median"]) <= float(row["p90"])
+    assert 0.0 <= float(row["lost_share"]) <= 1.0
+    table = list(csv.DictReader((folder / "sweep.csv").read_text().splitlines()))
+    assert {t["lost"] for t in table} <= {"0.0", "1.0"}
+    assert "lost" in (folder / "aggregate.md").read_text()

@@ -1,0 +1,137 @@
+"""`afvsc identify RUN... [--preset NAME] [--out FILE]`: fit the firmware's velocity handling."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+import yaml
+from rich.console import Console
+from rich.table import Table
+
+from ..config import FIRMWARE_PRESETS, Firmware, dump_experiment, parse_experiment
+from ..errors import ConfigError, OutputError
+from ..model.identification import AXIS_PARAMS, FitResult, fit_kinematic
+from ..robot.run_log import read_velocity_log
+from ..sim.run_folders import write_text_atomic
+from .common import reports_errors
+
+CONTINUOUS = tuple(k for keys in AXIS_PARAMS.values() for k in keys)
+PAPER_CONTROLLERS = [
+    {"name": "vsc", "kind": "vsc", "lambda": [1.5, 6.0, 1.0], "k": [0.1, 0.1], "g": [0.1, 0.3]},
+    {"name": "afvsc", "kind": "afvsc", "lambda": [1.5, 6.0, 1.0], "k": [0.1, 0.1]},
+]
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_fmt(v) for v in value) + "]"
+    return str(value)
+
+
+def firmware_fragment(result: FitResult, start: Firmware) -> dict[str, Any]:
+    """The fitted firmware section (undetermined parameters left to the preset) and delay."""
+    fw: dict[str, Any] = {"preset": start.preset, "drive": "kinematic"}
+    for key in ("reversal", "snap", *CONTINUOUS):
+        if key == "snap" or result.determined.get(key, False):
+            value = result.fitted[key]
+            fw[key] = list(value) if isinstance(value, tuple) else value
+    delay = result.fitted["delay"] if result.determined.get("delay") else result.start["delay"]
+    return {"sampling": {"command_delay": int(delay)}, "realistic": {"firmware": fw}}
+
+
+def _merge(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in extra.items():
+        out[key] = _merge(out.get(key) or {}, value) if isinstance(value, dict) else value
+    return out
+
+
+@reports_errors
+def identify_command(
+    runs: Annotated[
+        list[Path], typer.Argument(help="run folders (run-robot, probe) or probe CSV files")
+    ],
+    preset: Annotated[
+        str | None,
+        typer.Option("--preset", help="starting model: amrisim or powerbot (default: the run's)"),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="write a whole config (realistic scenario) with the fit"),
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="replace an existing --out file")] = False,
+) -> None:
+    """Fit caps, accelerations, decelerations, the reversal rule, the snap and the delay by
+    replaying the recorded commands through the firmware model; print each parameter before
+    and after and the replay error, and a config fragment (or write a config with --out)."""
+    if preset is not None and preset not in FIRMWARE_PRESETS:
+        raise ConfigError(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
+    if out is not None and out.exists() and not force:
+        raise OutputError(f"--out {out}: exists already (use --force to replace it)")
+    logs, configs = [], []
+    for path in runs:
+        log, config = read_velocity_log(path)
+        logs.append(log)
+        configs.append(config)
+    base = next((c for c in configs if c is not None), None)
+    start_fw, start_delay = _start(base, preset)
+    console = Console(width=110)
+    if start_fw.drive == "dynamic":
+        console.print(
+            f"note: preset {start_fw.preset} has a dynamic drive; identify replays the "
+            "set-point handling on the kinematic drive (the PD loop is not fitted)"
+        )
+    result = fit_kinematic(logs, start_fw, start_delay)
+    table = Table(
+        title=f"velocity handling fitted to {len(logs)} run(s), {sum(g.rows for g in logs)} SIPs"
+    )
+    for col in ("parameter", "start", "fitted", ""):
+        table.add_column(col, justify="left" if col in ("parameter", "") else "right")
+    for key in ("reversal", "delay", "snap", *CONTINUOUS):
+        det = result.determined.get(key, True)
+        note = "" if det else "undetermined: the logs do not excite it (start kept)"
+        if key in result.active and det:
+            note = f"bounded {result.active[key]} cycles"
+        if key == "snap":
+            note = "searched over a grid per axis"
+        if key == "delay":
+            note = f"whole cycles in flight; {100 * result.late_share:.1f}% of cycles one later"
+        table.add_row(key, _fmt(result.start[key]), _fmt(result.fitted[key]), note)
+    console.print(table)
+    (v0, w0), (v1, w1) = result.rms_start, result.rms_fitted
+    console.print(
+        f"replay error RMS (predicted - measured): start v {v0:.4g} m/s, omega {w0:.4g} rad/s;"
+        f" fitted v {v1:.4g} m/s, omega {w1:.4g} rad/s"
+    )
+    ranked = sorted(result.choices.items(), key=lambda kv: kv[1])[:4]
+    console.print("best discrete choices (mean square error): " + "; ".join(
+        f"{k} {v:.3g}" for k, v in ranked))  # fmt: skip
+    fragment = firmware_fragment(result, start_fw)
+    if out is None:
+        print(yaml.safe_dump(fragment, sort_keys=False), end="")
+        return
+    whole = _merge(base or {"name": "identified", "controllers": PAPER_CONTROLLERS}, fragment)
+    whole = {k: v for k, v in whole.items() if k not in ("sweep", "tune")}
+    whole["scenario"] = "realistic"
+    experiment = parse_experiment(whole, f"--out {out}")
+    write_text_atomic(out, dump_experiment(experiment))
+    console.print(f"wrote {out}")
+
+
+def _start(config: dict[str, Any] | None, preset: str | None) -> tuple[Firmware, int]:
+    """The starting model: --preset, else the run's own firmware section, else amrisim."""
+    if preset is not None:
+        return Firmware(preset=preset), 1  # type: ignore[arg-type]
+    if config is not None:
+        section = ((config.get("realistic") or {}).get("firmware")) or {}
+        delay = (config.get("sampling") or {}).get("command_delay")
+        try:
+            fw = Firmware.model_validate(section)
+        except Exception:  # an older or foreign firmware section: start from the preset
+            fw = Firmware()
+        return fw, int(delay) if isinstance(delay, int) else 1
+    return Firmware(), 1

@@ -1,0 +1,46 @@
+"""When each command takes effect: the phase between the client's cycle and the robot's.
+
+The realistic scenario and the emulator draw, per run, the phase of the robot's cycle
+relative to the client's (a fraction of a packet cycle) from `disturbances.seed` (its own
+stream, so no other source's draws move) and let it walk cycle by cycle. A command sent
+after SIP j is in force from `command_delay` cycles later plus that phase; while the phase is
+below `late_window` the robot picks the command up one cycle later still (it arrived just
+after the robot's own update). Pure: numpy arrays in, numpy arrays out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import FirmwareTiming
+
+STREAM_TIMING = 5  # numpy.random.default_rng([seed, STREAM_TIMING]); 1-3 in disturbances.py
+
+
+@dataclass(frozen=True)
+class CycleTiming:
+    """Per packet cycle j: the phase, whether the command is one cycle late, and the
+    integration step within the cycle at which the new command takes over (dynamic drive)."""
+
+    phase: np.ndarray  # (n,) fraction of a cycle in [0, 1)
+    late: np.ndarray  # (n,) bool
+    switch: np.ndarray  # (n,) int in [0, substeps)
+
+    def command_index(self, j: int, delay: int) -> int:
+        """The cycle whose command is in force after the switch in cycle j (< 0: none yet)."""
+        return j - delay - int(self.late[j])
+
+
+def draw_timing(timing: FirmwareTiming, seed: int, n_cycles: int, substeps: int) -> CycleTiming:
+    """The run's timing: phase_0 ~ uniform(phase), phase_(j+1) = phase_j + phase_walk N(0, 1),
+    wrapped into [0, 1). The same draws are made whatever the settings."""
+    rng = np.random.default_rng([seed, STREAM_TIMING])
+    lo, hi = timing.phase
+    start = lo + (hi - lo) * rng.random()
+    walk = timing.phase_walk * rng.standard_normal(n_cycles)
+    phase = np.mod(start + np.concatenate(([0.0], np.cumsum(walk[:-1]))), 1.0)
+    late = phase < timing.late_window
+    switch = np.minimum(np.floor(phase * substeps), substeps - 1).astype(int)
+    return CycleTiming(phase, late, switch)

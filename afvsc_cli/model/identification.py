@@ -1,0 +1,311 @@
+"""Fitting the firmware's velocity handling to logs: replay the commands, match the SIPs.
+
+A log is a sequence of packet cycles: the command sent after each SIP (VEL, RVEL in SI) and
+the velocities the SIP reported. The replay runs the recorded commands through the
+firmware model's own set-point rule (`firmware.next_setpoint`) on the kinematic drive, one
+update per cycle, and predicts every SIP's velocities (the dynamic drive's PD loop is not
+fitted).
+
+The fit: discrete choices (reversal rule, whole-cycle delay, snap) by search; the continuous
+parameters (caps, accelerations, decelerations) per axis by a vectorised grid search refined
+around its best point and polished with scipy.optimize.differential_evolution. The replay may hold a
+command one cycle longer where that matches the next SIP better (the late cycles of
+`command_timing`); the share of such cycles is reported. A parameter the logs never make
+active (no ramp it bounds, no command beyond the cap) is reported as undetermined and keeps
+its starting value. Pure: arrays in, results out; the CLI (`afvsc identify`) does the I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..config import Firmware
+from ..ops import ARRAY
+from .firmware import next_setpoint
+
+AXES = ("v", "omega")
+AXIS_PARAMS = {
+    "v": ("max_v", "trans_accel", "trans_decel"),
+    "omega": ("max_omega", "rot_accel", "rot_decel"),
+}
+RULES = ("at_once", "ramp", "at_once_to_negative")
+DELAYS = (0, 1, 2, 3)  # whole cycles, as sampling.command_delay
+MIN_ACTIVE = 3  # cycles a parameter must bound before it counts as determined
+
+
+@dataclass(frozen=True)
+class Log:
+    """One run: per SIP, the command sent after it and the velocities it reported (SI), and
+    the accelerations the run sent (SETA/SETRA, keys as in the firmware config)."""
+
+    name: str
+    cmd_v: np.ndarray
+    cmd_omega: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    cycle: float = 0.1
+    sent: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def rows(self) -> int:
+        return len(self.v)
+
+
+@dataclass
+class FitResult:
+    """What `identify` reports: start and fit, per parameter, with the replay errors."""
+
+    start: dict[str, Any]
+    fitted: dict[str, Any]
+    determined: dict[str, bool]
+    active: dict[str, int]
+    rms_start: tuple[float, float]  # (v m/s, omega rad/s) over all logs
+    rms_fitted: tuple[float, float]
+    late_share: float
+    choices: dict[str, float] = field(default_factory=dict)  # objective per discrete choice
+
+
+def _settings(base: dict[str, Any], log: Log) -> dict[str, Any]:
+    """The parameters in force in a log: the fit's, with the run's own SETA/SETRA."""
+    return {**base, **log.sent}
+
+
+def replay_axis(
+    log: Log,
+    axis: str,
+    cap: Any,
+    accel: Any,
+    decel: Any,
+    rule: str,
+    delay: Any,
+    snap: Any,
+    allow_late: bool = True,
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """Kinematic replay of one axis for N candidates (each argument a number or an (N,)
+    array; `delay` in whole cycles, as sampling.command_delay).
+
+    Returns the predicted SIP values (rows, N), the late flags (rows, N) and, per parameter,
+    how many cycles it bounded (N,)."""
+    cmd = log.cmd_v if axis == "v" else log.cmd_omega
+    meas = log.v if axis == "v" else log.omega
+    arrays = np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (cap, accel, decel, delay, snap))
+    )
+    cap, accel, decel, delay_a, snap = (np.array(a) for a in arrays)
+    n = cap.size
+    pad = int(np.max(delay_a)) + 3
+    padded = np.concatenate((np.zeros(pad), cmd))  # before the first command: rest
+    d_in = delay_a.astype(int) + 1  # SIP k first shows the command sent after SIP k - d_in
+    cur = np.zeros(n)
+    pred = np.zeros((log.rows, n))
+    late = np.zeros((log.rows, n), dtype=bool)
+    counts = {k: np.zeros(n, dtype=int) for k in ("cap", "accel", "decel")}
+    T = log.cycle
+    for k in range(log.rows):
+        raw = padded[pad + k - d_in]
+        target = np.clip(raw, -cap, cap)
+        nxt = next_setpoint(cur, target, accel, decel, T, rule, snap, ARRAY)
+        if allow_late:
+            t1 = np.clip(padded[pad + k - d_in - 1], -cap, cap)
+            p1 = next_setpoint(cur, t1, accel, decel, T, rule, snap, ARRAY)
+            use_late = np.abs(p1 - meas[k]) + 1e-12 < np.abs(nxt - meas[k])
+            raw = np.where(use_late, padded[pad + k - d_in - 1], raw)
+            target, nxt = np.where(use_late, t1, target), np.where(use_late, p1, nxt)
+            late[k] = use_late
+        counts["cap"] += (np.abs(raw) > cap) & (np.abs(nxt) >= cap - 1e-9)
+        step = np.abs(nxt - cur)
+        bounded = np.abs(target - nxt) > 1e-9
+        speeding = (cur * target >= 0.0) & (np.abs(target) > np.abs(cur))
+        counts["accel"] += bounded & speeding & (np.abs(step - accel * T) < 1e-6)
+        counts["decel"] += bounded & ~speeding & (np.abs(step - decel * T) < 1e-6)
+        pred[k] = nxt
+        cur = nxt
+    return pred, late, counts
+
+
+def _rms(errors: Sequence[np.ndarray]) -> float:
+    e = np.concatenate([np.ravel(x) for x in errors]) if errors else np.zeros(1)
+    return float(np.sqrt(np.mean(e * e)))
+
+
+def _axis_error(
+    logs: Sequence[Log], axis: str, values: dict[str, Any], rule: str, delay: Any, snap: Any,
+    allow_late: bool = True,
+) -> tuple[np.ndarray, dict[str, np.ndarray], float]:  # fmt: skip
+    """Mean squared replay error per candidate (N,), the active counts, the late share."""
+    cap_key, acc_key, dec_key = AXIS_PARAMS[axis]
+    total: Any = 0.0
+    rows = 0
+    counts: dict[str, Any] = {}
+    late_rows = 0.0
+    for log in logs:
+        p = _settings(values, log)
+        pred, late, c = replay_axis(
+            log, axis, p[cap_key], p[acc_key], p[dec_key], rule, delay, snap, allow_late
+        )
+        meas = log.v if axis == "v" else log.omega
+        total = total + np.sum((pred - meas[:, None]) ** 2, axis=0)
+        rows += log.rows
+        late_rows += float(np.mean(late)) * log.rows
+        for k, a in c.items():
+            own = {"cap": cap_key, "accel": acc_key, "decel": dec_key}[k]
+            if own not in log.sent:  # bounded by what the run sent, not the firmware's own
+                counts[own] = counts.get(own, 0) + a
+    return np.asarray(total) / max(rows, 1), counts, late_rows / max(rows, 1)
+
+
+def _grid(centre: np.ndarray, span: float, points: int) -> list[np.ndarray]:
+    return [c * np.geomspace(1.0 / span, span, points) for c in centre]
+
+
+def _grid_refine(
+    logs: Sequence[Log], axis: str, start: dict[str, float], rule: str, delay: int, snap: float,
+    levels: int, span: float = 4.0,
+) -> tuple[dict[str, float], float]:  # fmt: skip
+    """Coarse-to-fine grid over the axis' three parameters (log spacing), vectorised."""
+    keys = AXIS_PARAMS[axis]
+    centre = np.array([start[k] for k in keys])
+    best_err = math.inf
+    for _ in range(levels):
+        mesh = np.meshgrid(*_grid(centre, span, 7), indexing="ij")
+        cand = {k: m.ravel() for k, m in zip(keys, mesh)}
+        err, _, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
+        i = int(np.argmin(err))
+        if err[i] <= best_err:
+            best_err = float(err[i])
+            centre = np.array([cand[k][i] for k in keys])
+        span = span**0.4
+    return {k: float(c) for k, c in zip(keys, centre)}, best_err
+
+
+def _polish(
+    logs: Sequence[Log], axis: str, start: dict[str, float], rule: str, delay: int, snap: float
+) -> dict[str, float]:
+    """scipy.optimize.differential_evolution (vectorised over its population) within 5% of
+    the grid's best point; kept only if it improves on it."""
+    from scipy.optimize import differential_evolution
+
+    keys = AXIS_PARAMS[axis]
+    best = np.array([start[k] for k in keys])
+
+    def objective(x: np.ndarray) -> np.ndarray:
+        cand = {k: x[i] for i, k in enumerate(keys)}
+        err, _, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
+        return np.asarray(err)
+
+    res = differential_evolution(
+        objective, [(b / 1.05, b * 1.05) for b in best], vectorized=True, popsize=8,
+        maxiter=12, tol=1e-10, seed=0, polish=False, init="sobol", x0=best,
+        updating="deferred",
+    )  # fmt: skip
+    if float(res.fun) < float(objective(best[:, None])[0]):
+        best = res.x
+    return {k: float(b) for k, b in zip(keys, best)}
+
+
+SNAPS = {"v": (0.0, 0.005, 0.01, 0.02), "omega": (0.0, 0.025, 0.05, 0.1)}
+
+
+def _discrete_scores(
+    logs: Sequence[Log], params0: dict[str, float]
+) -> dict[tuple[str, int], tuple[float, tuple[float, float]]]:
+    """Per (rule, delay): the error with the best snap per axis, over a coarse grid of the
+    continuous parameters, without late cycles (so a delay cannot pose as another)."""
+    out: dict[tuple[str, int], tuple[float, tuple[float, float]]] = {}
+    for rule in RULES:
+        per_axis = []
+        for ax in AXES:
+            keys = AXIS_PARAMS[ax]
+            centre = np.array([params0[k] for k in keys])
+            mesh = np.meshgrid(
+                *_grid(centre, 3.0, 5),
+                np.array(DELAYS, dtype=float),
+                np.array(SNAPS[ax]),
+                indexing="ij",
+            )
+            cand = {k: m.ravel() for k, m in zip(keys, mesh[:3])}
+            delays, snaps = mesh[3].ravel(), mesh[4].ravel()
+            err, _, _ = _axis_error(logs, ax, {**params0, **cand}, rule, delays, snaps, False)
+            per_axis.append((err, delays, snaps))
+        for d in DELAYS:
+            total, best_snap = 0.0, []
+            for ax, (err, delays, snaps) in zip(AXES, per_axis):
+                sel = delays == d
+                i = int(np.argmin(np.where(sel, err, np.inf)))
+                total += float(err[i]) * (1.0 if ax == "v" else WHEEL_WEIGHT)
+                best_snap.append(float(snaps[i]))
+            out[(rule, d)] = (total, (best_snap[0], best_snap[1]))
+    return out
+
+
+WHEEL_WEIGHT = 0.268**2  # omega errors weighed as wheel speed, b omega
+
+
+def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> FitResult:
+    """Fit the kinematic drive's velocity handling to the logs (see the module docstring)."""
+    params0 = {k: float(getattr(start, k)) for ax in AXES for k in AXIS_PARAMS[ax]}
+    scores = _discrete_scores(logs, params0)
+    rule, delay = min(scores, key=lambda c: scores[c][0])
+    best, snap = scores[(rule, delay)]
+    fitted = dict(params0)
+    active: dict[str, int] = {}
+    late_shares = []
+    snap_fit = list(snap)
+    for ax_i, ax in enumerate(AXES):
+        vals, _ = _grid_refine(logs, ax, params0, rule, delay, snap[ax_i], 3)
+        # the snap again, now with late cycles and near the fitted values, then refine
+        err, _, _ = _axis_error(logs, ax, {**params0, **vals}, rule, delay, np.array(SNAPS[ax]))
+        snap_fit[ax_i] = SNAPS[ax][int(np.argmin(err))]
+        vals, _ = _grid_refine(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i], 4, 1.5)
+        vals = _polish(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i])
+        _, counts, late = _axis_error(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i])
+        late_shares.append(late)
+        for k in AXIS_PARAMS[ax]:
+            n_active = int(np.ravel(counts.get(k, np.zeros(1)))[0])
+            active[k] = n_active
+            fitted[k] = vals[k] if n_active >= MIN_ACTIVE else params0[k]
+    determined = {k: active[k] >= MIN_ACTIVE for k in active}
+    # a discrete choice is determined when every other choice fits clearly worse
+    other_rules = [scores[(r, delay)][0] for r in RULES if r != rule]
+    other_delays = [scores[(rule, d)][0] for d in DELAYS if d != delay]
+    determined["reversal"] = min(other_rules) > 1.1 * best + 1e-12
+    determined["delay"] = min(other_delays) > 1.1 * best + 1e-12
+    start_all = {
+        **params0, "reversal": start.reversal, "delay": start_delay, "snap": tuple(start.snap)
+    }  # fmt: skip
+    fit_all = {**fitted, "reversal": rule, "delay": delay, "snap": tuple(snap_fit)}
+    for key in ("reversal", "delay"):
+        if not determined[key]:
+            fit_all[key] = start_all[key]
+    return FitResult(
+        start=start_all,
+        fitted=fit_all,
+        determined=determined,
+        active=active,
+        rms_start=replay_rms(logs, start_all),
+        rms_fitted=replay_rms(logs, fit_all),
+        late_share=float(np.mean(late_shares)),
+        choices={f"{r}, delay {d}": v[0] for (r, d), v in scores.items()},
+    )
+
+
+def replay_rms(logs: Sequence[Log], p: dict[str, Any]) -> tuple[float, float]:
+    """RMS of predicted minus measured (v, omega) over every SIP of the logs, replaying
+    `p` (with each log's own SETA/SETRA) on the kinematic drive, late cycles allowed."""
+    errs: dict[str, list[np.ndarray]] = {"v": [], "omega": []}
+    for ax_i, ax in enumerate(AXES):
+        cap_key, acc_key, dec_key = AXIS_PARAMS[ax]
+        for log in logs:
+            q = _settings(p, log)
+            pred, _, _ = replay_axis(
+                log, ax, q[cap_key], q[acc_key], q[dec_key], str(p["reversal"]), int(p["delay"]),
+                float(p["snap"][ax_i]),
+            )  # fmt: skip
+            meas = log.v if ax == "v" else log.omega
+            errs[ax].append(pred[:, 0] - meas)
+    return _rms(errs["v"]), _rms(errs["omega"])

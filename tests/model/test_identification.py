@@ -1,0 +1,154 @@
+"""`afvsc identify`: the fit recovers a known firmware from an emulated robot's log, and on the
+AMRISim recordings (data/amrisim) it improves a wrong start and picks their reversal rule."""
+
+import csv
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from afvsc_cli.config import Experiment, Firmware, dump_experiment, load_experiment
+from afvsc_cli.robot.emulator import SIP_PERIOD, EmulatedRobot
+from afvsc_cli.robot.protocol import codec
+from afvsc_cli.robot.protocol.parser import PacketParser
+from afvsc_cli.robot.protocol.sip import decode_sip, model_factors
+
+ROOT = Path(__file__).resolve().parents[2]
+PROBES = ROOT / "data" / "amrisim" / "probes"
+PROBE_COLUMNS = ("t", "cmd_vel", "cmd_rvel", "x_mm", "y_mm", "th_rad", "lvel", "rvel")
+
+# a firmware unlike both presets: the fit starts from amrisim and must find these
+KNOWN = {
+    "reversal": "at_once",
+    "snap": (0.0, 0.0),
+    "max_v": 1.2,
+    "max_omega": 1.3,
+    "trans_accel": 0.45,
+    "trans_decel": 0.9,
+    "rot_accel": 2.2,
+    "rot_decel": 3.1,
+    "timing": {"phase": (0.0, 1.0), "phase_walk": 0.02, "late_window": 0.08},
+}
+KNOWN_DELAY = 2
+
+
+def _identify(*args):
+    cmd = [sys.executable, "-m", "afvsc_cli", "identify", *map(str, args)]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+
+
+def _schedule(rng):
+    """(seconds, VEL mm/s, RVEL deg/s): steps, reversals both ways, chatter, beyond the caps,
+    then a random schedule; as a probe would send."""
+    fixed = [(1.0, 0, 0), (2.0, 600, 0), (1.5, -400, 0), (1.5, 300, 0), (1.0, 0, 0),
+             (2.0, 0, 60), (1.5, 0, -90), (1.0, 0, 30), (4.0, 1800, 120), (1.0, -200, -40),
+             (1.0, 0, 0)]  # fmt: skip
+    chatter = [(0.1, 200, 40 if i % 2 else -40) for i in range(20)]
+    random = [
+        (float(rng.uniform(0.2, 1.0)), int(rng.uniform(-500, 700)), int(rng.uniform(-100, 100)))
+        for _ in range(30)
+    ]
+    return fixed + chatter + random + [(2.0, 0, 0)]
+
+
+def _send(robot, *packets):
+    for raw in packets:
+        for p in PacketParser().feed(raw):
+            robot.handle(p)
+
+
+def _emulated_probe(tmp: Path) -> Path:
+    """A run folder as `afvsc probe` writes it, from the emulator running KNOWN (in-process:
+    the same firmware, timing and SIP encoding as `afvsc emulate-robot`)."""
+    factors = model_factors("powerbot")
+    fw = Firmware(preset="amrisim", **KNOWN)
+    robot = EmulatedRobot(factors, firmware=fw, command_delay=KNOWN_DELAY, seed=3)
+    _send(robot, codec.sync(0), codec.sync(1), codec.sync(2), codec.open_(), codec.seto(),
+          codec.enable(True))  # fmt: skip
+    rows, t = [], 0.0
+    for seconds, vel, rvel in _schedule(np.random.default_rng(7)):
+        for _ in range(max(1, round(seconds / SIP_PERIOD))):
+            for _ in range(robot.substeps):
+                robot.advance(SIP_PERIOD / robot.substeps)
+            (packet,) = PacketParser().feed(robot.sip())
+            robot.end_cycle()
+            sip = decode_sip(packet.data)
+            _send(robot, codec.vel(vel), codec.rvel(rvel))  # the reply to this SIP
+            rows.append((t, vel, rvel, sip.x * factors.dist_conv, sip.y * factors.dist_conv,
+                         sip.th * factors.angle_conv, sip.left * factors.vel_conv,
+                         sip.right * factors.vel_conv))  # fmt: skip
+            t += SIP_PERIOD
+    run = tmp / "probe"
+    run.mkdir()
+    with open(run / "timeseries.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(PROBE_COLUMNS)
+        w.writerows(rows)
+    exp = Experiment.model_validate(
+        {"name": "probe", "controllers": [{"name": "vsc", "kind": "vsc"}],
+         "robot_settings": dict.fromkeys(("trans_accel", "trans_decel", "rot_accel", "rot_decel"))}
+    )  # fmt: skip
+    (run / "config.yaml").write_text(dump_experiment(exp))
+    return run
+
+
+def test_identify_recovers_a_known_firmware_from_an_emulated_probe(tmp_path):
+    run = _emulated_probe(tmp_path)
+    out = tmp_path / "fitted.yaml"
+    r = _identify(run, "--preset", "amrisim", "--out", out)
+    assert r.returncode == 0, r.stderr
+    assert "replay error RMS" in r.stdout and "start" in r.stdout and "fitted" in r.stdout
+    fitted = load_experiment(out)  # a whole config, ready for simulate and run-robot
+    fw = fitted.realistic.firmware
+    assert fitted.scenario == "realistic" and fw.drive == "kinematic"
+    assert fw.reversal == KNOWN["reversal"] and fitted.command_delay == KNOWN_DELAY
+    for key in ("max_v", "max_omega", "trans_accel", "trans_decel", "rot_accel", "rot_decel"):
+        assert getattr(fw, key) == pytest.approx(KNOWN[key], rel=0.05), key
+
+
+def test_identify_on_the_amrisim_recordings(tmp_path):
+    """Measurements of AMRISim (data/amrisim/README.md): from the physical drive's rules the
+    fit must cut the replay error to a fraction and pick AMRISim's reversal rule, a set-point
+    of the opposite sign taken at once (from positive to negative)."""
+    out = tmp_path / "amrisim.yaml"
+    r = _identify(*sorted(PROBES.glob("*.csv")), "--preset", "powerbot", "--out", out)
+    assert r.returncode == 0, r.stderr
+    text = " ".join(r.stdout.split())
+    num = r"([0-9.e+-]+)"
+    m = re.search(
+        rf"start v {num} m/s, omega {num} rad/s; fitted v {num} m/s, omega {num} rad/s", text
+    )
+    assert m, r.stdout
+    v0, w0, v1, w1 = map(float, m.groups())
+    assert v1 < 0.2 * v0 and w1 < 0.2 * w0
+    fw = load_experiment(out).realistic.firmware
+    assert fw.reversal in ("at_once", "at_once_to_negative")  # not ramped through zero
+    # the recorded rotation cap is about 100 deg/s (a property of the data, loosely)
+    assert math.degrees(fw.max_omega) == pytest.approx(100.0, abs=2.0)
+
+
+def test_a_log_that_never_excites_a_parameter_says_so(tmp_path):
+    r = _identify(PROBES / "vel_default.csv")  # translation only, below every cap
+    assert r.returncode == 0, r.stderr
+    text = r.stdout
+    for key in ("max_v", "max_omega", "rot_accel", "rot_decel"):
+        row = next(x for x in text.splitlines() if x.strip("│ ").startswith(key))
+        assert "undetermined" in row, row
+    fragment = yaml.safe_load(text[text.index("sampling:") :])
+    assert "rot_accel" not in fragment["realistic"]["firmware"]  # left to the preset
+
+
+def test_identify_bad_input(tmp_path):
+    r = _identify(tmp_path / "nope")
+    assert r.returncode == 2 and "no such run folder or file" in r.stderr
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,cmd_vel,cmd_rvel,lvel,rvel\n0,1,2,x,4\n")
+    r = _identify(bad)
+    assert r.returncode == 2 and "bad.csv:2" in r.stderr and "Traceback" not in r.stderr
+    r = _identify(PROBES / "vel_default.csv", "--preset", "nope")
+    assert r.returncode == 2 and "--preset" in r.stderr

@@ -1,0 +1,62 @@
+"""`afvsc simulate X.yaml` and `afvsc run-robot X.yaml` against `afvsc emulate-robot --config
+X.yaml` run one experiment: the emulator is the same firmware model with the same timing
+(drawn from disturbances.seed), and run-robot sends what robot_settings says."""
+
+import json
+import subprocess
+
+import pytest
+from robot_helpers import ROOT, afvsc_cmd, emulator, run_afvsc
+
+CONFIG = ROOT / "configs" / "eight-amrisim.yaml"
+SECONDS = 10
+
+
+@pytest.mark.parametrize("config", [CONFIG, ROOT / "configs" / "eight-amrisim-fast.yaml"])
+def test_simulate_and_run_robot_agree(tmp_path, config):
+    name = config.stem
+    with (
+        emulator(tmp_path / "p", "--pty", "--config", str(config)) as a,
+        emulator(tmp_path / "t", "--tcp", "0", "--config", str(config)) as b,
+    ):
+        procs = [
+            subprocess.Popen(
+                afvsc_cmd(
+                    "run-robot",
+                    config,
+                    "--port",
+                    emu.where,
+                    "--controller",
+                    ctrl,
+                    "--duration",
+                    SECONDS,
+                    "--out",
+                    tmp_path / "robot",
+                ),
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )  # fmt: skip
+            for emu, ctrl in ((a, "vsc"), (b, "afvsc"))
+        ]
+        for p in procs:
+            out, err = p.communicate(timeout=60)
+            assert p.returncode == 0, err
+        lines = a.lines()
+    r = run_afvsc("simulate", config, "--duration", SECONDS, "--out", tmp_path / "sim")
+    assert r.returncode == 0, r.stderr
+    for ctrl in ("vsc", "afvsc"):
+        robot = json.loads(
+            (tmp_path / "robot" / name / "realistic" / ctrl / "summary.json").read_text()
+        )
+        sim = json.loads(
+            (tmp_path / "sim" / name / "realistic" / ctrl / "summary.json").read_text()
+        )
+        assert robot["steps"] == sim["steps"] == SECONDS * 10
+        for metric in ("rms_xy_e", "rms_theta_e"):
+            assert robot[metric] == pytest.approx(sim[metric], abs=1e-3), (ctrl, metric)
+    sent = [x for x in lines if x.startswith(("SETA", "SETRA"))]
+    if name == "eight-amrisim":
+        assert sent == []  # the robot keeps its own ramps
+    else:
+        assert sent == ["SETA 1000", "SETA -1000", "SETRA 286", "SETRA -286"]
