@@ -6,7 +6,7 @@ Per SIP (100 ms): odometric pose -> reference at t = time since the first SIP ->
 translated) so that the first odometric pose has exactly the configured error q_e(0).
 The controller's dt is the nominal SIP cycle times the number of cycles since the last SIP
 (1 unless SIPs were lost), not the jittery PC-side interval, and the reference's time t is
-the sum of those (whole cycles since the first SIP): the robot samples on its own clock,
+the time since the first SIP rounded to whole cycles: the robot samples on its own clock,
 and the run stays reproducible (a run against the emulator repeats `simulate`).
 """
 
@@ -242,7 +242,6 @@ def control_loop(
     duration = experiment.sampling.duration
     ref: PlacedReference | None = None
     t0 = t_prev = None
-    t_nominal = 0.0
     try:
         prepare_motion(link, experiment.robot_settings, dry_run)
         for sip, t_rx in settled_sips(link, rr, stop, res, cycle, dry_run, factors):
@@ -250,8 +249,7 @@ def control_loop(
             if t0 is None or ref is None:
                 t0, ref = t_rx, PlacedReference(experiment, (odo.x, odo.y, odo.theta))
             n_cycles = 1 if t_prev is None else max(1, round((t_rx - t_prev) / cycle))
-            t_nominal = 0.0 if t_prev is None else t_nominal + n_cycles * cycle
-            t = t_nominal  # the robot's clock: whole cycles since the first SIP
+            t = cycle * round((t_rx - t0) / cycle)  # the robot's clock: whole cycles
             if t >= duration - 0.5 * cycle:
                 return res
             if t_prev is not None:

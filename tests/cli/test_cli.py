@@ -117,5 +117,5 @@ def test_schema_command_prints_the_experiment_schema():
     assert r.returncode == 0 and json.loads(r.stdout) == json_schema()
     assert set(json_schema()["properties"]) == {
         "name", "trajectory", "sampling", "robot", "plant", "scenario", "realistic",
-        "disturbances", "controllers", "sweep", "tune", "run_robot",
+        "disturbances", "controllers", "sweep", "tune", "run_robot", "robot_settings",
     }  # fmt: skip

@@ -40,7 +40,7 @@ def test_velocity_follows_the_ramp_and_reaches_the_command():
 def test_commands_are_capped_and_torques_saturate():
     fw = Firmware(Robot(), FirmwareConfig(preset="powerbot", trans_accel=50.0, rot_accel=50.0))
     s, outs = _drive(fw, 5.0, 5.0, 3.0)
-    assert s.v_set == pytest.approx(2.0) and s.omega_set == pytest.approx(1.7453)
+    assert s.v_set == pytest.approx(2.0) and s.omega_set == pytest.approx(1.7454)
     taus = np.array([o.extra for o in outs])
     assert np.abs(taus).max() == pytest.approx(Robot().max_wheel_torque)
 

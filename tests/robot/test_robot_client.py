@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import serial
 
-from afvsc_cli.config import Realistic
 from afvsc_cli.errors import RobotLinkError
 from afvsc_cli.model.command_link import CommandLink
 from afvsc_cli.model.posture import posture_error
@@ -55,9 +54,10 @@ def test_velocity_caps_never_exceed_the_robot(eight):
 def test_run_robot_and_the_simulated_link_round_then_clamp_alike(eight):
     """Halves away from zero, then the cap in whole units: never above the cap."""
     sent = command_link(eight, model_factors("powerbot"), {})  # caps 0.8 m/s, 1.5 rad/s
-    simulated = CommandLink.from_config(Realistic())  # AMRISim caps: 2.0 m/s, 1.74 rad/s
+    realistic = eight.model_copy(update={"scenario": "realistic"})
+    simulated = CommandLink.from_experiment(realistic)  # the same robot_settings caps
     assert (sent.max_vel, sent.max_rvel) == (800, 85)  # 85.94 deg/s rounds down to the cap
-    assert (simulated.max_vel, simulated.max_rvel) == (2000, 99)
+    assert (simulated.max_vel, simulated.max_rvel) == (800, 85)
     for link in (sent, simulated):
         assert link.to_wire(0.0025, math.radians(2.5)) == (3, 3)  # Python's round gives 2, 2
         assert link.to_wire(-0.0005, math.radians(-0.5)) == (-1, -1)

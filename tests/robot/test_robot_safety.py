@@ -115,7 +115,7 @@ def test_a_flooding_peer_is_counted_and_stopped(tmp_path, transform, reason):
 
 
 def test_rest_wait_grows_with_speed_and_shrinks_with_deceleration(eight):
-    rr = eight.run_robot  # 1 m/s^2, 5 rad/s^2
+    rr = eight.robot_settings  # 1 m/s^2, 5 rad/s^2
     assert rest_wait((0.0, 0.0), rr, (0.8, 1.5)) == REST_WAIT_MARGIN
     assert rest_wait((0.6, 0.5), rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.6 + 1)
     assert rest_wait((0.1, -4.0), rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.8 + 1)
@@ -123,6 +123,9 @@ def test_rest_wait_grows_with_speed_and_shrinks_with_deceleration(eight):
     assert rest_wait(None, rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.8 + 1)
     slow = rr.model_copy(update={"trans_decel": 0.2})
     assert rest_wait((0.6, 0.0), slow, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 3 + 1)
+    # a deceleration not sent (the robot keeps its own): the slow UNSENT_DECEL stands in
+    unsent = rr.model_copy(update={"trans_decel": None})
+    assert rest_wait((0.6, 0.0), unsent, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 2 + 1)
 
 
 def test_frame_of_the_oversized_header_is_not_a_packet():

@@ -129,7 +129,7 @@ def test_eight_realistic_yaml_is_a_physical_powerbot(realistic):
     assert realistic.substeps == 20 and realistic.control_steps == 500
     fw = realistic.realistic.firmware
     assert fw.preset == "powerbot" and fw.drive == "dynamic" and fw.reversal == "ramp"
-    assert (fw.max_v, fw.max_omega, fw.trans_accel, fw.trans_decel) == (2.0, 1.7453, 0.3, 0.6)
+    assert (fw.max_v, fw.max_omega, fw.trans_accel, fw.trans_decel) == (2.0, 1.7454, 0.3, 0.6)
     assert realistic.robot_settings.trans_accel is None  # no SETA: the robot's own ramps
     assert fw.velocity_loop.saturate_torque and fw.odometry.quantise
     assert fw.odometry.angle_unit == pytest.approx(2 * math.pi / 4096)
@@ -179,8 +179,9 @@ def test_commands_arrive_as_integers_within_the_limits_one_cycle_late(runs):
         assert np.all(vel == np.round(vel)) and np.all(rvel == np.round(rvel))
         assert np.abs(vel).max() <= 2000 and np.abs(rvel).max() <= 100
         assert vel[0] == 0.0 and rvel[0] == 0.0  # nothing has arrived at t = 0
-        sent_v = _round(np.clip(r.column("v_c")[:-1], -2.0, 2.0) * 1000)  # robot_settings' caps
-        sent_w = _round(np.degrees(np.clip(r.column("omega_c")[:-1], -1.745, 1.745)))
+        # rounded, then clamped to robot_settings' caps in whole units (2000 mm/s, 100 deg/s)
+        sent_v = np.clip(_round(r.column("v_c")[:-1] * 1000), -2000, 2000)
+        sent_w = np.clip(_round(np.degrees(r.column("omega_c")[:-1])), -100, 100)
         np.testing.assert_array_equal(vel[1:], sent_v)
         np.testing.assert_array_equal(rvel[1:], sent_w)
 
