@@ -46,12 +46,10 @@ def test_simulate_and_run_robot_agree(tmp_path, config):
     r = run_afvsc("simulate", config, "--duration", SECONDS, "--out", tmp_path / "sim")
     assert r.returncode == 0, r.stderr
     for ctrl in ("vsc", "afvsc"):
-        robot = json.loads(
-            (tmp_path / "robot" / name / "realistic" / ctrl / "summary.json").read_text()
-        )
-        sim = json.loads(
-            (tmp_path / "sim" / name / "realistic" / ctrl / "summary.json").read_text()
-        )
+        (robot_run,) = (tmp_path / "robot" / name / "robot" / ctrl).iterdir()  # time-stamped
+        robot = json.loads((robot_run / "summary.json").read_text())
+        sim_run = tmp_path / "sim" / name / "realistic" / ctrl
+        sim = json.loads((sim_run / "summary.json").read_text())
         assert robot["steps"] == sim["steps"] == SECONDS * 10
         for metric in ("rms_xy_e", "rms_theta_e"):
             assert robot[metric] == pytest.approx(sim[metric], abs=1e-3), (ctrl, metric)
