@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import serial
 
-from afvsc_cli.config import Realistic
 from afvsc_cli.errors import RobotLinkError
 from afvsc_cli.model.command_link import CommandLink
 from afvsc_cli.model.posture import posture_error
@@ -44,7 +43,7 @@ def test_velocity_caps_never_exceed_the_robot(eight):
     # in whole units, rounded down: 1.5 rad/s = 85.94 deg/s goes out as 85 deg/s
     assert velocity_caps(eight, f, {}) == pytest.approx((0.8, math.radians(85)))
     capped = eight.model_copy(
-        update={"run_robot": eight.run_robot.model_copy(update={"max_v": 2.0})}
+        update={"robot_settings": eight.robot_settings.model_copy(update={"max_v": 2.0})}
     )
     assert velocity_caps(capped, f, {})[0] == pytest.approx(1.2)
     assert velocity_caps(eight, f, {"trans_vel_top": 500, "rot_vel_top": 45}) == pytest.approx(
@@ -55,9 +54,10 @@ def test_velocity_caps_never_exceed_the_robot(eight):
 def test_run_robot_and_the_simulated_link_round_then_clamp_alike(eight):
     """Halves away from zero, then the cap in whole units: never above the cap."""
     sent = command_link(eight, model_factors("powerbot"), {})  # caps 0.8 m/s, 1.5 rad/s
-    simulated = CommandLink.from_config(Realistic())  # AMRISim caps: 2.0 m/s, 1.74 rad/s
+    realistic = eight.model_copy(update={"scenario": "realistic"})
+    simulated = CommandLink.from_experiment(realistic)  # the same robot_settings caps
     assert (sent.max_vel, sent.max_rvel) == (800, 85)  # 85.94 deg/s rounds down to the cap
-    assert (simulated.max_vel, simulated.max_rvel) == (2000, 99)
+    assert (simulated.max_vel, simulated.max_rvel) == (800, 85)
     for link in (sent, simulated):
         assert link.to_wire(0.0025, math.radians(2.5)) == (3, 3)  # Python's round gives 2, 2
         assert link.to_wire(-0.0005, math.radians(-0.5)) == (-1, -1)
@@ -136,11 +136,14 @@ def test_robot_summary_metrics_from_its_series_by_hand(eight):
 @pytest.mark.parametrize(
     ("section", "message"),
     [
-        (
+        (  # caps in run_robot (files before robot_settings) are read as robot_settings
             "  max_v: 2.5\n",
-            r"run_robot: max_v = 2.5 m/s is above robot.max_linear_velocity = 2.1 m/s",
+            r"robot_settings: max_v = 2.5 m/s is above robot.max_linear_velocity = 2.1 m/s",
         ),
-        ("  max_omega: 6\n", r"run_robot: max_omega = 6 rad/s is above robot.max_angular_velocity"),
+        (
+            "  max_omega: 6\n",
+            r"robot_settings: max_omega = 6 rad/s is above robot.max_angular_velocity",
+        ),
         ("  top_speed: 1\n", r"run_robot.top_speed: unknown key"),
         ("  link_timeout: 0\n", r"run_robot.link_timeout: must be >= 0.2"),
         ("  link_timeout: 3600\n", r"run_robot.link_timeout: must be <= 10"),
