@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from operator import mul
 from typing import Any
 
+import numpy as np
+
 from ..config import (
     AfvscController,
     Controller,
@@ -70,7 +72,10 @@ class Remedies:
 
     @property
     def active(self) -> bool:
-        return self != Remedies()
+        """Whether any remedy changes (35); numbers may be arrays of runs (a batch)."""
+        rates = (*self.leakage, *self.dead_zone)
+        bounded = self.beta_max is not None or self.command_limits is not None
+        return bounded or any(_nonzero(r) for r in rates)
 
 
 @dataclass(frozen=True)
@@ -148,7 +153,7 @@ class Afvsc:
             ((beta1, psi1, ss1, v_c), (beta2, psi2, ss2, omega_c))
         ):
             gain = self.rate * dt * ss
-            if rm.dead_zone[n]:  # Peterson and Narendra 1982
+            if _nonzero(rm.dead_zone[n]):  # Peterson and Narendra 1982
                 gain = gain * ops.where(abs(ss) < rm.dead_zone[n], 0.0, 1.0)
             if rm.command_limits is not None:  # adaptation moves u by -sign(sigma*)
                 lim = rm.command_limits[n]
@@ -161,6 +166,11 @@ class Afvsc:
                 new = [ops.clip(b, -bm, bm) for b in new]
             out.append(new)
         return out[0], out[1]
+
+
+def _nonzero(x: Any) -> bool:
+    """x != 0 for a float, for any run of an array of runs."""
+    return bool(np.any(x != 0.0))
 
 
 def _dot(a: Sequence[Any], b: Sequence[Any]) -> Any:

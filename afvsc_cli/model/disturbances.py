@@ -64,23 +64,38 @@ def random_sources(
     return sources
 
 
-def step_disturbances(
-    d: Disturbances, n: int, dt: float, odometry: Odometry | None = None
-) -> list[StepDisturbance] | None:
-    """One StepDisturbance per integration step, or None when nothing acts per step."""
+def active_sources(d: Disturbances, odometry: Odometry | None = None) -> tuple[bool, bool, bool]:
+    """Which per-step sources act: (tau_p, velocity noise, odometric heading drift)."""
     drift = odometry.heading_random_walk if odometry is not None else 0.0
-    if not (d.torque.active or any(d.velocity_noise) or drift):
+    return d.torque.active, any(d.velocity_noise), bool(drift)
+
+
+def disturbance_table(
+    d: Disturbances, n: int, dt: float, odometry: Odometry | None = None
+) -> np.ndarray | None:
+    """(n, 5) per integration step: force, torque, noise_v, noise_omega, heading drift (the
+    fields of StepDisturbance), or None when nothing acts per step."""
+    torque, noise, drift = active_sources(d, odometry)
+    if not (torque or noise or drift):
         return None
     cols = [torque_series(d, n, dt)]
-    if any(d.velocity_noise):
+    if noise:
         rng = np.random.default_rng([d.seed, STREAM_VELOCITY])
         cols.append(rng.standard_normal((n, 2)) * np.asarray(d.velocity_noise))
     else:
         cols.append(np.zeros((n, 2)))
     if drift:
+        assert odometry is not None
         rng = np.random.default_rng([d.seed, STREAM_DRIFT])
-        cols.append(rng.standard_normal((n, 1)) * (drift * math.sqrt(dt)))
+        cols.append(rng.standard_normal((n, 1)) * (odometry.heading_random_walk * math.sqrt(dt)))
     else:
         cols.append(np.zeros((n, 1)))
-    table = np.hstack(cols).tolist()
-    return [StepDisturbance(*row) for row in table]
+    return np.hstack(cols)
+
+
+def step_disturbances(
+    d: Disturbances, n: int, dt: float, odometry: Odometry | None = None
+) -> list[StepDisturbance] | None:
+    """One StepDisturbance per integration step, or None when nothing acts per step."""
+    table = disturbance_table(d, n, dt, odometry)
+    return None if table is None else [StepDisturbance(*row) for row in table.tolist()]

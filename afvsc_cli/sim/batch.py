@@ -1,79 +1,56 @@
 """The batch engine: N runs of one experiment advanced in lockstep on numpy arrays.
 
-The runs share everything structural (trajectory, dt, run length, plant kind, controller
-kind and breakpoints); the numbers listed in ARRAYABLE may differ per run. Each step calls
-the same controller and plant code as the single-run simulator (`afvsc_cli/sim/simulator.py`),
-with `ops=ARRAY` on arrays of shape (N,), in the same step order. Summaries are streamed;
-the full time series is kept only when asked. A run that reaches the singular region of
-(18) or a non-finite value is marked failed from that step on, never averaged.
+Every scenario, plant, controller and disturbance the single-run simulator
+(`afvsc_cli/sim/simulator.py`) runs. The runs of one batch share their structure: the
+trajectory, the sampling grid, the control period and command delay, the scenario, and the
+shape of every model (controller, plant or firmware, command link: which fields are set,
+the fuzzy partitions); every number of those models may differ per run. The engine builds
+each run's models with the simulator's own builders, stacks their numbers into arrays of
+runs (`stack`) and calls the same controller and model code with `ops=ARRAY`, in the
+simulator's step order. Each run draws its own per-step disturbances from its own seed
+with the simulator's function (`disturbance_table`). Summaries are streamed; the full time
+series is kept only when asked. A run that reaches the singular region of (18) or a
+non-finite value is marked failed from that step on, never averaged.
 """
 
 from __future__ import annotations
 
 import json
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, is_dataclass, replace
 from math import isfinite
 from typing import Any
 
 import numpy as np
+from pydantic import BaseModel
 
 from ..config import Experiment
-from ..config.scenarios import Disturbances
 from ..control.controllers import build_controller
+from ..control.membership import Partition
 from ..control.sliding_surfaces import SINGULAR_FRACTION, singular_margin
 from ..errors import ConfigError, SimulationError
-from ..model.plant import Dynamic, build_plant, dynamic_constants
+from ..model.command_link import CommandLink
+from ..model.disturbances import active_sources, disturbance_table
+from ..model.firmware import Firmware
+from ..model.plant import StepDisturbance, build_plant
 from ..model.posture import pose_from_error, posture_error
 from ..model.trajectory import reference
 from ..ops import ARRAY
-from .simulator import COLUMNS, SimulationResult
+from .simulator import COLUMNS, REALISTIC_COLUMNS, SimulationResult
 
-Path_ = tuple[str | int, ...]
-
-# Numbers that may differ between the runs of one batch (paths into Experiment.as_dict()).
-_ROBOT = "mass inertia wheel_radius half_wheel_separation com_offset max_wheel_torque"
-ARRAYABLE: frozenset[Path_] = frozenset(
-    [("trajectory", "initial_error", i) for i in range(3)]
-    + [("robot", f) for f in f"{_ROBOT} max_linear_velocity max_angular_velocity".split()]
-    + [("plant", f) for f in ("kp_v", "kp_omega", "kd_v", "kd_omega", "eta_v", "eta_omega")]
-    + [("plant", "initial_velocity", i) for i in range(2)]
-    + [("controllers", 0, "lambda", i) for i in range(3)]
-    + [("controllers", 0, f, i) for f in ("k", "g") for i in range(2)]
-    + [("controllers", 0, "adaptation_rate")]
-)
-
-# Every key the engine understands; anything else (a later feature) is not covered.
-_KNOWN_KEYS: dict[str, frozenset[str]] = {
+# The keys whose effect the simulator's loops implement themselves (everything else acts
+# through the models the engine shares). A key added later is not covered until the
+# engine's loop implements it too.
+_LOOP_KEYS: dict[str, frozenset[str]] = {
     where: frozenset(keys.split())
     for where, keys in {
-        "": "name trajectory sampling robot plant scenario controllers run_robot robot_settings",  # robot only
-        "trajectory": "kind initial_error x_amplitude y_amplitude period phase radius speed heading",
-        "sampling": "dt duration",
-        "robot": "model mass inertia wheel_radius half_wheel_separation com_offset "
-        "max_wheel_torque max_linear_velocity max_angular_velocity",
-        "plant": "kind pd_output saturate_torque kp_v kp_omega kd_v kd_omega eta_v eta_omega "
-        "initial_velocity",
-        "controllers[0]": "name kind lambda k g breakpoints adaptation_rate",
-        "controllers[0].breakpoints": "sigma1 sigma2",
+        "": "name trajectory sampling robot plant scenario realistic disturbances controllers "
+        "run_robot",
+        "sampling": "dt duration control_period command_delay",
+        "realistic": "firmware quantise_commands feedback",
     }.items()
-}
-_KINDS = {"scenario": {"ideal"}, "plant": {"kinematic", "dynamic"}, "controller": {"vsc", "afvsc"}}
-
-# Keys of later features the engine covers only at their defaults (their effect is then
-# nil): the control period and command delay, the disturbances, AFVSC's windup remedies.
-# `realistic` is inert in the ideal scenario, the only one covered.
-_AT_DEFAULT: dict[str, dict[str, Any]] = {
-    "": {"disturbances": Disturbances().model_dump(mode="json"), "realistic": None},
-    "sampling": {"control_period": None, "command_delay": (None, 0)},
-    "controllers[0]": {
-        "leakage": [0.0, 0.0],
-        "beta_max": None,
-        "conditional_integration": False,
-        "dead_zone": [0.0, 0.0],
-        "command_limits": None,
-    },
 }
 
 METRICS: tuple[str, ...] = (
@@ -85,6 +62,10 @@ METRICS: tuple[str, ...] = (
     "max_abs_omega_c",
 )
 
+# Per-step disturbance tables are held whole for a batch: at most this many bytes.
+DISTURBANCE_BYTES = 64 * 2**20
+_SOURCE_COLUMNS = ((0, 1), (2, 3), (4,))  # StepDisturbance fields of each source
+
 
 def check_supported(experiment: Experiment) -> None:
     """Raise ConfigError naming what the batch engine does not cover (then use simulate())."""
@@ -92,79 +73,129 @@ def check_supported(experiment: Experiment) -> None:
 
 
 def batch_key(experiment: Experiment) -> str:
-    """Equal for experiments that can share one batch: all but the ARRAYABLE numbers agree."""
-    return _key(_without_defaults(experiment.as_dict()))
+    """Equal for experiments that can share one batch: the same structure (see above)."""
+    return json.dumps(_structure(experiment), sort_keys=True)
 
 
 def supported_key(experiment: Experiment) -> str:
-    """check_supported and batch_key at once (one dump of the experiment)."""
-    return _key(_check(experiment))
+    """check_supported and batch_key at once."""
+    _check(experiment)
+    return batch_key(experiment)
 
 
-def _check(experiment: Experiment) -> dict[str, Any]:
+def runs_per_batch(experiment: Experiment) -> int | None:
+    """How many runs of this experiment one batch may hold (None: no limit of its own):
+    the per-step disturbance tables are bounded by DISTURBANCE_BYTES."""
+    odometry = _odometry(experiment)
+    width = sum(
+        len(cols)
+        for on, cols in zip(active_sources(experiment.disturbances, odometry), _SOURCE_COLUMNS)
+        if on
+    )
+    if not width:
+        return None
+    return max(1, DISTURBANCE_BYTES // (8 * width * experiment.sampling.steps))
+
+
+def _check(experiment: Experiment) -> None:
     if len(experiment.controllers) != 1:
         raise ConfigError("the batch engine runs one controller per run")
     data = experiment.as_dict()
-    c = data["controllers"][0]
-    kinds = (
-        ("scenario", data["scenario"]),
-        ("plant", data["plant"]["kind"]),
-        ("controller", c["kind"]),
-    )
-    for what, value in kinds:
-        if value not in _KINDS[what]:
-            raise ConfigError(f"the batch engine does not cover {what} {value!r}")
-    sections = {"": data, "controllers[0]": c, "controllers[0].breakpoints": c.get("breakpoints")}
-    sections.update({k: data[k] for k in ("trajectory", "sampling", "robot", "plant")})
-    dt = data["sampling"]["dt"]
-    for where, section in sections.items():
-        for key in section or {}:
-            path = f"{where}.{key}" if where else key
-            if key in _AT_DEFAULT.get(where, {}):
-                if not _at_default(where, key, section[key], dt):
-                    raise ConfigError(f"the batch engine does not cover {path} (only its default)")
-            elif key not in _KNOWN_KEYS[where]:
+    for where, known in _LOOP_KEYS.items():
+        section = data if not where else data[where]
+        for key in section:
+            if key not in known:
+                path = f"{where}.{key}" if where else key
                 raise ConfigError(f"the batch engine does not cover {path}")
-    return _without_defaults(data)
 
 
-def _at_default(where: str, key: str, value: Any, dt: float) -> bool:
-    default = _AT_DEFAULT[where][key]
-    if where == "" and key == "realistic":
-        return True
-    if where == "" and key == "disturbances":  # the seed is inert with every source off
-        return {**value, "seed": 0} == default
-    if key == "control_period":
-        return value is None or value == dt
-    return value in default if isinstance(default, tuple) else value == default
+def _odometry(e: Experiment) -> Any:
+    return e.realistic.firmware.odometry if e.scenario == "realistic" else None
 
 
-def _without_defaults(data: dict[str, Any]) -> dict[str, Any]:
-    """The dump without the at-default keys, so batch keys do not depend on them."""
-    dt = data["sampling"]["dt"]
-
-    def strip(where: str, section: dict[str, Any]) -> dict[str, Any]:
-        known = _AT_DEFAULT[where]
-        return {
-            k: v for k, v in section.items() if not (k in known and _at_default(where, k, v, dt))
-        }
-
-    out = strip("", data)
-    out["sampling"] = strip("sampling", data["sampling"])
-    out["controllers"] = [strip("controllers[0]", c) for c in data["controllers"]]
-    return out
+def _models(e: Experiment) -> dict[str, Any]:
+    """The run's models, built as the single-run simulator builds them."""
+    ctrl = build_controller(e.controllers[0], e.command_limits)
+    if e.scenario == "realistic":
+        fw = Firmware(e.robot, e.realistic.firmware, e.disturbances)
+        link = CommandLink.from_config(e.realistic)
+        return {"controller": ctrl, "firmware": fw, "loop": fw.loop, "link": link}
+    return {"controller": ctrl, "plant": build_plant(e.plant, e.robot, e.disturbances)}
 
 
-def _key(data: dict[str, Any]) -> str:
-    for path in ARRAYABLE:
-        node: Any = data
-        try:
-            for key in path[:-1]:
-                node = node[key]
-            node[path[-1]] = None
-        except (KeyError, IndexError, TypeError):
-            continue  # a field of another kind (g of an AFVSC, kp_v of a kinematic plant)
-    return json.dumps(data, sort_keys=True)
+def _structure(e: Experiment, models: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What the runs of one batch share: everything but the models' numbers."""
+    traj = e.trajectory.model_dump(mode="json")
+    traj.pop("initial_error")
+    return {
+        "trajectory": traj,
+        "grid": [e.sampling.dt, e.sampling.steps, e.substeps, e.control_period],
+        "delay": e.command_delay,
+        "scenario": e.scenario,
+        "feedback": e.realistic.feedback if e.scenario == "realistic" else None,
+        "sources": active_sources(e.disturbances, _odometry(e)),
+        "models": shape(_models(e) if models is None else models),
+    }
+
+
+def shape(obj: Any) -> Any:
+    """The structure of a model with its numbers left out (fuzzy partitions kept whole):
+    models of equal shape can be stacked."""
+    if obj is None or isinstance(obj, bool | str):
+        return obj
+    if isinstance(obj, int | float):
+        return "#"
+    if isinstance(obj, Partition):
+        return list(obj.peaks)
+    if isinstance(obj, tuple | list):
+        return [type(obj).__name__, *map(shape, obj)]
+    if isinstance(obj, dict):
+        return {k: shape(v) for k, v in obj.items()}
+    if is_dataclass(obj):
+        fs = {f.name: shape(getattr(obj, f.name)) for f in fields(obj) if f.init}
+        return {"type": type(obj).__name__, **fs}
+    if isinstance(obj, BaseModel):
+        fs = {name: shape(getattr(obj, name)) for name in type(obj).model_fields}
+        return {"type": type(obj).__name__, **fs}
+    return repr(obj)
+
+
+def stack(values: Sequence[Any]) -> Any:
+    """One model of the runs' models (all of one shape): a number equal in every run stays a
+    float, one that differs becomes an array of runs; dataclasses and pydantic models are
+    rebuilt with their stacked fields."""
+    first = values[0]
+    if first is None or isinstance(first, bool | str | Partition):
+        return first
+    if isinstance(first, int | float):
+        return first if all(v == first for v in values) else np.array(values, dtype=float)
+    if isinstance(first, tuple | list):
+        items = [stack(col) for col in zip(*values)]
+        if all(a is b for a, b in zip(items, first)):
+            return first
+        if hasattr(first, "_fields"):  # a NamedTuple
+            return type(first)(*items)
+        return type(first)(items)
+    if isinstance(first, dict):
+        return {k: stack([v[k] for v in values]) for k in first}
+    if is_dataclass(first) or isinstance(first, BaseModel):
+        names = (
+            [f.name for f in fields(first) if f.init]
+            if is_dataclass(first)
+            else list(type(first).model_fields)
+        )
+        changed = {}
+        for name in names:
+            col = [getattr(v, name) for v in values]
+            s = stack(col)
+            if s is not col[0]:
+                changed[name] = s
+        if not changed:
+            return first
+        if isinstance(first, BaseModel):
+            return first.model_copy(update=changed)
+        return replace(first, **changed)  # type: ignore[type-var]
+    return first
 
 
 @dataclass
@@ -185,9 +216,11 @@ class BatchResult:
 
     def summary(self, i: int) -> dict[str, Any]:
         """Run i's metrics with the keys of SimulationResult.summary() (NaN if it failed)."""
-        s = self.experiments[i].sampling
+        e = self.experiments[i]
+        period = e.control_period if e.substeps > 1 else e.sampling.dt
+        rows = e.control_steps
         out: dict[str, Any] = {m: float(self.metrics[m][i]) for m in METRICS}
-        out.update(steps=s.steps, dt=s.dt, duration=s.dt * s.steps)
+        out.update(steps=rows, dt=e.sampling.dt, control_period=period, duration=period * rows)
         out["wall_time_s"] = self.wall_time / len(self.experiments)
         return out
 
@@ -203,32 +236,23 @@ class BatchResult:
         )
 
 
-def _stack(values: Sequence[float]) -> Any:
-    """One float if every run has the same value, else an array of runs."""
-    first = values[0]
-    return first if all(v == first for v in values) else np.array(values, dtype=float)
-
-
-def _controller(experiments: Sequence[Experiment]) -> Any:
-    cfgs = [e.controllers[0] for e in experiments]
-    ctrl = build_controller(cfgs[0])
-    fields: dict[str, Any] = {
-        "lam": tuple(_stack([c.lambda_[i] for c in cfgs]) for i in range(3)),
-        "k": tuple(_stack([c.k[i] for c in cfgs]) for i in range(2)),  # type: ignore[union-attr]
-    }
-    if cfgs[0].kind == "vsc":
-        fields["g"] = tuple(_stack([c.g[i] for c in cfgs]) for i in range(2))  # type: ignore[union-attr]
-    else:
-        fields["rate"] = _stack([c.adaptation_rate for c in cfgs])  # type: ignore[union-attr]
-    return replace(ctrl, **fields)
-
-
-def _plant(experiments: Sequence[Experiment]) -> Any:
-    plant = build_plant(experiments[0].plant, experiments[0].robot)
-    if isinstance(plant, Dynamic):
-        per_run = [dynamic_constants(e.robot, e.plant) for e in experiments]  # type: ignore[arg-type]
-        return replace(plant, constants=tuple(_stack(col) for col in zip(*per_run)))
-    return plant
+def _disturbances(exps: Sequence[Experiment], n: int, dt: float) -> list[Any] | None:
+    """Each run's per-step disturbances (its own streams), the active columns as arrays of
+    (steps, runs); None when nothing acts per step."""
+    first = exps[0]
+    sources = active_sources(first.disturbances, _odometry(first))
+    if not any(sources):
+        return None
+    cols = [c for on, cs in zip(sources, _SOURCE_COLUMNS) if on for c in cs]
+    table = np.empty((len(cols), n, len(exps)))
+    for i, e in enumerate(exps):
+        t = disturbance_table(e.disturbances, n, dt, _odometry(e))
+        assert t is not None
+        table[:, :, i] = t[:, cols].T
+    out: list[Any] = [_Zero()] * 5
+    for j, c in enumerate(cols):
+        out[c] = table[j]
+    return out
 
 
 def simulate_batch(
@@ -238,68 +262,116 @@ def simulate_batch(
 ) -> BatchResult:
     """Simulate every experiment (one controller each, one batch_key) in lockstep.
 
-    `progress(steps_done)` is called every few hundred steps.
+    `progress(steps_done)` is called every few hundred integration steps.
     """
     started = time.perf_counter()
     exps = list(experiments)
     if not exps:
         raise ValueError("no experiments to simulate")
-    keys = {supported_key(e) for e in {id(e): e for e in exps}.values()}
+    unique = list({id(e): e for e in exps}.values())
+    _check(unique[0])
+    models = [_models(e) for e in unique]
+    keys = {json.dumps(_structure(e, mm), sort_keys=True) for e, mm in zip(unique, models)}
     if len(keys) > 1:
-        raise ValueError("the experiments of one batch must share everything but ARRAYABLE")
-    first = exps[0]
-    ctrl, plant = _controller(exps), _plant(exps)
-    dt, n, runs = first.sampling.dt, first.sampling.steps, len(exps)
-    t = np.arange(n) * dt
+        raise ValueError("the experiments of one batch must share one batch_key")
+    by_id = {id(e): m for e, m in zip(unique, models)}
+    return _lockstep(exps, stack([by_id[id(e)] for e in exps]), keep_series, progress, started)
+
+
+def _lockstep(
+    exps: list[Experiment],
+    m: dict[str, Any],
+    keep_series: bool,
+    progress: Callable[[int], None] | None,
+    started: float,
+) -> BatchResult:
+    """The simulator's loops (simulator._run_ideal, simulator._run_realistic) on arrays."""
+    first, runs = exps[0], len(exps)
+    dt, n_sub, n = first.sampling.dt, first.substeps, first.control_steps
+    period = dt if n_sub == 1 else first.control_period
+    t = np.arange(n) * (n_sub * dt)
     ref = reference(first.trajectory, t)
     ts, xr, yr, thr, vr, wr = (a.tolist() for a in (t, ref.x, ref.y, ref.theta, ref.v, ref.omega))
+    dist = _disturbances(exps, n * n_sub, dt)
+    realistic = first.scenario == "realistic"
+    odometric = realistic and first.realistic.feedback == "odometry"
+    ctrl = m["controller"]
     err = np.array([e.trajectory.initial_error for e in exps], dtype=float).T
-    ps = plant.initial_state(*pose_from_error(xr[0], yr[0], thr[0], err[0], err[1], err[2], ARRAY))
+    start = pose_from_error(xr[0], yr[0], thr[0], err[0], err[1], err[2], ARRAY)
+    if realistic:
+        fw, loop, link = m["firmware"], m["loop"], m["link"]
+        state: Any = fw.initial_state(*start, loop=loop)
+        columns = COLUMNS + ctrl.extra_columns + ("tau_r", "tau_l") + REALISTIC_COLUMNS
+    else:
+        plant = m["plant"]
+        state = plant.initial_state(*start)
+        columns = COLUMNS + ctrl.extra_columns + plant.extra_columns
     cs: Any = ctrl.initial_state(ARRAY, np.zeros(runs))
-    columns = COLUMNS + ctrl.extra_columns + plant.extra_columns
+    pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * first.command_delay)
     series = np.empty((n, len(columns), runs)) if keep_series else None
     zero = np.zeros(runs)
     sq_xy, sq_th, tv_v, tv_w, mx_v, mx_w = (zero.copy() for _ in range(6))
     failed_step = np.full(runs, -1)
     messages = [""] * runs
     prev_v = prev_w = zero
-    ctrl_step, plant_step, maximum, absolute = ctrl.step, plant.step, np.maximum, np.abs
+    maximum, absolute = np.maximum, np.abs
     with np.errstate(all="ignore"):
-        for k in range(n):
-            x, y, th = ps.x, ps.y, ps.theta
-            xe, ye, te = posture_error(x, y, th, xr[k], yr[k], thr[k], ARRAY)  # (7)
-            cmd, cs = ctrl_step(cs, xe, ye, te, vr[k], wr[k], dt, ARRAY)
-            out, nxt = plant_step(ps, cmd.v_c, cmd.omega_c, dt, ARRAY)
+        for j in range(n):
+            p = state.plant if realistic else state
+            xt, yt, tht = p.x, p.y, p.theta
+            x, y, th = fw.odometry_pose(state, ARRAY) if odometric else (xt, yt, tht)
+            xe, ye, te = posture_error(x, y, th, xr[j], yr[j], thr[j], ARRAY)  # (7)
+            cmd, cs = ctrl.step(cs, xe, ye, te, vr[j], wr[j], period, ARRAY)
             v_c, w_c = cmd.v_c, cmd.omega_c
+            sent: tuple[Any, Any] = link.to_wire(v_c, w_c, ARRAY) if realistic else (v_c, w_c)
+            wire = sent
+            if pending:  # the robot starts at rest and executes zero until the first arrives
+                pending.append(sent)
+                wire = pending.popleft()
+            va, wa = link.to_si(*wire) if realistic else wire
+            k0 = j * n_sub
+            for k in range(k0, k0 + n_sub):
+                d = None if dist is None else StepDisturbance(*[c[k] for c in dist])
+                if realistic:
+                    o, state = fw.step(state, va, wa, dt, loop, ARRAY, d)
+                else:
+                    o, state = plant.step(state, va, wa, dt, ARRAY, d)
+                if k == k0:
+                    out = o  # the velocities executed over the first integration step
+            if realistic:
+                xet, yet, tet = posture_error(xt, yt, tht, xr[j], yr[j], thr[j], ARRAY)
+            else:
+                xet, yet, tet = xe, ye, te
             # A non-finite pose makes v_c or omega_c non-finite; one sum checks all runs.
-            health = v_c + w_c + out.v + out.omega
+            health = v_c + w_c + out.v + out.omega + xt + yt + tht
             if not isfinite(float(health.sum())):
                 new = ~np.isfinite(health) & (failed_step < 0)
                 if new.any():
-                    _record_failures(failed_step, messages, new, k, ts[k], xe, ps, ctrl.lam)
+                    _record_failures(failed_step, messages, new, j, ts[j], xe, p, ctrl.lam)
                     if (failed_step >= 0).all():
                         break
-            sq_xy += xe * xe + ye * ye
-            sq_th += te * te
+            sq_xy += xet * xet + yet * yet
+            sq_th += tet * tet
             maximum(mx_v, absolute(v_c), out=mx_v)
             maximum(mx_w, absolute(w_c), out=mx_w)
-            if k:
+            if j:
                 tv_v += absolute(v_c - prev_v)
                 tv_w += absolute(w_c - prev_w)
             prev_v, prev_w = v_c, w_c
             if series is not None:
                 row = (
-                    ts[k], x, y, th, xr[k], yr[k], thr[k], vr[k], wr[k], xe, ye, te,
+                    ts[j], x, y, th, xr[j], yr[j], thr[j], vr[j], wr[j], xe, ye, te,
                     np.hypot(xe, ye), v_c, w_c, out.v, out.omega, v_c - out.v, w_c - out.omega,
                     cmd.sigma1, cmd.sigma2, cmd.sigma1_star, cmd.sigma2_star, cmd.comp1,
                     cmd.comp2, *cmd.extra, *out.extra,
                 )  # fmt: skip
-                for j, value in enumerate(row):
-                    series[k, j] = value
-            ps = nxt
-            if progress is not None and (k + 1) % 500 == 0:
-                progress(k + 1)
-    duration = dt * n
+                if realistic:
+                    row += (xt, yt, tht, xet, yet, tet, np.hypot(xet, yet), *wire)
+                for c, value in enumerate(row):
+                    series[j, c] = value
+            if progress is not None and ((j + 1) * n_sub) % 500 < n_sub:
+                progress((j + 1) * n_sub)
+    duration = period * n
     metrics = {
         "rms_xy_e": np.sqrt(sq_xy / n),
         "rms_theta_e": np.sqrt(sq_th / n),
@@ -309,12 +381,19 @@ def simulate_batch(
         "max_abs_omega_c": mx_w,
     }
     bad = failed_step >= 0
-    for m in metrics.values():
-        m[bad] = np.nan
+    for a in metrics.values():
+        a[bad] = np.nan
     if progress is not None:
-        progress(n)
+        progress(n * n_sub)
     wall = time.perf_counter() - started
     return BatchResult(exps, columns, metrics, failed_step, messages, wall, series)
+
+
+class _Zero:
+    """Indexes to 0.0 at every step: a source that does not act."""
+
+    def __getitem__(self, k: int) -> float:
+        return 0.0
 
 
 def _record_failures(

@@ -1,5 +1,6 @@
 import math
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,12 +11,15 @@ from afvsc_cli.config import (
     KinematicPlant,
     LineTrajectory,
     Sampling,
+    load_experiment,
 )
 from afvsc_cli.config.scenarios import Disturbances
 from afvsc_cli.errors import ConfigError, SimulationError
 from afvsc_cli.sim.batch import METRICS, batch_key, check_supported, simulate_batch
 from afvsc_cli.sim.simulator import simulate
 from afvsc_cli.studies.executors import InProcess, evaluate, plan
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 
 def _variant(exp, name, plant, i, duration=10.0):
@@ -119,25 +123,111 @@ def test_singular_and_divergent_runs_fail_alone_and_are_never_averaged(eight):
 def test_check_supported_names_what_it_does_not_cover_and_the_sweep_falls_back(eight):
     with pytest.raises(ConfigError, match="one controller"):
         check_supported(eight)
-    run = eight.for_controller("afvsc").model_copy(update={"sampling": Sampling(duration=1.0)})
-    realistic = run.model_copy(update={"scenario": "realistic"})
-    with pytest.raises(ConfigError, match="does not cover scenario 'realistic'"):
-        check_supported(realistic)
-    # a section the engine covers only at its default, set to a value that changes nothing
-    # (a seed alone is inert with every random source off: the engine covers it)
-    check_supported(run.model_copy(update={"disturbances": Disturbances(seed=5)}))
-    limits = run.controllers[0].model_copy(update={"command_limits": (100.0, 100.0)})
-    other = run.model_copy(update={"controllers": [limits]})  # only for conditional integration
-    with pytest.raises(ConfigError, match="does not cover controllers"):
-        check_supported(other)
-    chunks, reasons = plan([run, other])
-    assert [c.batch for c in chunks] == [True, False] and "command_limits" in reasons[0]
-    outcomes, _ = evaluate([run, other], InProcess())
+    for path in sorted(CONFIGS.glob("*.yaml")):  # every shipped config, every controller
+        exp = load_experiment(path)
+        for c in exp.controllers:
+            check_supported(exp.for_controller(c.name))
+    run = eight.for_controller("vsc").model_copy(update={"sampling": Sampling(duration=1.0)})
+    both = eight.model_copy(update={"sampling": Sampling(duration=1.0)})
+    chunks, reasons = plan([run, both])
+    assert [c.batch for c in chunks] == [True, False] and "one controller" in reasons[0]
+    outcomes, _ = evaluate([run, both], InProcess())
     assert [o.engine for o in outcomes] == ["batch", "single"]
-    for m in METRICS:
+    for m in METRICS:  # the single-run simulator runs the first controller, vsc
         assert outcomes[0].metrics[m] == pytest.approx(outcomes[1].metrics[m], abs=1e-9, rel=0)
     with pytest.raises(ConfigError, match="--engine batch"):
-        plan([other], engine="batch")
+        plan([both], engine="batch")
+
+
+def _assert_summaries_equal(res, exps):
+    """Each run's batch summary equals the single-run simulator's, to 1e-9."""
+    for i, e in enumerate(exps):
+        single = simulate(e).summary()
+        batch = res.summary(i)
+        for key, value in batch.items():
+            if key != "wall_time_s":
+                assert value == pytest.approx(single[key], abs=1e-9, rel=0), (i, key)
+
+
+@pytest.mark.parametrize("config", sorted(p.name for p in CONFIGS.glob("*.yaml")))
+def test_every_shipped_config_and_controller_in_the_batch_equals_the_single_run(config):
+    exp = load_experiment(CONFIGS / config)
+    for c in exp.controllers:
+        run = exp.for_controller(c.name)
+        gains = run.controllers[0].model_copy(update={"lambda_": (1.6, 6.0, 1.1)})
+        other = run.model_copy(update={"controllers": [gains]})
+        res = simulate_batch([run, other, run])
+        assert not res.failed.any()
+        _assert_summaries_equal(res, [run, other])
+        assert res.summary(0) | {"wall_time_s": 0} == res.summary(2) | {"wall_time_s": 0}
+
+
+def _windup(scenario, duration=10.0):
+    exp = load_experiment(CONFIGS / "eight-windup.yaml")
+    return exp.model_copy(
+        update={
+            "scenario": scenario,
+            "sampling": Sampling(**{**exp.sampling.model_dump(), "duration": duration}),
+        }  # fmt: skip
+    )
+
+
+@pytest.mark.parametrize("scenario", ["ideal", "realistic"])
+@pytest.mark.parametrize(
+    "remedy",
+    [("afvsc_leakage", "leakage", [(0.0, 0.0), (0.5, 2.0), (1.0, 1.0)]),
+     ("afvsc_projection", "beta_max", [(0.1, 0.3), (0.05, 0.5), (1.0, 1.0)]),
+     ("afvsc_conditional", "command_limits", [None, (0.5, 0.8), (2.0, 1.7)]),
+     ("afvsc_dead_zone", "dead_zone", [(0.0, 0.0), (0.1, 0.16), (0.05, 0.0)])],
+    ids=lambda r: r[0],
+)  # fmt: skip
+def test_each_windup_remedy_with_its_numbers_per_run_equals_the_single_run(scenario, remedy):
+    exp = _windup(scenario)
+    name, field, values = remedy
+    run = exp.for_controller(name)
+    c = run.controllers[0]
+    exps = [
+        run.model_copy(update={"controllers": [c.model_copy(update={field: v, "k": (0.1 + i / 10, 0.1)})]})
+        for i, v in enumerate(values)
+    ]  # fmt: skip
+    assert len({batch_key(e) for e in exps}) == 1
+    _assert_summaries_equal(simulate_batch(exps), exps)
+
+
+_NOISY = Disturbances.model_validate({
+    "payload_mass": 40.0, "slip": (0.03, 0.0), "velocity_noise": (0.01, 0.02),
+    "torque": {"step": {"amplitude": (5.0, 1.0), "start": 2.0},
+               "sinusoid": {"amplitude": (2.0, 0.5)}, "noise": {"std": (4.0, 1.0)}},
+})  # fmt: skip
+
+
+@pytest.mark.parametrize("scenario", ["ideal", "realistic"])
+def test_every_disturbance_each_run_its_own_streams_any_control_period(scenario):
+    exp = _windup(scenario, duration=6.0).for_controller("afvsc")
+    sampling = exp.sampling.model_copy(update={"control_period": 0.05, "command_delay": 2})
+    exp = exp.model_copy(update={"sampling": sampling})
+    if scenario == "realistic":
+        fw = exp.realistic.firmware
+        odo = fw.odometry.model_copy(update={"heading_random_walk": 0.01})
+        realistic = exp.realistic.model_copy(
+            update={"firmware": fw.model_copy(update={"odometry": odo})}
+        )
+        exp = exp.model_copy(update={"realistic": realistic})
+    exps = [
+        exp.model_copy(update={"disturbances": _NOISY.model_copy(update={"seed": s, "payload_mass": 20.0 * (s + 1)})})
+        for s in range(3)
+    ]  # fmt: skip
+    res = simulate_batch(exps)
+    _assert_summaries_equal(res, exps)
+    assert len({res.summary(i)["rms_xy_e"] for i in range(3)}) == 3  # the seeds matter
+
+
+def test_realistic_run_batch_equals_single_run_row_by_row():
+    exp = _windup("realistic", duration=20.0).for_controller("afvsc_conditional")
+    res = simulate_batch([exp, exp], keep_series=True)
+    single, batch = simulate(exp), res.result(1)
+    assert batch.columns == single.columns and batch.data.shape == single.data.shape
+    np.testing.assert_allclose(batch.data, single.data, rtol=0, atol=1e-9)
 
 
 def test_structural_differences_split_batches(eight):
