@@ -77,10 +77,11 @@ def batch_key(experiment: Experiment) -> str:
     return json.dumps(_structure(experiment), sort_keys=True)
 
 
-def supported_key(experiment: Experiment) -> str:
-    """check_supported and batch_key at once."""
+def supported_key(experiment: Experiment, memo: dict[int, Any] | None = None) -> str:
+    """check_supported and batch_key at once; pass one `memo` dict for many experiments
+    (configuration sections they share are then looked at once)."""
     _check(experiment)
-    return batch_key(experiment)
+    return json.dumps(_structure(experiment, memo=memo), sort_keys=True)
 
 
 def runs_per_batch(experiment: Experiment) -> int | None:
@@ -123,7 +124,9 @@ def _models(e: Experiment) -> dict[str, Any]:
     return {"controller": ctrl, "plant": build_plant(e.plant, e.robot, e.disturbances)}
 
 
-def _structure(e: Experiment, models: dict[str, Any] | None = None) -> dict[str, Any]:
+def _structure(
+    e: Experiment, models: dict[str, Any] | None = None, memo: dict[int, Any] | None = None
+) -> dict[str, Any]:
     """What the runs of one batch share: everything but the models' numbers."""
     traj = e.trajectory.model_dump(mode="json")
     traj.pop("initial_error")
@@ -134,13 +137,21 @@ def _structure(e: Experiment, models: dict[str, Any] | None = None) -> dict[str,
         "scenario": e.scenario,
         "feedback": e.realistic.feedback if e.scenario == "realistic" else None,
         "sources": active_sources(e.disturbances, _odometry(e)),
-        "models": shape(_models(e) if models is None else models),
+        "models": shape(_models(e) if models is None else models, {} if memo is None else memo),
     }
 
 
-def shape(obj: Any) -> Any:
+def shape(obj: Any, memo: dict[int, Any] | None = None) -> Any:
     """The structure of a model with its numbers left out (fuzzy partitions kept whole):
-    models of equal shape can be stacked."""
+    models of equal shape can be stacked. `memo` keeps the shapes of configuration
+    sections (immutable) seen before, by identity."""
+    memo = {} if memo is None else memo
+    if isinstance(obj, BaseModel):
+        seen = memo.get(id(obj))
+        if seen is None or seen[0] is not obj:
+            fs = {name: shape(getattr(obj, name), memo) for name in type(obj).model_fields}
+            seen = memo[id(obj)] = (obj, {"type": type(obj).__name__, **fs})
+        return seen[1]
     if obj is None or isinstance(obj, bool | str):
         return obj
     if isinstance(obj, int | float):
@@ -148,14 +159,11 @@ def shape(obj: Any) -> Any:
     if isinstance(obj, Partition):
         return list(obj.peaks)
     if isinstance(obj, tuple | list):
-        return [type(obj).__name__, *map(shape, obj)]
+        return [type(obj).__name__, *(shape(v, memo) for v in obj)]
     if isinstance(obj, dict):
-        return {k: shape(v) for k, v in obj.items()}
+        return {k: shape(v, memo) for k, v in obj.items()}
     if is_dataclass(obj):
-        fs = {f.name: shape(getattr(obj, f.name)) for f in fields(obj) if f.init}
-        return {"type": type(obj).__name__, **fs}
-    if isinstance(obj, BaseModel):
-        fs = {name: shape(getattr(obj, name)) for name in type(obj).model_fields}
+        fs = {f.name: shape(getattr(obj, f.name), memo) for f in fields(obj) if f.init}
         return {"type": type(obj).__name__, **fs}
     return repr(obj)
 
@@ -259,21 +267,27 @@ def simulate_batch(
     experiments: Sequence[Experiment],
     keep_series: bool = False,
     progress: Callable[[int], None] | None = None,
+    checked: bool = False,
 ) -> BatchResult:
     """Simulate every experiment (one controller each, one batch_key) in lockstep.
 
-    `progress(steps_done)` is called every few hundred integration steps.
+    `progress(steps_done)` is called every few hundred integration steps; `checked` says
+    that the experiments are known to share one supported_key (a planned chunk).
     """
     started = time.perf_counter()
     exps = list(experiments)
     if not exps:
         raise ValueError("no experiments to simulate")
     unique = list({id(e): e for e in exps}.values())
-    _check(unique[0])
     models = [_models(e) for e in unique]
-    keys = {json.dumps(_structure(e, mm), sort_keys=True) for e, mm in zip(unique, models)}
-    if len(keys) > 1:
-        raise ValueError("the experiments of one batch must share one batch_key")
+    if not checked:
+        _check(unique[0])
+        memo: dict[int, Any] = {}
+        keys = {
+            json.dumps(_structure(e, mm, memo), sort_keys=True) for e, mm in zip(unique, models)
+        }
+        if len(keys) > 1:
+            raise ValueError("the experiments of one batch must share one batch_key")
     by_id = {id(e): m for e, m in zip(unique, models)}
     return _lockstep(exps, stack([by_id[id(e)] for e in exps]), keep_series, progress, started)
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..config import Experiment
 from ..errors import ConfigError, SimulationError
-from ..sim.batch import METRICS, simulate_batch, supported_key
+from ..sim.batch import METRICS, runs_per_batch, simulate_batch, supported_key
 from ..sim.budget import series_chunk_size
 from ..sim.simulator import simulate
 
@@ -69,12 +69,13 @@ def plan(
     groups: dict[str, list[int]] = {}
     singles: list[int] = []
     reasons: list[str] = []
+    memo: dict[int, Any] = {}
     for i, e in enumerate(experiments):
         if engine == "single":
             singles.append(i)
             continue
         try:
-            key = supported_key(e)
+            key = supported_key(e, memo)
         except ConfigError as exc:
             if engine == "batch":
                 raise ConfigError(f"--engine batch: {exc}") from None
@@ -86,6 +87,7 @@ def plan(
     chunks: list[Chunk] = []
     for idx in groups.values():  # kept series: as many runs of this length as a chunk holds
         cap = min(CHUNK_SIZE, series_chunk_size(experiments[idx[0]])) if keep_series else CHUNK_SIZE
+        cap = min(cap, runs_per_batch(experiments[idx[0]]) or cap)  # disturbance tables
         parts = max(math.ceil(len(idx) / cap), min(parallelism, len(idx)))
         size = math.ceil(len(idx) / parts)
         for start in range(0, len(idx), size):
@@ -109,7 +111,7 @@ def run_chunk(
                 progress(len(chunk.indices) * (k - reported) / steps)
             reported = k
 
-        res = simulate_batch(chunk.experiments, keep_series, report)
+        res = simulate_batch(chunk.experiments, keep_series, report, checked=True)
         out = []
         for j, i in enumerate(chunk.indices):
             summary = res.summary(j)

@@ -105,10 +105,10 @@ def describe(values: np.ndarray, failed: int) -> dict[str, Any]:
             float(q) for q in np.percentile(values, [2.5, 10, 50, 90, 97.5])
         )
         if n > 1:
-            from scipy import stats  # slow to import: only when there is something to describe
+            from scipy.special import stdtrit  # Student's t quantile (scipy.stats.t.ppf's)
 
             sd = float(np.std(values, ddof=1))
-            half = float(stats.t.ppf(0.975, n - 1)) * sd / math.sqrt(n)
+            half = float(stdtrit(n - 1, 0.975)) * sd / math.sqrt(n)
             out.update(std=sd, ci95_low=mean - half, ci95_high=mean + half)
         else:
             out.update(std=0.0, ci95_low=mean, ci95_high=mean)
