@@ -319,24 +319,26 @@ def tune(
     seed: int | None = None,
     duration: float | None = None,
     workers: int | None = None,
+    seeds: int | None = None,
 ) -> TuneResult:
     """Tune a controller's gains by differential evolution, as `afvsc tune` does, without
     writing a folder: `bounds` maps a path relative to the controller to (low, high), e.g.
     {"lambda[0]": (0.5, 5)}, or is a list of --bound texts; the other options default to
-    the experiment's tune section. TuneResult.best is the tuned experiment."""
+    the experiment's tune section; `seeds` N scores each candidate by its mean J over
+    disturbances.seed 0..N-1. TuneResult.best is the tuned experiment."""
     exp, source = _source(experiment)
     if isinstance(bounds, Mapping):
         texts = [f"{path}={lo!r}:{hi!r}" for path, (lo, hi) in bounds.items()]
     else:
         texts = list(bounds or ())
     chosen = tune_settings(exp, source, controller, texts, chattering_weight, maxiter, popsize,
-                           seed, within_limits)  # fmt: skip
+                           seed, within_limits, seeds)  # fmt: skip
     try:
         exp.for_controller(chosen.controller, duration)
     except ConfigError as exc:
         raise ConfigError(f"{source}: {exc}") from None
     problem = Problem(exp, chosen.controller, chosen.bounds, source, duration, chosen.weight,
-                      make_executor(workers), chosen.within_limits)  # fmt: skip
+                      make_executor(workers), chosen.within_limits, chosen.seeds)  # fmt: skip
     return _tune(problem, chosen.maxiter, chosen.popsize, chosen.seed)
 
 

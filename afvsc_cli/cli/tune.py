@@ -38,6 +38,10 @@ def tune_command(
     maxiter: Annotated[int | None, typer.Option("--maxiter", help="generations")] = None,
     popsize: Annotated[int | None, typer.Option("--popsize", help="population per gain")] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="seed of the optimiser")] = None,
+    seeds: Annotated[
+        int | None,
+        typer.Option("--seeds", help="score each candidate over disturbances.seed 0..N-1 (mean J)"),
+    ] = None,
     within_limits: Annotated[
         bool,
         typer.Option("--within-limits", help="penalise commands beyond the robot's max velocities"),
@@ -52,7 +56,7 @@ def tune_command(
     <name>-tuned, so its runs get folders of their own) and tune.json."""
     experiment = load_experiment(config)
     chosen = tune_settings(experiment, str(config), controller, bound or (), chattering_weight,
-                           maxiter, popsize, seed, within_limits)  # fmt: skip
+                           maxiter, popsize, seed, within_limits, seeds)  # fmt: skip
     name, bounds, settings = chosen.controller, chosen.bounds, chosen.optimiser
     try:
         check_run(experiment.for_controller(name, duration), duration_field(duration))
@@ -63,12 +67,14 @@ def tune_command(
     if target.exists() and not force:
         raise OutputError(f"{target}: a tune folder exists already (use --force to replace it)")
     executor = make_executor(workers)
-    weight, limits = chosen.weight, chosen.within_limits
-    problem = Problem(experiment, name, bounds, str(config), duration, weight, executor, limits)
+    weight, limits, n_seeds = chosen.weight, chosen.within_limits, chosen.seeds
+    problem = Problem(
+        experiment, name, bounds, str(config), duration, weight, executor, limits, n_seeds
+    )
     log = Console(stderr=True, soft_wrap=True)
     members = settings["popsize"] * len(bounds)
-    log.print(f"tuning {name}: {problem.describe()}; {len(bounds)} gains, {members} runs per "
-              f"generation, up to {settings['maxiter']} generations", highlight=False)  # fmt: skip
+    log.print(f"tuning {name}: {problem.describe()}; {len(bounds)} gains, {members * n_seeds} runs "
+              f"per generation, up to {settings['maxiter']} generations", highlight=False)  # fmt: skip
 
     def report(entry: dict[str, Any]) -> None:
         gains = "  ".join(f"{b.path}={v:.4g}" for b, v in zip(bounds, entry["x"]))
@@ -112,6 +118,7 @@ def _document(
         "chattering_weight": problem.weight,
         "within_limits": problem.limits is not None,
         "duration": problem.duration,
+        "seeds": problem.seeds,
         **settings,
         "bounds": {b.path: [b.low, b.high] for b in r.bounds},
         "configured": {"gains": dict(zip(names, r.x0)), "j": r.j0, **r.metrics0},

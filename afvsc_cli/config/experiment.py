@@ -401,6 +401,7 @@ class TuneSection(Model):
     maxiter: int = Field(30, ge=1, description="generations of differential evolution")
     popsize: int = Field(15, ge=1, description="population = popsize x number of gains")
     seed: int = Field(0, ge=0)
+    seeds: int = Field(1, ge=1, description="score each candidate over disturbances.seed 0..N-1")
 
     @field_validator("bounds", mode="before")
     @classmethod

@@ -10,6 +10,10 @@ so 1 cm of RMS position error weighs as much as 0.01 rad of RMS heading error, a
 max_linear_velocity + relative excess of max|omega_c| over its max_angular_velocity): the
 ideal scenario has no actuator limits, so without them the optimum may command speeds the
 robot cannot reach. A run that fails (singular region of (18), non-finite) scores FAILED_J.
+
+With seeds S > 1 every candidate runs once per `disturbances.seed` 0..S-1 (every random
+source of the run: noise, drift, timing) and scores the mean of its S values of J, so that
+a gain set that is good on one lucky draw does not win; its metrics are the means too.
 """
 
 from __future__ import annotations
@@ -104,6 +108,7 @@ class TuneSettings:
     maxiter: int
     popsize: int
     seed: int
+    seeds: int = 1  # disturbances.seed 0..seeds-1 per candidate
 
     @property
     def optimiser(self) -> dict[str, int]:
@@ -121,6 +126,7 @@ def tune_settings(
     popsize: int | None = None,
     seed: int | None = None,
     within_limits: bool = False,
+    seeds: int | None = None,
 ) -> TuneSettings:
     """The options (None: not given) over the experiment's tune section, checked."""
     sec = experiment.tune or TuneSection()
@@ -136,9 +142,11 @@ def tune_settings(
         maxiter=sec.maxiter if maxiter is None else maxiter,
         popsize=sec.popsize if popsize is None else popsize,
         seed=sec.seed if seed is None else seed,
+        seeds=sec.seeds if seeds is None else seeds,
     )
     checks = {"chattering-weight": (settings.weight, 0), "maxiter": (settings.maxiter, 1),
-              "popsize": (settings.popsize, 1), "seed": (settings.seed, 0)}  # fmt: skip
+              "popsize": (settings.popsize, 1), "seed": (settings.seed, 0),
+              "seeds": (settings.seeds, 1)}  # fmt: skip
     for option, (value, least) in checks.items():
         if value < least:
             raise ConfigError(f"--{option}: must be >= {least}, got {value:g}")
@@ -178,11 +186,15 @@ class Problem:
         weight: float = 0.0,
         executor: Executor | None = None,
         within_limits: bool = False,
+        seeds: int = 1,
     ) -> None:
         experiment.controller(controller)  # unknown name: clear error
         idx = [c.name for c in experiment.controllers].index(controller)
         self.experiment, self.controller, self.bounds = experiment, controller, list(bounds)
         self.source, self.duration, self.weight = source, duration, weight
+        if seeds < 1:
+            raise ConfigError(f"--seeds: must be >= 1, got {seeds}")
+        self.seeds = seeds
         robot = experiment.robot
         self.limits = (
             (robot.max_linear_velocity, robot.max_angular_velocity) if within_limits else None
@@ -228,18 +240,35 @@ class Problem:
             text += (f" + {LIMIT_PENALTY:g} x relative excess of max|v_c| over {self.limits[0]:g} m/s"
                      f" and of max|omega_c| over {self.limits[1]:g} rad/s")  # fmt: skip
         length = self.duration or self.experiment.sampling.duration
-        return f"{text}, over {length:g} s runs"
+        text = f"{text}, over {length:g} s runs"
+        if self.seeds > 1:
+            text += f", mean over disturbances.seed 0..{self.seeds - 1}"
+        return text
 
     def run(self, x: Sequence[float] | np.ndarray) -> Experiment:
         return self.full(x).for_controller(self.controller, self.duration)
 
+    def seeded(self, x: Sequence[float] | np.ndarray) -> list[Experiment]:
+        """The runs of one candidate: one per seed (the configured seed when seeds = 1)."""
+        run = self.run(x)
+        if self.seeds == 1:
+            return [run]
+        d = run.disturbances
+        return [
+            run.model_copy(update={"disturbances": d.model_copy(update={"seed": s})})
+            for s in range(self.seeds)
+        ]
+
     def score(self, population: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """J and the metrics of each column of a (gains x members) array."""
-        exps = [self.run(population[:, s]) for s in range(population.shape[1])]
+        """J and the metrics of each column of a (gains x members) array (means over seeds)."""
+        members = population.shape[1]
+        exps = [e for s in range(members) for e in self.seeded(population[:, s])]
         outcomes, _ = evaluate(exps, self.executor)
         self.runs += len(exps)
-        metrics = {m: np.array([o.metrics[m] for o in outcomes]) for m in METRICS}
-        return objective(metrics, self.weight, self.limits), metrics
+        per_run = {m: np.array([o.metrics[m] for o in outcomes]) for m in METRICS}
+        j = objective(per_run, self.weight, self.limits).reshape(members, self.seeds)
+        metrics = {m: v.reshape(members, self.seeds).mean(axis=1) for m, v in per_run.items()}
+        return j.mean(axis=1), metrics
 
 
 def tune(

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from afvsc_cli.config import load_experiment
+from afvsc_cli.sim.simulator import simulate
 from afvsc_cli.studies.tune import (
     FAILED_J,
     LIMIT_PENALTY,
@@ -119,3 +120,34 @@ def test_unquoted_base60_ranges_in_yaml_are_refused(tmp_path):
     path.write_text(EIGHT.read_text() + "tune:\n  bounds:\n    k[0]: 0:0.5\n")
     r = afvsc("tune", path, "--controller", "afvsc")
     assert r.returncode == 2 and "tune.bounds" in r.stderr and "base-60" in r.stderr
+
+
+def test_tune_on_the_realistic_scenario_scores_the_mean_over_seeds(tmp_path):
+    """Each candidate runs once per disturbances.seed; J is the mean of the single runs' J."""
+    path = tmp_path / "noisy.yaml"
+    text = (ROOT / "configs" / "eight-windup.yaml").read_text()
+    path.write_text(text.replace("velocity_noise: [0.0, 0.0]", "velocity_noise: [0.02, 0.05]"))
+    r = afvsc("tune", path, "--controller", "afvsc_projection", "--bound", "k[0]=0.05:1",
+              "--bound", "beta_max[1]=0.05:1", "--seeds", "3", "--maxiter", "1", "--popsize", "2",
+              "--duration", "4", "--out", tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "mean over disturbances.seed 0..2" in r.stderr
+    doc = json.loads(
+        (tmp_path / "eight-windup" / "tune" / "afvsc_projection" / "tune.json").read_text()
+    )
+    assert doc["seeds"] == 3 and doc["runs"] == 3 * (1 + 5 * 2 + 1)  # scipy: at least 5 members
+    tuned = load_experiment(tmp_path / "eight-windup" / "tune" / "afvsc_projection" / "config.yaml")
+    run = tuned.for_controller("afvsc_projection", 4.0)
+    singles = [
+        simulate(run.model_copy(update={"disturbances": run.disturbances.model_copy(update={"seed": s})})).summary()
+        for s in range(3)
+    ]  # fmt: skip
+    js = [float(objective(s)) for s in singles]
+    assert len(set(js)) == 3  # the seeds draw different noise
+    assert doc["tuned"]["j"] == pytest.approx(np.mean(js), abs=1e-6)
+    assert doc["tuned"]["rms_xy_e"] == pytest.approx(
+        np.mean([s["rms_xy_e"] for s in singles]), abs=1e-9
+    )
+    r = afvsc("tune", path, "--controller", "afvsc", "--bound", "k[0]=0:1", "--seeds", "0",
+              "--out", tmp_path / "o")  # fmt: skip
+    assert r.returncode == 2 and "--seeds: must be >= 1" in r.stderr
