@@ -33,14 +33,24 @@ def high_frequency_share(u: np.ndarray, period: float, cutoff: float = HF_CUTOFF
     0.02-0.04 Hz content is resolved, not cut into pieces); the share is the power above the
     cutoff over the total power. 0 for a constant signal.
     """
-    from scipy.signal import periodogram  # here: scipy.signal takes a while to import
-
     u = np.asarray(u, dtype=float)
     if len(u) < 4:
         return 0.0
-    f, p = periodogram(u, fs=1.0 / period, window="hann", detrend="constant")
+    f, p = periodogram(u, 1.0 / period)
     total = float(np.sum(p))
     return float(np.sum(p[f > cutoff]) / total) if total > 0.0 else 0.0
+
+
+def periodogram(u: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided power spectral density of u sampled at fs Hz, mean removed, periodic Hann
+    window (scipy.signal.periodogram(u, fs, window="hann", detrend="constant"), by numpy's
+    FFT): P_k = c |FFT(w (u - mean u))_k|^2 / (fs sum w^2), c = 2 but at DC and Nyquist."""
+    n = len(u)
+    w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)  # scipy's get_window("hann", n)
+    spectrum = np.fft.rfft(w * (u - np.mean(u)))
+    p = (spectrum.real**2 + spectrum.imag**2) / (fs * np.sum(w * w))
+    p[1 : None if n % 2 else -1] *= 2.0
+    return np.fft.rfftfreq(n, 1.0 / fs), p
 
 
 def sign_changes_per_second(u: np.ndarray, duration: float) -> float:

@@ -150,9 +150,18 @@ def write_text_atomic(path: Path, text: str) -> None:
         raise
 
 
+def csv_text(columns: tuple[str, ...], data: np.ndarray) -> str:
+    """The header line and one line per row, every value as CSV_FORMAT (the bytes
+    numpy.savetxt writes), formatted in one call."""
+    data = np.asarray(data, dtype=float)
+    rows, width = data.shape if data.ndim == 2 else (len(data), 1)
+    line = ",".join([CSV_FORMAT] * width) + "\n"
+    return ",".join(columns) + "\n" + (line * rows) % tuple(data.ravel().tolist())
+
+
 def write_csv(path: Path, columns: tuple[str, ...], data: np.ndarray) -> None:
     with open(path, "w", encoding="utf-8", newline="") as fh:
-        np.savetxt(fh, data, fmt=CSV_FORMAT, delimiter=",", header=",".join(columns), comments="")
+        fh.write(csv_text(columns, data))
 
 
 def write_run(

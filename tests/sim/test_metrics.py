@@ -5,6 +5,7 @@ import pytest
 
 from afvsc_cli.sim.metrics import (
     high_frequency_share,
+    periodogram,
     reversals_per_second,
     rms,
     sign_changes_per_second,
@@ -64,3 +65,31 @@ def test_kinematic_plant_has_no_torque_effort(eight):
     exp = eight.for_controller("vsc", 2.0).model_copy(update={"plant": KinematicPlant()})
     s = simulate(exp).summary()
     assert s["rms_tau_r"] is None and s["rms_tau_l"] is None
+
+
+@pytest.mark.parametrize("n", [4, 5, 64, 501, 10000])
+def test_periodogram_by_numpy_fft_equals_scipy_signal(n):
+    from scipy.signal import periodogram as scipy_periodogram
+
+    rng = np.random.default_rng(n)
+    for u in (rng.standard_normal(n), np.sign(rng.standard_normal(n)) + 3.0,
+              np.cumsum(rng.standard_normal(n))):  # fmt: skip
+        f, p = periodogram(u, 10.0)
+        f_ref, p_ref = scipy_periodogram(u, fs=10.0, window="hann", detrend="constant")
+        np.testing.assert_array_equal(f, f_ref)
+        np.testing.assert_allclose(p, p_ref, rtol=1e-12, atol=1e-12 * float(np.max(p_ref)))
+        share = float(np.sum(p_ref[f_ref > 1.0]) / np.sum(p_ref))
+        assert high_frequency_share(u, 0.1) == pytest.approx(share, abs=1e-12, rel=0)
+
+
+def test_csv_text_is_what_numpy_savetxt_writes(eight, tmp_path):
+    import io
+
+    from afvsc_cli.sim.run_folders import CSV_FORMAT, csv_text, write_csv
+
+    r = simulate(eight.for_controller("afvsc", 5.0))
+    buf = io.StringIO()
+    np.savetxt(buf, r.data, fmt=CSV_FORMAT, delimiter=",", header=",".join(r.columns), comments="")
+    assert csv_text(r.columns, r.data) == buf.getvalue()
+    write_csv(tmp_path / "t.csv", r.columns, r.data)
+    assert (tmp_path / "t.csv").read_bytes() == buf.getvalue().encode()
