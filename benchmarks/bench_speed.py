@@ -101,10 +101,12 @@ def main() -> None:
             ("configs/eight.yaml", "afvsc", "<= 5 s"),
             ("configs/eight.yaml", "vsc", "<= 5 s"),
         ]
+        per_single_run: dict[str, float] = {}
         for config, controller, target in studies:
             batch = sweep(config, controller, n, out)
             single = sweep(config, controller, m, out, "single")
             per_batch, per_single = batch["wall"] / n, single["wall"] / m
+            per_single_run.setdefault(config, per_single)
             lines.append(row(
                 f"`afvsc sweep {config} --controller {controller} --seeds {n}`",
                 f"{batch['wall']:.2f} s; {batch['cpu']:.2f} s ({1000 * per_batch:.2f} ms/run), "
@@ -120,13 +122,14 @@ def main() -> None:
                    "--popsize", "5", "--out", str(out), "--force"]  # fmt: skip
             t = check(timed(cmd))
             doc = json.loads((out / "eight-windup/tune/afvsc_projection/tune.json").read_text())
-            runs = doc["runs"]
+            runs, single = doc["runs"], per_single_run["configs/eight-realistic.yaml"]
             lines.append(row(
                 "`afvsc tune configs/eight-windup.yaml --controller afvsc_projection` (3 gains, "
                 "popsize 5, maxiter 5, `--seeds 4`, realistic)",
                 f"{t['wall']:.1f} s; {t['cpu']:.1f} s for {runs} runs "
                 f"({1000 * t['wall'] / runs:.1f} ms/run)",
-                "-", "the realistic sweep's single-run path, per run", "-",
+                "-", f"the realistic single-run path above: {1000 * single:.0f} ms/run",
+                f"{single * runs / t['wall']:.0f}x faster per run",
             ))  # fmt: skip
         numpy = [sys.executable, "-c", "import numpy"]
         bad = out / "bad.yaml"

@@ -118,9 +118,12 @@ def _models(e: Experiment) -> dict[str, Any]:
     """The run's models, built as the single-run simulator builds them."""
     ctrl = build_controller(e.controllers[0], e.command_limits)
     if e.scenario == "realistic":
-        fw = Firmware(e.robot, e.realistic.firmware, e.disturbances)
+        # the loop (the plant under the firmware) carries the disturbances; the firmware's
+        # own step does not use them
+        fw = Firmware(e.robot, e.realistic.firmware)
+        loop = Firmware(e.robot, e.realistic.firmware, e.disturbances).loop
         link = CommandLink.from_config(e.realistic)
-        return {"controller": ctrl, "firmware": fw, "loop": fw.loop, "link": link}
+        return {"controller": ctrl, "firmware": fw, "loop": loop, "link": link}
     return {"controller": ctrl, "plant": build_plant(e.plant, e.robot, e.disturbances)}
 
 
@@ -314,7 +317,7 @@ def _lockstep(
     start = pose_from_error(xr[0], yr[0], thr[0], err[0], err[1], err[2], ARRAY)
     if realistic:
         fw, loop, link = m["firmware"], m["loop"], m["link"]
-        state: Any = fw.initial_state(*start, loop=loop)
+        state: Any = fw.initial_state(*start)
         columns = COLUMNS + ctrl.extra_columns + ("tau_r", "tau_l") + REALISTIC_COLUMNS
     else:
         plant = m["plant"]
