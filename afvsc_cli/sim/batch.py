@@ -309,22 +309,13 @@ def _lockstep(
     t = np.arange(n) * (n_sub * dt)
     ref = reference(first.trajectory, t)
     ts, xr, yr, thr, vr, wr = (a.tolist() for a in (t, ref.x, ref.y, ref.theta, ref.v, ref.omega))
-    dist = _disturbances(exps, n * n_sub, dt)
     realistic = first.scenario == "realistic"
-    odometric = realistic and first.realistic.feedback == "odometry"
     ctrl = m["controller"]
     err = np.array([e.trajectory.initial_error for e in exps], dtype=float).T
     start = pose_from_error(xr[0], yr[0], thr[0], err[0], err[1], err[2], ARRAY)
-    if realistic:
-        fw, loop, link = m["firmware"], m["loop"], m["link"]
-        state: Any = fw.initial_state(*start)
-        columns = COLUMNS + ctrl.extra_columns + ("tau_r", "tau_l") + REALISTIC_COLUMNS
-    else:
-        plant = m["plant"]
-        state = plant.initial_state(*start)
-        columns = COLUMNS + ctrl.extra_columns + plant.extra_columns
+    robot: _Realistic | _Ideal = (_Realistic if realistic else _Ideal)(exps, m, start)
+    columns = COLUMNS + ctrl.extra_columns + robot.columns
     cs: Any = ctrl.initial_state(ARRAY, np.zeros(runs))
-    pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * first.command_delay)
     series = np.empty((n, len(columns), runs)) if keep_series else None
     zero = np.zeros(runs)
     sq_xy, sq_th, tv_v, tv_w, mx_v, mx_w = (zero.copy() for _ in range(6))
@@ -334,27 +325,12 @@ def _lockstep(
     maximum, absolute = np.maximum, np.abs
     with np.errstate(all="ignore"):
         for j in range(n):
-            p = state.plant if realistic else state
+            (x, y, th), p = robot.measured(), robot.true_state()
             xt, yt, tht = p.x, p.y, p.theta
-            x, y, th = fw.odometry_pose(state, ARRAY) if odometric else (xt, yt, tht)
             xe, ye, te = posture_error(x, y, th, xr[j], yr[j], thr[j], ARRAY)  # (7)
             cmd, cs = ctrl.step(cs, xe, ye, te, vr[j], wr[j], period, ARRAY)
             v_c, w_c = cmd.v_c, cmd.omega_c
-            sent: tuple[Any, Any] = link.to_wire(v_c, w_c, ARRAY) if realistic else (v_c, w_c)
-            wire = sent
-            if pending:  # the robot starts at rest and executes zero until the first arrives
-                pending.append(sent)
-                wire = pending.popleft()
-            va, wa = link.to_si(*wire) if realistic else wire
-            k0 = j * n_sub
-            for k in range(k0, k0 + n_sub):
-                d = None if dist is None else StepDisturbance(*[c[k] for c in dist])
-                if realistic:
-                    o, state = fw.step(state, va, wa, dt, loop, ARRAY, d)
-                else:
-                    o, state = plant.step(state, va, wa, dt, ARRAY, d)
-                if k == k0:
-                    out = o  # the velocities executed over the first integration step
+            out, wire = robot.advance(j, v_c, w_c)
             if realistic:
                 xet, yet, tet = posture_error(xt, yt, tht, xr[j], yr[j], thr[j], ARRAY)
             else:
@@ -404,6 +380,80 @@ def _lockstep(
         progress(n * n_sub)
     wall = time.perf_counter() - started
     return BatchResult(exps, columns, metrics, failed_step, messages, wall, series)
+
+
+class _Ideal:
+    """simulator._run_ideal's plant side on arrays: command delay, then the plant at dt."""
+
+    def __init__(self, exps: list[Experiment], m: dict[str, Any], start: Any) -> None:
+        first = exps[0]
+        self.plant, self.n_sub, self.dt = m["plant"], first.substeps, first.sampling.dt
+        self.state: Any = self.plant.initial_state(*start)
+        self.dist = _disturbances(exps, first.control_steps * self.n_sub, self.dt)
+        self.pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * first.command_delay)
+        self.columns: tuple[str, ...] = self.plant.extra_columns
+
+    def true_state(self) -> Any:
+        return self.state
+
+    def measured(self) -> tuple[Any, Any, Any]:
+        return self.state.x, self.state.y, self.state.theta
+
+    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, tuple[Any, ...]]:
+        """Apply the command of control step j: the output over its first integration step,
+        and what the realistic scenario logs of the command sent (nothing here)."""
+        applied = (v_c, w_c)
+        if self.pending:  # the robot starts at rest and executes zero until the first arrives
+            self.pending.append(applied)
+            applied = self.pending.popleft()
+        return _integrate(self, self.plant.step, j, *applied), ()
+
+
+class _Realistic:
+    """simulator._run_realistic's robot side on arrays: VEL/RVEL in protocol units, the
+    command delay, then the firmware at dt; the controller sees odometry or the truth."""
+
+    def __init__(self, exps: list[Experiment], m: dict[str, Any], start: Any) -> None:
+        first = exps[0]
+        self.fw, self.loop, self.link = m["firmware"], m["loop"], m["link"]
+        self.n_sub, self.dt = first.substeps, first.sampling.dt
+        self.odometric = first.realistic.feedback == "odometry"
+        self.state: Any = self.fw.initial_state(*start)
+        self.dist = _disturbances(exps, first.control_steps * self.n_sub, self.dt)
+        self.pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * first.command_delay)
+        self.columns = ("tau_r", "tau_l") + REALISTIC_COLUMNS
+
+    def true_state(self) -> Any:
+        return self.state.plant
+
+    def measured(self) -> tuple[Any, Any, Any]:
+        if self.odometric:
+            return self.fw.odometry_pose(self.state, ARRAY)
+        p = self.state.plant
+        return p.x, p.y, p.theta
+
+    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, tuple[Any, ...]]:
+        """As _Ideal.advance; logs the command in force (VEL, RVEL)."""
+        wire = self.link.to_wire(v_c, w_c, ARRAY)
+        if self.pending:
+            self.pending.append(wire)
+            wire = self.pending.popleft()
+        va, wa = self.link.to_si(*wire)
+
+        def step(s: Any, v: Any, w: Any, dt: float, ops: Any, d: Any) -> Any:
+            return self.fw.step(s, v, w, dt, self.loop, ops, d)
+
+        return _integrate(self, step, j, va, wa), wire
+
+
+def _integrate(robot: _Ideal | _Realistic, step: Any, j: int, va: Any, wa: Any) -> Any:
+    """The substeps of control step j at dt with (va, wa) held; the first step's output."""
+    out = None
+    for k in range(j * robot.n_sub, (j + 1) * robot.n_sub):
+        d = None if robot.dist is None else StepDisturbance(*[c[k] for c in robot.dist])
+        o, robot.state = step(robot.state, va, wa, robot.dt, ARRAY, d)
+        out = o if out is None else out
+    return out
 
 
 class _Zero:
