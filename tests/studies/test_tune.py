@@ -126,7 +126,8 @@ def test_tune_on_the_realistic_scenario_scores_the_mean_over_seeds(tmp_path):
     """Each candidate runs once per disturbances.seed; J is the mean of the single runs' J."""
     path = tmp_path / "noisy.yaml"
     text = (ROOT / "configs" / "eight-windup.yaml").read_text()
-    path.write_text(text.replace("velocity_noise: [0.0, 0.0]", "velocity_noise: [0.02, 0.05]"))
+    noisy = text.replace("velocity_noise: [0.0, 0.0]", "velocity_noise: [0.02, 0.05]")
+    path.write_text(noisy.replace("drive: kinematic", "drive: dynamic"))  # dynamics feel noise
     r = afvsc("tune", path, "--controller", "afvsc_projection", "--bound", "k[0]=0.05:1",
               "--bound", "beta_max[1]=0.05:1", "--seeds", "3", "--maxiter", "1", "--popsize", "2",
               "--duration", "4", "--out", tmp_path)  # fmt: skip
