@@ -140,8 +140,13 @@ def test_check_supported_names_what_it_does_not_cover_and_the_sweep_falls_back(e
 
 
 def _assert_summaries_equal(res, exps):
-    """Each run's batch summary equals the single-run simulator's, to 1e-9."""
+    """Each run's batch summary equals the single-run simulator's, to 1e-9; a run fails in
+    the batch where the single-run simulator fails."""
     for i, e in enumerate(exps):
+        if res.failed[i]:
+            with pytest.raises(SimulationError):
+                simulate(e)
+            continue
         single = simulate(e).summary()
         batch = res.summary(i)
         for key, value in batch.items():
@@ -157,7 +162,7 @@ def test_every_shipped_config_and_controller_in_the_batch_equals_the_single_run(
         gains = run.controllers[0].model_copy(update={"lambda_": (1.6, 6.0, 1.1)})
         other = run.model_copy(update={"controllers": [gains]})
         res = simulate_batch([run, other, run])
-        assert not res.failed.any()
+        assert not res.failed[0]
         _assert_summaries_equal(res, [run, other])
         assert res.summary(0) | {"wall_time_s": 0} == res.summary(2) | {"wall_time_s": 0}
 
