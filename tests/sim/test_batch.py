@@ -258,3 +258,21 @@ def test_summaries_stream_in_little_memory(eight):
     tracemalloc.stop()
     assert res.metrics["rms_xy_e"].shape == (10000,)
     assert peak < 60e6  # the state of 10,000 runs; no time series
+
+
+def test_runs_of_different_shape_go_to_separate_batches_and_each_equals_its_single_run():
+    """A payload of 0 leaves the plant its own body (no true_body): a batch of its own."""
+    run = _windup("realistic", duration=5.0).for_controller("vsc")
+    exps = [
+        run.model_copy(update={"disturbances": run.disturbances.model_copy(update={"payload_mass": m})})
+        for m in (0.0, 20.0, 40.0, 0.0)
+    ]  # fmt: skip
+    chunks, reasons = plan(exps)
+    assert sorted(c.indices for c in chunks) == [(0, 3), (1, 2)] and not reasons
+    outcomes, _ = evaluate(exps, InProcess())
+    for o, e in zip(outcomes, exps):
+        single = simulate(e).summary()
+        assert o.engine == "batch"
+        for m in METRICS:
+            assert o.metrics[m] == pytest.approx(single[m], abs=1e-9, rel=0)
+    assert outcomes[1].metrics["rms_xy_e"] != outcomes[2].metrics["rms_xy_e"]
