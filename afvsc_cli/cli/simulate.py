@@ -4,21 +4,18 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
 
-from ..config import Experiment, load_experiment
+from ..config import load_experiment
 from ..errors import ConfigError, SimulationError
-from ..paper import paper_rms
-from ..sim.budget import check_run, duration_field
-from ..sim.run_folders import check_out_dir, check_writable, run_dir, summary_document, write_run
-from ..sim.simulator import simulate
 from .common import fail, reports_errors
-from .progress import progress_console, weighted_progress
+
+if TYPE_CHECKING:
+    from rich.table import Table
+
+    from ..config import Experiment
 
 EXIT_RUN_FAILED = 1
 
@@ -43,6 +40,22 @@ def simulate_command(
     stderr and the exit code is 1; the other controllers' runs are written all the same.
     """
     experiment = load_experiment(config)
+    # imported here: a bad config answers before numpy and the models load
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    from ..sim.budget import check_run, duration_field
+    from ..sim.run_folders import (
+        check_out_dir,
+        check_writable,
+        run_dir,
+        summary_document,
+        write_run,
+    )
+    from ..sim.simulator import simulate
+    from .progress import progress_console, weighted_progress
+
     names = controller or [c.name for c in experiment.controllers]
     try:
         runs = [experiment.for_controller(n, duration) for n in names]
@@ -86,6 +99,8 @@ def simulate_command(
 
 
 def _add_row(table: Table, run: Experiment, summary: dict[str, Any]) -> None:
+    from ..paper import paper_rms
+
     c = run.controllers[0]
     paper = paper_rms(run.scenario, c.kind, run.trajectory.kind)
     table.add_row(

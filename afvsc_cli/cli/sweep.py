@@ -5,31 +5,20 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
 
 from ..config import load_experiment
 from ..errors import ConfigError
-from ..sim.budget import check_study, duration_field
-from ..sim.run_folders import check_out_dir
-from ..studies.executors import Outcome, evaluate, make_executor, plan
-from ..studies.sweep import SweepSpec, Variant, build_spec, variants
-from ..studies.sweep_results import (
-    SweepFolder,
-    aggregate,
-    check_sweep_dir,
-    dump_yaml,
-    rows,
-    spec_document,
-    to_csv,
-    to_markdown,
-)
 from .common import reports_errors
-from .progress import progress_console, run_progress
+
+if TYPE_CHECKING:
+    from rich.console import Console
+    from rich.table import Table
+
+    from ..studies.executors import Outcome
+    from ..studies.sweep import SweepSpec, Variant
 
 
 @reports_errors
@@ -70,6 +59,25 @@ def sweep_command(
     """Run every combination of the grid axes x seeds x controllers; write sweep.csv,
     aggregate.csv, aggregate.md and sweep.yaml under OUT/<experiment>/sweep/<name>/."""
     experiment = load_experiment(config)
+    # imported here: a bad config answers before numpy and the models load
+    from rich.console import Console
+
+    from ..sim.budget import check_study, duration_field
+    from ..sim.run_folders import check_out_dir
+    from ..studies.executors import evaluate, make_executor, plan
+    from ..studies.sweep import build_spec, variants
+    from ..studies.sweep_results import (
+        SweepFolder,
+        aggregate,
+        check_sweep_dir,
+        dump_yaml,
+        rows,
+        spec_document,
+        to_csv,
+        to_markdown,
+    )
+    from .progress import progress_console, run_progress
+
     spec = build_spec(str(config), experiment.sweep, set_ or (), seeds, controller or (), name)
     runs = variants(experiment, spec, str(config), duration)
     if workers is not None and workers < 1:
@@ -135,6 +143,9 @@ def summary_table(
 ) -> Table:
     """The terminal table: a grid's runs one per grid point (their values, not statistics
     across the grid); with seeds, each grid point's mean ± 95% interval over the seeds."""
+    from rich.markup import escape
+    from rich.table import Table
+
     axes = [a.path for a in spec.axes if len(a.values) > 1]  # one value: in the caption
     table = Table(title=title)
     table.add_column("controller", overflow="fold", min_width=10)

@@ -4,19 +4,18 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from ..config import dump_experiment, load_experiment
 from ..errors import ConfigError, OutputError
-from ..sim.budget import check_run, duration_field
-from ..sim.run_folders import check_out_dir, folder_built_aside
-from ..studies.executors import make_executor
-from ..studies.tune import Problem, TuneResult, tune, tune_settings
 from .common import reports_errors
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from ..studies.tune import Problem, TuneResult
 
 
 @reports_errors
@@ -55,6 +54,14 @@ def tune_command(
     bounded gains; write the best gains as a ready-to-run config.yaml (experiment name
     <name>-tuned, so its runs get folders of their own) and tune.json."""
     experiment = load_experiment(config)
+    # imported here: a bad config answers before numpy and the models load
+    from rich.console import Console
+
+    from ..sim.budget import check_run, duration_field
+    from ..sim.run_folders import check_out_dir, folder_built_aside
+    from ..studies.executors import make_executor
+    from ..studies.tune import Problem, tune, tune_settings
+
     chosen = tune_settings(experiment, str(config), controller, bound or (), chattering_weight,
                            maxiter, popsize, seed, within_limits, seeds)  # fmt: skip
     name, bounds, settings = chosen.controller, chosen.bounds, chosen.optimiser
@@ -132,6 +139,8 @@ def _document(
 
 
 def _print(console: Console, r: TuneResult, target: Path) -> None:
+    from rich.table import Table
+
     table = Table(title=f"tuned {r.controller}: J {r.j0:.4f} -> {r.j:.4f}")
     for col in ("", "configured", "tuned"):
         table.add_column(col, justify="left" if not col else "right")
