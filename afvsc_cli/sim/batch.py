@@ -32,13 +32,15 @@ from ..control.membership import Partition
 from ..control.sliding_surfaces import SINGULAR_FRACTION, singular_margin
 from ..errors import ConfigError, SimulationError
 from ..model.command_link import CommandLink
+from ..model.command_timing import draw_timing
 from ..model.disturbances import active_sources, disturbance_table
 from ..model.firmware import Firmware
-from ..model.plant import StepDisturbance, build_plant
+from ..model.plant import PlantOutput, StepDisturbance, build_plant
 from ..model.posture import pose_from_error, posture_error
 from ..model.trajectory import reference
 from ..ops import ARRAY
-from .simulator import COLUMNS, REALISTIC_COLUMNS, SimulationResult
+from .simulator import COLUMNS, REALISTIC_COLUMNS, SimulationResult, realistic_plant_columns
+from .summary import LOST_BOUND, LOST_TIME
 
 # The keys whose effect the simulator's loops implement themselves (everything else acts
 # through the models the engine shares). A key added later is not covered until the
@@ -47,7 +49,7 @@ _LOOP_KEYS: dict[str, frozenset[str]] = {
     where: frozenset(keys.split())
     for where, keys in {
         "": "name trajectory sampling robot plant scenario realistic disturbances controllers "
-        "run_robot",
+        "run_robot robot_settings",
         "sampling": "dt duration control_period command_delay",
         "realistic": "firmware quantise_commands feedback",
     }.items()
@@ -61,6 +63,8 @@ METRICS: tuple[str, ...] = (
     "max_abs_v_c",
     "max_abs_omega_c",
 )
+# also in every run's summary (sim/summary.py): whether it lost the trajectory
+RUN_METRICS: tuple[str, ...] = (*METRICS, "off_track_time", "lost")
 
 # Per-step disturbance tables are held whole for a batch: at most this many bytes.
 DISTURBANCE_BYTES = 64 * 2**20
@@ -120,9 +124,9 @@ def _models(e: Experiment) -> dict[str, Any]:
     if e.scenario == "realistic":
         # the loop (the plant under the firmware) carries the disturbances; the firmware's
         # own step does not use them
-        fw = Firmware(e.robot, e.realistic.firmware)
-        loop = Firmware(e.robot, e.realistic.firmware, e.disturbances).loop
-        link = CommandLink.from_config(e.realistic)
+        fw = Firmware(e.robot, e.firmware)
+        loop = Firmware(e.robot, e.firmware, e.disturbances).loop
+        link = CommandLink.from_experiment(e)
         return {"controller": ctrl, "firmware": fw, "loop": loop, "link": link}
     return {"controller": ctrl, "plant": build_plant(e.plant, e.robot, e.disturbances)}
 
@@ -230,7 +234,7 @@ class BatchResult:
         e = self.experiments[i]
         period = e.control_period if e.substeps > 1 else e.sampling.dt
         rows = e.control_steps
-        out: dict[str, Any] = {m: float(self.metrics[m][i]) for m in METRICS}
+        out: dict[str, Any] = {m: float(self.metrics[m][i]) for m in RUN_METRICS}
         out.update(steps=rows, dt=e.sampling.dt, control_period=period, duration=period * rows)
         out["wall_time_s"] = self.wall_time / len(self.experiments)
         return out
@@ -318,7 +322,7 @@ def _lockstep(
     cs: Any = ctrl.initial_state(ARRAY, np.zeros(runs))
     series = np.empty((n, len(columns), runs)) if keep_series else None
     zero = np.zeros(runs)
-    sq_xy, sq_th, tv_v, tv_w, mx_v, mx_w = (zero.copy() for _ in range(6))
+    sq_xy, sq_th, tv_v, tv_w, mx_v, mx_w, off = (zero.copy() for _ in range(7))
     failed_step = np.full(runs, -1)
     messages = [""] * runs
     prev_v = prev_w = zero
@@ -344,6 +348,7 @@ def _lockstep(
                     if (failed_step >= 0).all():
                         break
             sq_xy += xet * xet + yet * yet
+            off += np.hypot(xet, yet) > LOST_BOUND  # rows off the track (sim/summary.py)
             sq_th += tet * tet
             maximum(mx_v, absolute(v_c), out=mx_v)
             maximum(mx_w, absolute(w_c), out=mx_w)
@@ -372,7 +377,9 @@ def _lockstep(
         "chattering_omega_c": tv_w / duration,
         "max_abs_v_c": mx_v,
         "max_abs_omega_c": mx_w,
+        "off_track_time": period * off,
     }
+    metrics["lost"] = (metrics["off_track_time"] > LOST_TIME).astype(float)
     bad = failed_step >= 0
     for a in metrics.values():
         a[bad] = np.nan
@@ -410,18 +417,30 @@ class _Ideal:
 
 
 class _Realistic:
-    """simulator._run_realistic's robot side on arrays: VEL/RVEL in protocol units, the
-    command delay, then the firmware at dt; the controller sees odometry or the truth."""
+    """simulator._run_realistic's robot side on arrays: VEL/RVEL in protocol units, each
+    run's own timing (delay, phase, late cycles), then the firmware (per cycle on the
+    kinematic drive, at dt on the dynamic); the controller sees odometry or the truth."""
 
     def __init__(self, exps: list[Experiment], m: dict[str, Any], start: Any) -> None:
-        first = exps[0]
+        first, runs = exps[0], len(exps)
         self.fw, self.loop, self.link = m["firmware"], m["loop"], m["link"]
-        self.n_sub, self.dt = first.substeps, first.sampling.dt
+        n = first.control_steps
+        self.n_sub, self.dt = self.fw.steps_per_cycle(
+            first.substeps, first.sampling.dt, first.control_period
+        )
         self.odometric = first.realistic.feedback == "odometry"
         self.state: Any = self.fw.initial_state(*start)
-        self.dist = _disturbances(exps, first.control_steps * self.n_sub, self.dt)
-        self.pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * first.command_delay)
-        self.columns = ("tau_r", "tau_l") + REALISTIC_COLUMNS
+        self.dist = _disturbances(exps, n * self.n_sub, self.dt)
+        timings = [
+            draw_timing(e.realistic.firmware.timing, e.disturbances.seed, n, self.n_sub)
+            for e in exps
+        ]  # each run's own draws, as the single-run simulator makes them
+        self.late = np.array([t.late for t in timings], dtype=int).T  # (cycles, runs)
+        self.switch = np.array([t.switch for t in timings]).T
+        self.delay, self.runs = first.command_delay, np.arange(runs)
+        self.sent = np.zeros((n, 2, runs))
+        self.in_force: tuple[Any, Any] = (np.zeros(runs), np.zeros(runs))  # at rest
+        self.columns = realistic_plant_columns(first) + REALISTIC_COLUMNS
 
     def true_state(self) -> Any:
         return self.state.plant
@@ -433,17 +452,26 @@ class _Realistic:
         return p.x, p.y, p.theta
 
     def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, tuple[Any, ...]]:
-        """As _Ideal.advance; logs the command in force (VEL, RVEL)."""
-        wire = self.link.to_wire(v_c, w_c, ARRAY)
-        if self.pending:
-            self.pending.append(wire)
-            wire = self.pending.popleft()
-        va, wa = self.link.to_si(*wire)
-
-        def step(s: Any, v: Any, w: Any, dt: float, ops: Any, d: Any) -> Any:
-            return self.fw.step(s, v, w, dt, self.loop, ops, d)
-
-        return _integrate(self, step, j, va, wa), wire
+        """As _Ideal.advance, with the velocities the SIP of t_j reports; logs the command
+        in force after the cycle's switch (VEL, RVEL)."""
+        reported = self.fw.reported_velocities(self.state)
+        self.sent[j, 0], self.sent[j, 1] = self.link.to_wire(v_c, w_c, ARRAY)
+        k = j - self.delay - self.late[j]  # the cycle whose command takes over (< 0: none)
+        fresh = self.sent[np.maximum(k, 0), :, self.runs]  # (runs, 2)
+        new = tuple(np.where(k >= 0, fresh[:, c], self.in_force[c]) for c in range(2))
+        switch, extra = self.switch[j], ()
+        for i in range(self.n_sub):
+            before = i < switch
+            va, wa = self.link.to_si(
+                *(np.where(before, old, now) for old, now in zip(self.in_force, new))
+            )
+            k0 = j * self.n_sub + i
+            d = None if self.dist is None else StepDisturbance(*[c[k0] for c in self.dist])
+            o, self.state = self.fw.step(self.state, va, wa, self.dt, self.loop, ARRAY, d)
+            if i == 0:
+                extra = o.extra
+        self.in_force = (new[0], new[1])
+        return PlantOutput(reported[0], reported[1], extra), new
 
 
 def _integrate(robot: _Ideal | _Realistic, step: Any, j: int, va: Any, wa: Any) -> Any:

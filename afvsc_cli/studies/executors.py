@@ -21,12 +21,10 @@ import numpy as np
 
 from ..config import Experiment
 from ..errors import ConfigError, SimulationError
-from ..sim.batch import METRICS, runs_per_batch, simulate_batch, supported_key
+from ..sim.batch import RUN_METRICS, runs_per_batch, simulate_batch, supported_key
 from ..sim.budget import series_chunk_size
 from ..sim.simulator import simulate
 
-# the single-run simulator's summary also has these (lost: sim/summary.py)
-RUN_METRICS = (*METRICS, "off_track_time", "lost")
 CHUNK_SIZE = 2048  # runs per batch: large enough to amortise numpy's per-call cost
 ENGINES = ("auto", "batch", "single")
 
@@ -120,7 +118,7 @@ def run_chunk(
             out.append(
                 Outcome(
                     i,
-                    {m: summary[m] for m in METRICS},
+                    {m: summary[m] for m in RUN_METRICS},
                     "failed" if failed else "completed",
                     res.messages[j],
                     "batch",

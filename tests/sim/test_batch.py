@@ -214,8 +214,8 @@ def test_every_disturbance_each_run_its_own_streams_any_control_period(scenario)
     if scenario == "realistic":
         fw = exp.realistic.firmware
         odo = fw.odometry.model_copy(update={"heading_random_walk": 0.01})
-        realistic = exp.realistic.model_copy(
-            update={"firmware": fw.model_copy(update={"odometry": odo})}
+        realistic = exp.realistic.model_copy(  # a physical drive: the dynamics feel them
+            update={"firmware": fw.model_copy(update={"odometry": odo, "drive": "dynamic"})}
         )
         exp = exp.model_copy(update={"realistic": realistic})
     exps = [
@@ -263,6 +263,8 @@ def test_summaries_stream_in_little_memory(eight):
 def test_runs_of_different_shape_go_to_separate_batches_and_each_equals_its_single_run():
     """A payload of 0 leaves the plant its own body (no true_body): a batch of its own."""
     run = _windup("realistic", duration=5.0).for_controller("vsc")
+    fw = run.realistic.firmware.model_copy(update={"drive": "dynamic"})  # dynamics feel a payload
+    run = run.model_copy(update={"realistic": run.realistic.model_copy(update={"firmware": fw})})
     exps = [
         run.model_copy(update={"disturbances": run.disturbances.model_copy(update={"payload_mass": m})})
         for m in (0.0, 20.0, 40.0, 0.0)
@@ -276,3 +278,16 @@ def test_runs_of_different_shape_go_to_separate_batches_and_each_equals_its_sing
         for m in METRICS:
             assert o.metrics[m] == pytest.approx(single[m], abs=1e-9, rel=0)
     assert outcomes[1].metrics["rms_xy_e"] != outcomes[2].metrics["rms_xy_e"]
+
+
+@pytest.mark.parametrize("config", ["eight-amrisim.yaml", "eight-realistic.yaml"])
+def test_each_run_draws_its_own_timing_as_the_single_run_simulator_does(config):
+    run = load_experiment(CONFIGS / config).for_controller("afvsc", 20.0)
+    exps = [
+        run.model_copy(update={"disturbances": run.disturbances.model_copy(update={"seed": s})})
+        for s in range(4)
+    ]
+    res = simulate_batch(exps)
+    _assert_summaries_equal(res, exps)
+    assert len({res.summary(i)["rms_xy_e"] for i in range(4)}) > 1  # the timing differs
+    assert set(res.summary(0)) >= {"off_track_time", "lost"}
