@@ -21,12 +21,10 @@ import numpy as np
 
 from ..config import Experiment
 from ..errors import ConfigError, SimulationError
-from ..sim.batch import METRICS, simulate_batch, supported_key
+from ..sim.batch import RUN_METRICS, runs_per_batch, simulate_batch, supported_key
 from ..sim.budget import series_chunk_size
 from ..sim.simulator import simulate
 
-# the single-run simulator's summary also has these (lost: sim/summary.py)
-RUN_METRICS = (*METRICS, "off_track_time", "lost")
 CHUNK_SIZE = 2048  # runs per batch: large enough to amortise numpy's per-call cost
 ENGINES = ("auto", "batch", "single")
 
@@ -69,12 +67,13 @@ def plan(
     groups: dict[str, list[int]] = {}
     singles: list[int] = []
     reasons: list[str] = []
+    memo: dict[int, Any] = {}
     for i, e in enumerate(experiments):
         if engine == "single":
             singles.append(i)
             continue
         try:
-            key = supported_key(e)
+            key = supported_key(e, memo)
         except ConfigError as exc:
             if engine == "batch":
                 raise ConfigError(f"--engine batch: {exc}") from None
@@ -86,6 +85,7 @@ def plan(
     chunks: list[Chunk] = []
     for idx in groups.values():  # kept series: as many runs of this length as a chunk holds
         cap = min(CHUNK_SIZE, series_chunk_size(experiments[idx[0]])) if keep_series else CHUNK_SIZE
+        cap = min(cap, runs_per_batch(experiments[idx[0]]) or cap)  # disturbance tables
         parts = max(math.ceil(len(idx) / cap), min(parallelism, len(idx)))
         size = math.ceil(len(idx) / parts)
         for start in range(0, len(idx), size):
@@ -109,7 +109,7 @@ def run_chunk(
                 progress(len(chunk.indices) * (k - reported) / steps)
             reported = k
 
-        res = simulate_batch(chunk.experiments, keep_series, report)
+        res = simulate_batch(chunk.experiments, keep_series, report, checked=True)
         out = []
         for j, i in enumerate(chunk.indices):
             summary = res.summary(j)
@@ -118,7 +118,7 @@ def run_chunk(
             out.append(
                 Outcome(
                     i,
-                    {m: summary[m] for m in METRICS},
+                    {m: summary[m] for m in RUN_METRICS},
                     "failed" if failed else "completed",
                     res.messages[j],
                     "batch",
