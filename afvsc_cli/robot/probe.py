@@ -18,6 +18,7 @@ from .. import __version__
 from ..config import Experiment
 from ..errors import RobotLinkError
 from ..model.command_link import CommandLink
+from ..sim.run_folders import new_stamped_dir, utc_stamp
 from .client import Peer, prepare_motion
 from .control_loop import LoopResult, StopFlag, loop_timing, settled_sips
 from .excitation import Excitation, Limits, excitation
@@ -79,13 +80,9 @@ def settings_sent(data: bytes) -> dict[str, Any]:
 
 def probe_dir(out: Path, experiment: Experiment, seed: int, stamp: str | None = None) -> Path:
     """DIR/<name>/probe/<UTC time>-seed<N>/, with -2, -3 ... if that exists already."""
-    stamp = stamp or time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
-    base = Path(out) / experiment.name / "probe"
-    path, n = base / f"{stamp}-seed{seed}", 1
-    while path.exists():
-        n += 1
-        path = base / f"{stamp}-seed{seed}-{n}"
-    return path
+    return new_stamped_dir(
+        Path(out) / experiment.name / "probe", f"{stamp or utc_stamp()}-seed{seed}"
+    )
 
 
 @dataclass

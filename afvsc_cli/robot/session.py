@@ -10,7 +10,6 @@ identity, after the SYNC handshake and before OPEN.
 
 from __future__ import annotations
 
-import os
 import signal
 import threading
 import time
@@ -21,9 +20,9 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from ..config import Experiment
-from ..errors import ConfigError, OutputError, ProtocolError
+from ..errors import ConfigError, ProtocolError
 from ..model.command_link import CommandLink
-from ..sim.run_folders import check_writable, robot_run_dir, summary_document
+from ..sim.run_folders import check_out_dir, check_writable, robot_run_dir, summary_document
 from .client import Peer, StopReport, handshake, open_session, rest_wait, safe_stop
 from .control_loop import (
     NOMINAL_CYCLE,
@@ -181,17 +180,6 @@ class Tracking:
         return summary_document(self.experiment, metrics, res.status, scenario)
 
 
-def check_out_folder(out: Path) -> None:
-    """Before the port opens: --out is, or can be made, a writable folder."""
-    probe = Path(out)
-    if probe.exists() and not probe.is_dir():
-        raise OutputError(f"--out {out}: exists and is not a folder")
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputError(f"--out {out}: cannot be written ({probe} is not a writable folder)")
-
-
 def run_session(
     experiment: Experiment,
     opts: SessionOptions,
@@ -204,7 +192,7 @@ def run_session(
     drive = drive or Tracking(experiment, opts)
     configured = configured_factors(experiment)
     rr = experiment.run_robot
-    check_out_folder(opts.out)
+    check_out_dir(opts.out)  # before the port opens
     flag, factors, opened, stopped = StopFlag(), configured, False, False
     with stop_on_signals(flag) as arm:
         link = Link(open_port(opts.port, opts.baud or rr.baud or configured.baud), opts.port)

@@ -33,12 +33,21 @@ def robot_run_dir(
 ) -> Path:
     """DIR/<name>/robot/<controller>/<UTC time>/ (dry-run/ for a dry run): a folder per robot
     run, never a simulated run's; a second run in the same second gets a -2, -3 suffix."""
-    stamp = stamp or time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
     base = Path(out) / experiment.name / ("dry-run" if dry_run else "robot") / controller
-    path, n = base / stamp, 1
+    return new_stamped_dir(base, stamp or utc_stamp())
+
+
+def utc_stamp() -> str:
+    """Now in UTC as a folder name, e.g. 20261214T233703Z."""
+    return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+
+
+def new_stamped_dir(base: Path, name: str) -> Path:
+    """base/name, or base/name-2, -3 ... where that exists already."""
+    path, n = base / name, 1
     while path.exists():
         n += 1
-        path = base / f"{stamp}-{n}"
+        path = base / f"{name}-{n}"
     return path
 
 

@@ -180,6 +180,15 @@ def test_bad_schedule_is_refused_before_connecting(tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
 
 
+def test_an_unwritable_out_is_refused_before_connecting(tmp_path):
+    # /proc refuses new folders even to root; port 1 on loopback refuses connections, so a
+    # probe that tried the port first would say so instead
+    r = run_afvsc("probe", EIGHT, "--port", "tcp://127.0.0.1:1", "--out", "/proc/afvsc-x")
+    assert r.returncode == 2
+    assert r.stderr.strip().startswith("afvsc: --out /proc/afvsc-x: cannot write in /proc")
+    assert "connection refused" not in r.stderr
+
+
 def test_probe_folders_never_collide(tmp_path):
     from afvsc_cli.config import load_experiment
 

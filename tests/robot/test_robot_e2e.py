@@ -390,7 +390,7 @@ def test_run_robot_without_a_config_runs_the_shipped_experiment(tmp_path):
 def test_out_that_is_a_file_is_refused_before_the_port_opens(tmp_path):
     (tmp_path / "o").write_text("not a folder")
     r = run_afvsc("run-robot", EIGHT, "--port", "/dev/nonexistent", "--out", tmp_path / "o")
-    _one_line_exit_2(r, f"--out {tmp_path / 'o'}: exists and is not a folder")
+    _one_line_exit_2(r, f"--out {tmp_path / 'o'}: {tmp_path / 'o'} is a file, not a folder")
 
 
 def test_emulator_bad_options(tmp_path):
