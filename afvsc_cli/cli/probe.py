@@ -13,14 +13,12 @@ from ..robot.excitation import PARTS, parse_parts
 from ..robot.probe import DEFAULT_MAX_DISTANCE, Probe
 from ..robot.session import Interrupted, SessionOptions, run_session
 from .common import fail, reports_errors
-from .run_robot import end_of_run, warn
+from .run_robot import BaudOption, PortOption, end_of_run, warn
 
 
 @reports_errors
 def probe_command(
-    port: Annotated[
-        str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
-    ],
+    port: PortOption,
     config: Annotated[
         Path | None,
         typer.Argument(help="experiment YAML file, for robot and run_robot (default: the paper's)"),
@@ -39,10 +37,7 @@ def probe_command(
         ),
     ] = DEFAULT_MAX_DISTANCE,
     out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
-    baud: Annotated[
-        int | None,
-        typer.Option("--baud", min=1, help="serial baud rate (default: run_robot.baud, else 9600)"),
-    ] = None,
+    baud: BaudOption = None,
 ) -> None:
     """Drive the robot through steps up and down, reversals, chatter, a rotation above its
     cap and a random schedule (about a minute, in place or within about a metre), and log

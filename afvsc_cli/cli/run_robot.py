@@ -21,12 +21,19 @@ from ..sim.budget import check_robot_run, duration_field
 from .common import fail, reports_errors
 from .progress import LiveLine, progress_console
 
+# the robot options that run-robot and probe share
+PortOption = Annotated[
+    str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
+]
+BaudOption = Annotated[
+    int | None,
+    typer.Option("--baud", min=1, help="serial baud rate (default: run_robot.baud, else 9600)"),
+]
+
 
 @reports_errors
 def run_robot_command(
-    port: Annotated[
-        str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
-    ],
+    port: PortOption,
     config: Annotated[
         Path | None,
         typer.Argument(help="experiment YAML file (default: the paper's, configs/eight.yaml)"),
@@ -37,10 +44,7 @@ def run_robot_command(
     ] = None,
     duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
     out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
-    baud: Annotated[
-        int | None,
-        typer.Option("--baud", min=1, help="serial baud rate (default: run_robot.baud, else 9600)"),
-    ] = None,
+    baud: BaudOption = None,
     dry_run: Annotated[
         bool,
         typer.Option(

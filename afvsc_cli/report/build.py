@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..choices import comma_list
 from ..errors import OutputError
 from ..sim.run_folders import folder_built_aside, write_text_atomic
 from .beta_figures import beta_columns, draw_beta_runs
@@ -43,14 +44,7 @@ class Report:
 
 def parse_formats(text: str) -> tuple[str, ...]:
     """'png,pdf' -> ('png', 'pdf'); unknown names are an error naming them."""
-    names = tuple(dict.fromkeys(f.strip().lower() for f in text.split(",") if f.strip()))
-    bad = [f for f in names if f not in FORMATS]
-    if bad or not names:
-        raise ValueError(
-            f"--format: unknown format {', '.join(map(repr, bad)) or repr(text)} "
-            f"(use a comma-separated list of {', '.join(FORMATS)})"
-        )
-    return names
+    return comma_list(text, "--format", "format", FORMATS, lower=True)
 
 
 def report_steps(groups: int, sweeps: int, comparisons: int) -> int:

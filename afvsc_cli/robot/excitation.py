@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..choices import comma_list
+
 PARTS = (
     "rotation-steps",
     "rotation-reversal",
@@ -99,16 +101,7 @@ def part_segments(
 
 def parse_parts(text: str) -> tuple[str, ...]:
     """'chatter,random' -> ('chatter', 'random'); 'all' -> every part; ValueError if unknown."""
-    names = tuple(dict.fromkeys(p.strip() for p in text.split(",") if p.strip()))
-    if names == ("all",):
-        return PARTS
-    bad = [p for p in names if p not in PARTS]
-    if bad or not names:
-        raise ValueError(
-            f"--schedule: unknown part {', '.join(map(repr, bad)) or repr(text)} "
-            f"(use 'all' or a comma-separated list of {', '.join(PARTS)})"
-        )
-    return names
+    return comma_list(text, "--schedule", "part", PARTS, every="all")
 
 
 def excitation(parts: tuple[str, ...], limits: Limits, seed: int, cycle: float) -> Excitation:
