@@ -354,6 +354,14 @@ class Realistic(Model):
 _BASE60 = "(YAML reads an unquoted 1:2:3 as a base-60 number: quote it)"
 
 
+def _refuse_bare_numbers(v: Any, advice: str) -> Any:
+    """A mapping of field paths whose values must not be plain numbers (an unquoted 1:2:3)."""
+    for path, spec in (v or {}).items() if isinstance(v, dict) else ():
+        if isinstance(spec, int | float):
+            raise ValueError(f"{path}: {advice} {_BASE60}")
+    return v
+
+
 class GridRange(Model):
     """numpy.linspace(start, stop, count)."""
 
@@ -383,10 +391,7 @@ class SweepSection(Model):
     @field_validator("set_", mode="before")
     @classmethod
     def _no_bare_numbers(cls, v: Any) -> Any:
-        for path, spec in (v or {}).items() if isinstance(v, dict) else ():
-            if isinstance(spec, int | float):
-                raise ValueError(f"{path}: give a list of values or a quoted range {_BASE60}")
-        return v
+        return _refuse_bare_numbers(v, "give a list of values or a quoted range")
 
 
 class TuneSection(Model):
@@ -406,10 +411,7 @@ class TuneSection(Model):
     @field_validator("bounds", mode="before")
     @classmethod
     def _no_bare_numbers(cls, v: Any) -> Any:
-        for path, spec in (v or {}).items() if isinstance(v, dict) else ():
-            if isinstance(spec, int | float):
-                raise ValueError(f"{path}: give [low, high] {_BASE60}")
-        return v
+        return _refuse_bare_numbers(v, "give [low, high]")
 
 
 # --- running on a robot (afvsc run-robot) ---------------------------------------------
