@@ -45,6 +45,7 @@ realistic:
       phase: [0.0, 1.0]     # where in the cycle a command takes over, fraction of a cycle
       phase_walk: 0.0
       late_window: 0.0
+      start_late: 0.0
     velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps (dynamic)
       kind: dynamic
       pd_output: acceleration   # docs/model.md, gap 5

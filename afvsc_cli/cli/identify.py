@@ -12,7 +12,7 @@ from rich.table import Table
 
 from ..config import FIRMWARE_PRESETS, Firmware, dump_experiment, parse_experiment
 from ..errors import ConfigError, OutputError
-from ..model.identification import AXIS_PARAMS, FitResult, fit_kinematic
+from ..model.identification import AXIS_PARAMS, FitResult, TimingFit, fit_kinematic, fit_timing
 from ..robot.run_log import read_velocity_log
 from ..sim.run_folders import write_text_atomic
 from .common import reports_errors
@@ -32,13 +32,25 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-def firmware_fragment(result: FitResult, start: Firmware) -> dict[str, Any]:
-    """The fitted firmware section (undetermined parameters left to the preset) and delay."""
+def firmware_fragment(
+    result: FitResult, start: Firmware, timing: TimingFit, replay_timing: bool = False
+) -> dict[str, Any]:
+    """The fitted firmware section (undetermined parameters left to the preset) and delay;
+    with `replay_timing`, the one log's own late cycles."""
     fw: dict[str, Any] = {"preset": start.preset, "drive": "kinematic"}
     for key in ("reversal", "snap", *CONTINUOUS):
         if key == "snap" or result.determined.get(key, False):
             value = result.fitted[key]
             fw[key] = list(value) if isinstance(value, tuple) else value
+    fitted_timing: dict[str, Any] = {}
+    for key in ("start_late", "late_window"):
+        value = getattr(timing, key)
+        if value is not None:
+            fitted_timing[key] = round(value, 2)
+    if replay_timing:
+        fitted_timing["late_cycles"] = list(result.timing[0].filled_late_cycles)
+    if fitted_timing:
+        fw["timing"] = fitted_timing
     delay = result.fitted["delay"] if result.determined.get("delay") else result.start["delay"]
     return {"sampling": {"command_delay": int(delay)}, "realistic": {"firmware": fw}}
 
@@ -64,6 +76,13 @@ def identify_command(
         typer.Option("--out", help="write a whole config (realistic scenario) with the fit"),
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="replace an existing --out file")] = False,
+    replay_timing: Annotated[
+        bool,
+        typer.Option(
+            "--replay-timing",
+            help="write the run's own late cycles (one run): simulate then replays its timing",
+        ),
+    ] = False,
 ) -> None:
     """Fit caps, accelerations, decelerations, the reversal rule, the snap and the delay by
     replaying the recorded commands through the firmware model; print each parameter before
@@ -72,6 +91,8 @@ def identify_command(
         raise ConfigError(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
     if out is not None and out.exists() and not force:
         raise OutputError(f"--out {out}: exists already (use --force to replace it)")
+    if replay_timing and len(runs) != 1:
+        raise ConfigError(f"--replay-timing: takes exactly one run ({len(runs)} given)")
     logs, configs = [], []
     for path in runs:
         log, config = read_velocity_log(path)
@@ -99,8 +120,22 @@ def identify_command(
         if key == "snap":
             note = "searched over a grid per axis"
         if key == "delay":
-            note = f"whole cycles in flight; {100 * result.late_share:.1f}% of cycles one later"
+            note = (
+                f"whole cycles in flight; {100 * result.late_share:.1f}% of the cycles that "
+                "could show it one later"
+            )
         table.add_row(key, _fmt(result.start[key]), _fmt(result.fitted[key]), note)
+    timing = fit_timing(result.timing)
+    (k, n), (late, cycles) = timing.starts, timing.later
+    rows = {
+        "start_late": (timing.start_late, f"first command one cycle late in {k} of {n} runs"),
+        "late_window": (timing.late_window, f"{late} of {cycles} later cycles late"),
+    }
+    for key, (value, note) in rows.items():
+        shown = "undetermined" if value is None else f"{value:.2f}"
+        if value is None:
+            note += ": too few to tell (start kept)"
+        table.add_row(key, _fmt(getattr(start_fw.timing, key)), shown, note)
     console.print(table)
     (v0, w0), (v1, w1) = result.rms_start, result.rms_fitted
     console.print(
@@ -110,7 +145,7 @@ def identify_command(
     ranked = sorted(result.choices.items(), key=lambda kv: kv[1])[:4]
     console.print("best discrete choices (mean square error): " + "; ".join(
         f"{k} {v:.3g}" for k, v in ranked))  # fmt: skip
-    fragment = firmware_fragment(result, start_fw)
+    fragment = firmware_fragment(result, start_fw, timing, replay_timing)
     if out is None:
         print(yaml.safe_dump(fragment, sort_keys=False), end="")
         return

@@ -27,6 +27,7 @@ from .scenarios import Disturbances, Odometry
 
 NAME_PATTERN = r"^[A-Za-z0-9_.-]+$"  # experiment names: safe in a folder name
 UnitInterval = Annotated[float, Field(ge=0.0, le=1.0)]
+MAX_TIMING_CYCLE = 1_000_000  # packet cycles: 28 h at 100 ms
 
 # --- trajectory ------------------------------------------------------------------------
 
@@ -180,7 +181,11 @@ class FirmwareTiming(Model):
     in force from `sampling.command_delay` cycles later plus the phase, a fraction of a
     cycle; while the phase is below `late_window` the robot picks the command up one cycle
     later still. Each run draws its starting phase uniformly from `phase` and lets it walk
-    by a normal step of `phase_walk` per cycle, from `disturbances.seed` (stream 5).
+    by a normal step of `phase_walk` per cycle, from `disturbances.seed` (stream 5). The
+    first command of a run (the robot at rest) waits one more cycle with probability
+    `start_late` (stream 6), whatever the phase.
+    `late_cycles` replaces the drawn late cycles by given ones (a recorded run's, as
+    `afvsc identify --replay-timing` finds them).
     """
 
     phase: tuple[UnitInterval, UnitInterval] = Field(
@@ -190,7 +195,16 @@ class FirmwareTiming(Model):
         0.01, description="std of the phase's change per cycle (random walk), cycles"
     )
     late_window: UnitInterval = Field(
-        0.15, description="phase below which a command waits one more cycle, cycles"
+        0.17, description="phase below which a command waits one more cycle, cycles"
+    )
+    start_late: UnitInterval = Field(
+        0.73, description="probability that a run's first command waits one more cycle"
+    )
+    late_cycles: tuple[Annotated[int, Field(ge=0, le=MAX_TIMING_CYCLE)], ...] | None = Field(
+        None,
+        max_length=MAX_TIMING_CYCLE,
+        description="packet cycles (0 = the first) whose command is one cycle late; "
+        "null: drawn from the phase",
     )
 
     @model_validator(mode="after")
@@ -215,7 +229,12 @@ FIRMWARE_PRESETS: dict[str, dict[str, Any]] = {
         "trans_decel": 0.6,
         "rot_accel": 1.7453,
         "rot_decel": 1.7453,
-        "timing": {"phase": (0.0, 1.0), "phase_walk": 0.01, "late_window": 0.15},
+        "timing": {
+            "phase": (0.0, 1.0),
+            "phase_walk": 0.01,
+            "late_window": 0.17,
+            "start_late": 0.73,
+        },
     },
     "powerbot": {
         "drive": "dynamic",
@@ -227,7 +246,7 @@ FIRMWARE_PRESETS: dict[str, dict[str, Any]] = {
         "trans_decel": 0.6,
         "rot_accel": 1.7453,
         "rot_decel": 1.7453,
-        "timing": {"phase": (0.0, 1.0), "phase_walk": 0.0, "late_window": 0.0},
+        "timing": {"phase": (0.0, 1.0), "phase_walk": 0.0, "late_window": 0.0, "start_late": 0.0},
     },
 }
 

@@ -5,7 +5,10 @@ relative to the client's (a fraction of a packet cycle) from `disturbances.seed`
 stream, so no other source's draws move) and let it walk cycle by cycle. A command sent
 after SIP j is in force from `command_delay` cycles later plus that phase; while the phase is
 below `late_window` the robot picks the command up one cycle later still (it arrived just
-after the robot's own update). Pure: numpy arrays in, numpy arrays out.
+after the robot's own update), and the run's first command may wait one cycle more
+(`start_late`: AMRISim's robot at rest); given `late_cycles` replace the drawn late flags (the phase
+is still drawn, for the dynamic drive's switch step). Pure: numpy arrays in, numpy arrays
+out.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import numpy as np
 from ..config import FirmwareTiming
 
 STREAM_TIMING = 5  # numpy.random.default_rng([seed, STREAM_TIMING]); 1-3 in disturbances.py
+STREAM_START = 6  # the draw of the first command's extra cycle (start_late)
 
 
 @dataclass(frozen=True)
@@ -33,14 +37,24 @@ class CycleTiming:
         return j - delay - int(self.late[j])
 
 
-def draw_timing(timing: FirmwareTiming, seed: int, n_cycles: int, substeps: int) -> CycleTiming:
+def draw_timing(
+    timing: FirmwareTiming, seed: int, n_cycles: int, substeps: int, delay: int = 1
+) -> CycleTiming:
     """The run's timing: phase_0 ~ uniform(phase), phase_(j+1) = phase_j + phase_walk N(0, 1),
-    wrapped into [0, 1). The same draws are made whatever the settings."""
+    wrapped into [0, 1); late where the phase is below late_window, or on the given
+    late_cycles; the first command (in force from cycle `delay`) late also with probability
+    start_late. The same draws are made whatever the settings."""
     rng = np.random.default_rng([seed, STREAM_TIMING])
     lo, hi = timing.phase
     start = lo + (hi - lo) * rng.random()
     walk = timing.phase_walk * rng.standard_normal(n_cycles)
     phase = np.mod(start + np.concatenate(([0.0], np.cumsum(walk[:-1]))), 1.0)
-    late = phase < timing.late_window
+    if timing.late_cycles is None:
+        late = phase < timing.late_window
+        first_late = np.random.default_rng([seed, STREAM_START]).random() < timing.start_late
+        if first_late and delay < n_cycles:
+            late[delay] = True
+    else:
+        late = np.isin(np.arange(n_cycles), np.asarray(timing.late_cycles, dtype=int))
     switch = np.minimum(np.floor(phase * substeps), substeps - 1).astype(int)
     return CycleTiming(phase, late, switch)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -56,6 +56,23 @@ class Log:
         return len(self.v)
 
 
+@dataclass(frozen=True)
+class LogTiming:
+    """What one log shows of the timing under a fitted model. Cycles are packet cycles as
+    `FirmwareTiming.late_cycles` counts them: cycle j runs from SIP j to SIP j + 1, so the
+    velocities of SIP k were set in cycle k - 1."""
+
+    name: str
+    informative: int  # cycles where a late and an on-time command differ on some axis
+    late_cycles: tuple[int, ...]  # informative cycles whose command was one cycle late
+    filled_late_cycles: tuple[int, ...]  # every cycle, an uninformative one as its nearest
+    start_late: bool | None  # the first informative cycle late (None: no such cycle)
+
+    @property
+    def late_share(self) -> float:
+        return len(self.late_cycles) / self.informative if self.informative else math.nan
+
+
 @dataclass
 class FitResult:
     """What `identify` reports: start and fit, per parameter, with the replay errors."""
@@ -66,13 +83,26 @@ class FitResult:
     active: dict[str, int]
     rms_start: tuple[float, float]  # (v m/s, omega rad/s) over all logs
     rms_fitted: tuple[float, float]
-    late_share: float
+    late_share: float  # of the cycles that could show it (informative), over all logs
     choices: dict[str, float] = field(default_factory=dict)  # objective per discrete choice
+    timing: list[LogTiming] = field(default_factory=list)  # per log, under the fitted model
 
 
 def _settings(base: dict[str, Any], log: Log) -> dict[str, Any]:
     """The parameters in force in a log: the fit's, with the run's own SETA/SETRA."""
     return {**base, **log.sent}
+
+
+class AxisReplay(NamedTuple):
+    """A replay of one axis for N candidates: per SIP (rows, N) the predicted value, whether
+    the command was taken one cycle late, whether that choice mattered (informative: the
+    late and the on-time command give different set-points), and per parameter (N,) how
+    many cycles it bounded."""
+
+    pred: np.ndarray
+    late: np.ndarray
+    informative: np.ndarray
+    counts: dict[str, np.ndarray]
 
 
 def replay_axis(
@@ -85,12 +115,9 @@ def replay_axis(
     delay: Any,
     snap: Any,
     allow_late: bool = True,
-) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+) -> AxisReplay:
     """Kinematic replay of one axis for N candidates (each argument a number or an (N,)
-    array; `delay` in whole cycles, as sampling.command_delay).
-
-    Returns the predicted SIP values (rows, N), the late flags (rows, N) and, per parameter,
-    how many cycles it bounded (N,)."""
+    array; `delay` in whole cycles, as sampling.command_delay)."""
     cmd = log.cmd_v if axis == "v" else log.cmd_omega
     meas = log.v if axis == "v" else log.omega
     arrays = np.broadcast_arrays(
@@ -104,6 +131,7 @@ def replay_axis(
     cur = np.zeros(n)
     pred = np.zeros((log.rows, n))
     late = np.zeros((log.rows, n), dtype=bool)
+    informative = np.zeros((log.rows, n), dtype=bool)
     counts = {k: np.zeros(n, dtype=int) for k in ("cap", "accel", "decel")}
     T = log.cycle
     for k in range(log.rows):
@@ -114,6 +142,7 @@ def replay_axis(
             t1 = np.clip(padded[pad + k - d_in - 1], -cap, cap)
             p1 = next_setpoint(cur, t1, accel, decel, T, rule, snap, ARRAY)
             use_late = np.abs(p1 - meas[k]) + 1e-12 < np.abs(nxt - meas[k])
+            informative[k] = np.abs(p1 - nxt) > 1e-9
             raw = np.where(use_late, padded[pad + k - d_in - 1], raw)
             target, nxt = np.where(use_late, t1, target), np.where(use_late, p1, nxt)
             late[k] = use_late
@@ -125,7 +154,7 @@ def replay_axis(
         counts["decel"] += bounded & ~speeding & (np.abs(step - decel * T) < 1e-6)
         pred[k] = nxt
         cur = nxt
-    return pred, late, counts
+    return AxisReplay(pred, late, informative, counts)
 
 
 def _rms(errors: Sequence[np.ndarray]) -> float:
@@ -136,27 +165,25 @@ def _rms(errors: Sequence[np.ndarray]) -> float:
 def _axis_error(
     logs: Sequence[Log], axis: str, values: dict[str, Any], rule: str, delay: Any, snap: Any,
     allow_late: bool = True,
-) -> tuple[np.ndarray, dict[str, np.ndarray], float]:  # fmt: skip
-    """Mean squared replay error per candidate (N,), the active counts, the late share."""
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:  # fmt: skip
+    """Mean squared replay error per candidate (N,) and the active counts."""
     cap_key, acc_key, dec_key = AXIS_PARAMS[axis]
     total: Any = 0.0
     rows = 0
     counts: dict[str, Any] = {}
-    late_rows = 0.0
     for log in logs:
         p = _settings(values, log)
-        pred, late, c = replay_axis(
+        pred, _, _, c = replay_axis(
             log, axis, p[cap_key], p[acc_key], p[dec_key], rule, delay, snap, allow_late
         )
         meas = log.v if axis == "v" else log.omega
         total = total + np.sum((pred - meas[:, None]) ** 2, axis=0)
         rows += log.rows
-        late_rows += float(np.mean(late)) * log.rows
         for k, a in c.items():
             own = {"cap": cap_key, "accel": acc_key, "decel": dec_key}[k]
             if own not in log.sent:  # bounded by what the run sent, not the firmware's own
                 counts[own] = counts.get(own, 0) + a
-    return np.asarray(total) / max(rows, 1), counts, late_rows / max(rows, 1)
+    return np.asarray(total) / max(rows, 1), counts
 
 
 def _grid(centre: np.ndarray, span: float, points: int) -> list[np.ndarray]:
@@ -174,7 +201,7 @@ def _grid_refine(
     for _ in range(levels):
         mesh = np.meshgrid(*_grid(centre, span, 7), indexing="ij")
         cand = {k: m.ravel() for k, m in zip(keys, mesh)}
-        err, _, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
+        err, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
         i = int(np.argmin(err))
         if err[i] <= best_err:
             best_err = float(err[i])
@@ -195,7 +222,7 @@ def _polish(
 
     def objective(x: np.ndarray) -> np.ndarray:
         cand = {k: x[i] for i, k in enumerate(keys)}
-        err, _, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
+        err, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
         return np.asarray(err)
 
     res = differential_evolution(
@@ -230,7 +257,7 @@ def _discrete_scores(
             )
             cand = {k: m.ravel() for k, m in zip(keys, mesh[:3])}
             delays, snaps = mesh[3].ravel(), mesh[4].ravel()
-            err, _, _ = _axis_error(logs, ax, {**params0, **cand}, rule, delays, snaps, False)
+            err, _ = _axis_error(logs, ax, {**params0, **cand}, rule, delays, snaps, False)
             per_axis.append((err, delays, snaps))
         for d in DELAYS:
             total, best_snap = 0.0, []
@@ -254,17 +281,15 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
     best, snap = scores[(rule, delay)]
     fitted = dict(params0)
     active: dict[str, int] = {}
-    late_shares = []
     snap_fit = list(snap)
     for ax_i, ax in enumerate(AXES):
         vals, _ = _grid_refine(logs, ax, params0, rule, delay, snap[ax_i], 3)
         # the snap again, now with late cycles and near the fitted values, then refine
-        err, _, _ = _axis_error(logs, ax, {**params0, **vals}, rule, delay, np.array(SNAPS[ax]))
+        err, _ = _axis_error(logs, ax, {**params0, **vals}, rule, delay, np.array(SNAPS[ax]))
         snap_fit[ax_i] = SNAPS[ax][int(np.argmin(err))]
         vals, _ = _grid_refine(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i], 4, 1.5)
         vals = _polish(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i])
-        _, counts, late = _axis_error(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i])
-        late_shares.append(late)
+        _, counts = _axis_error(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i])
         for k in AXIS_PARAMS[ax]:
             n_active = int(np.ravel(counts.get(k, np.zeros(1)))[0])
             active[k] = n_active
@@ -282,15 +307,52 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
     for key in ("reversal", "delay"):
         if not determined[key]:
             fit_all[key] = start_all[key]
-    return FitResult(
+    result = FitResult(
         start=start_all,
         fitted=fit_all,
         determined=determined,
         active=active,
         rms_start=replay_rms(logs, start_all),
         rms_fitted=replay_rms(logs, fit_all),
-        late_share=float(np.mean(late_shares)),
+        late_share=math.nan,
         choices={f"{r}, delay {d}": v[0] for (r, d), v in scores.items()},
+    )
+    result.timing = [log_timing(log, fit_all) for log in logs]
+    informative = sum(t.informative for t in result.timing)
+    late = sum(len(t.late_cycles) for t in result.timing)
+    result.late_share = late / informative if informative else math.nan
+    return result
+
+
+def log_timing(log: Log, p: dict[str, Any]) -> LogTiming:
+    """The late cycles of one log, replaying `p` (with the log's own SETA/SETRA)."""
+    q = _settings(p, log)
+    informative = np.zeros(log.rows, dtype=bool)
+    late = np.zeros(log.rows, dtype=bool)
+    for ax_i, ax in enumerate(AXES):
+        cap_key, acc_key, dec_key = AXIS_PARAMS[ax]
+        r = replay_axis(
+            log, ax, q[cap_key], q[acc_key], q[dec_key], str(p["reversal"]), int(p["delay"]),
+            float(p["snap"][ax_i]),
+        )  # fmt: skip
+        informative |= r.informative[:, 0]
+        late |= r.late[:, 0] & r.informative[:, 0]
+    rows = np.flatnonzero(informative)
+    if rows.size:  # an uninformative SIP takes the flag of its nearest informative one
+        nearest = rows[np.abs(np.arange(log.rows)[:, None] - rows[None, :]).argmin(axis=1)]
+        filled = late[nearest]
+    else:
+        filled = np.zeros(log.rows, dtype=bool)
+
+    def cycles(flags: np.ndarray) -> tuple[int, ...]:
+        return tuple(int(k) - 1 for k in np.flatnonzero(flags) if k >= 1)
+
+    return LogTiming(
+        name=log.name,
+        informative=int(rows.size),
+        late_cycles=cycles(late),
+        filled_late_cycles=cycles(filled),
+        start_late=bool(late[rows[0]]) if rows.size else None,
     )
 
 
@@ -302,10 +364,41 @@ def replay_rms(logs: Sequence[Log], p: dict[str, Any]) -> tuple[float, float]:
         cap_key, acc_key, dec_key = AXIS_PARAMS[ax]
         for log in logs:
             q = _settings(p, log)
-            pred, _, _ = replay_axis(
+            pred, _, _, _ = replay_axis(
                 log, ax, q[cap_key], q[acc_key], q[dec_key], str(p["reversal"]), int(p["delay"]),
                 float(p["snap"][ax_i]),
             )  # fmt: skip
             meas = log.v if ax == "v" else log.omega
             errs[ax].append(pred[:, 0] - meas)
     return _rms(errs["v"]), _rms(errs["omega"])
+
+
+MIN_START_LOGS = 3  # logs whose start shows its timing before start_late counts as fitted
+MIN_TIMING_CYCLES = 30  # informative cycles after the starts before late_window counts
+
+
+@dataclass(frozen=True)
+class TimingFit:
+    """The timing the logs show: the share of runs whose first command was late
+    (start_late) and the share of the later informative cycles that were late, which is the
+    late window under a phase uniform over the cycle (late_window); None where the logs
+    have too few cycles to tell."""
+
+    start_late: float | None
+    starts: tuple[int, int]  # (late, logs that show their start)
+    late_window: float | None
+    later: tuple[int, int]  # (late, informative cycles after the starts)
+
+
+def fit_timing(timings: Sequence[LogTiming]) -> TimingFit:
+    """start_late and late_window from the logs' late cycles (see `TimingFit`)."""
+    shown = [t for t in timings if t.start_late is not None]
+    k = sum(bool(t.start_late) for t in shown)
+    late = sum(len(t.late_cycles) - int(bool(t.start_late)) for t in shown)
+    cycles = sum(t.informative - 1 for t in shown)
+    return TimingFit(
+        start_late=k / len(shown) if len(shown) >= MIN_START_LOGS else None,
+        starts=(k, len(shown)),
+        late_window=late / cycles if cycles >= MIN_TIMING_CYCLES else None,
+        later=(late, cycles),
+    )

@@ -52,7 +52,7 @@ class EmulatedRobot:
         self.substeps = substeps
         timing: FirmwareTiming = self.firmware.config.timing
         steps, _ = self.firmware.steps_per_cycle(substeps, SIP_PERIOD / substeps, SIP_PERIOD)
-        self.timing: CycleTiming = draw_timing(timing, seed, TIMING_CYCLES, steps)
+        self.timing: CycleTiming = draw_timing(timing, seed, TIMING_CYCLES, steps, command_delay)
         self.origin = (0.0, 0.0, 0.0)  # true pose where odometry reads zero (SETO)
         self.t = 0.0
         self.events: list[str] = []  # decoded commands and notable events, for the log

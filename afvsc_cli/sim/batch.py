@@ -432,7 +432,9 @@ class _Realistic:
         self.state: Any = self.fw.initial_state(*start)
         self.dist = _disturbances(exps, n * self.n_sub, self.dt)
         timings = [
-            draw_timing(e.realistic.firmware.timing, e.disturbances.seed, n, self.n_sub)
+            draw_timing(
+                e.realistic.firmware.timing, e.disturbances.seed, n, self.n_sub, e.command_delay
+            )
             for e in exps
         ]  # each run's own draws, as the single-run simulator makes them
         self.late = np.array([t.late for t in timings], dtype=int).T  # (cycles, runs)

@@ -250,7 +250,9 @@ def _run_realistic(run: _Run, ctrl: Any) -> tuple[list[tuple[float, ...]], dict[
     fw = Firmware(e.robot, e.firmware, e.disturbances)
     loop, link = fw.loop, CommandLink.from_experiment(e)
     steps, step_dt = fw.steps_per_cycle(run.n_sub, e.sampling.dt, e.control_period)
-    timing = draw_timing(e.realistic.firmware.timing, e.disturbances.seed, len(run.t), steps)
+    timing = draw_timing(
+        e.realistic.firmware.timing, e.disturbances.seed, len(run.t), steps, e.command_delay
+    )
     dist, delay = run.disturbance, e.command_delay
     odometric = e.realistic.feedback == "odometry"
     fs = fw.initial_state(*run.start)

@@ -12,14 +12,30 @@ import numpy as np
 import pytest
 import yaml
 
-from afvsc_cli.config import Experiment, Firmware, dump_experiment, load_experiment
+from afvsc_cli.config import (
+    FIRMWARE_PRESETS,
+    Experiment,
+    Firmware,
+    dump_experiment,
+    load_experiment,
+)
+from afvsc_cli.model.identification import (
+    AXES,
+    AXIS_PARAMS,
+    fit_kinematic,
+    fit_timing,
+    log_timing,
+    replay_axis,
+)
 from afvsc_cli.robot.emulator import SIP_PERIOD, EmulatedRobot
 from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.parser import PacketParser
 from afvsc_cli.robot.protocol.sip import decode_sip, model_factors
+from afvsc_cli.robot.run_log import read_velocity_log
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBES = ROOT / "data" / "amrisim" / "probes"
+LAP = ROOT / "data" / "amrisim" / "eight-vsc-amrisim-ramps"
 PROBE_COLUMNS = ("t", "cmd_vel", "cmd_rvel", "x_mm", "y_mm", "th_rad", "lvel", "rvel")
 
 # a firmware unlike both presets: the fit starts from amrisim and must find these
@@ -62,9 +78,9 @@ def _send(robot, *packets):
             robot.handle(p)
 
 
-def _emulated_probe(tmp: Path) -> Path:
+def _emulated_probe(tmp: Path) -> tuple[Path, EmulatedRobot]:
     """A run folder as `afvsc probe` writes it, from the emulator running KNOWN (in-process:
-    the same firmware, timing and SIP encoding as `afvsc emulate-robot`)."""
+    the same firmware, timing and SIP encoding as `afvsc emulate-robot`), and the robot."""
     factors = model_factors("powerbot")
     fw = Firmware(preset="amrisim", **KNOWN)
     robot = EmulatedRobot(factors, firmware=fw, command_delay=KNOWN_DELAY, seed=3)
@@ -94,11 +110,11 @@ def _emulated_probe(tmp: Path) -> Path:
          "robot_settings": dict.fromkeys(("trans_accel", "trans_decel", "rot_accel", "rot_decel"))}
     )  # fmt: skip
     (run / "config.yaml").write_text(dump_experiment(exp))
-    return run
+    return run, robot
 
 
 def test_identify_recovers_a_known_firmware_from_an_emulated_probe(tmp_path):
-    run = _emulated_probe(tmp_path)
+    run, _ = _emulated_probe(tmp_path)
     out = tmp_path / "fitted.yaml"
     r = _identify(run, "--preset", "amrisim", "--out", out)
     assert r.returncode == 0, r.stderr
@@ -152,3 +168,44 @@ def test_identify_bad_input(tmp_path):
     assert r.returncode == 2 and "bad.csv:2" in r.stderr and "Traceback" not in r.stderr
     r = _identify(PROBES / "vel_default.csv", "--preset", "nope")
     assert r.returncode == 2 and "--preset" in r.stderr
+
+
+def test_the_late_cycles_identify_finds_are_the_emulators(tmp_path):
+    """On every cycle where a late and an on-time command differ, the replay calls it late
+    exactly when the emulator took it late (cycle j: from SIP j to SIP j + 1)."""
+    run, robot = _emulated_probe(tmp_path)
+    log, _ = read_velocity_log(run)
+    params = {**KNOWN, "delay": KNOWN_DELAY}
+    timing = log_timing(log, params)
+    informative = np.zeros(log.rows, dtype=bool)
+    for ax in AXES:
+        cap, acc, dec = (params[k] for k in AXIS_PARAMS[ax])
+        r = replay_axis(log, ax, cap, acc, dec, KNOWN["reversal"], KNOWN_DELAY, 0.0)
+        informative |= r.informative[:, 0]
+    cycles = np.flatnonzero(informative[1:])  # SIP k shows cycle k - 1
+    truth = robot.timing.late[cycles]
+    assert truth.any() and not truth.all()  # the test sees both kinds
+    assert sorted(timing.late_cycles) == cycles[truth].tolist()
+    assert timing.informative == informative.sum()
+
+
+def test_the_amrisim_preset_timing_is_what_identify_finds_in_the_recordings():
+    """start_late and late_window of the amrisim preset are identify's figures on every
+    AMRISim recording (data/amrisim), rounded as the fragment writes them."""
+    logs = [read_velocity_log(p)[0] for p in [*sorted(PROBES.glob("*.csv")), LAP]]
+    fit = fit_timing(fit_kinematic(logs, Firmware(preset="amrisim"), 1).timing)
+    preset = FIRMWARE_PRESETS["amrisim"]["timing"]
+    assert fit.start_late is not None and fit.late_window is not None
+    assert round(fit.start_late, 2) == preset["start_late"]
+    assert round(fit.late_window, 2) == preset["late_window"]
+
+
+def test_replay_timing_writes_the_runs_late_cycles_and_takes_one_run(tmp_path):
+    run, robot = _emulated_probe(tmp_path)
+    out = tmp_path / "replay.yaml"
+    r = _identify(run, "--preset", "amrisim", "--replay-timing", "--out", out)
+    assert r.returncode == 0, r.stderr
+    given = load_experiment(out).realistic.firmware.timing.late_cycles
+    assert given is not None and set(given) & set(np.flatnonzero(robot.timing.late).tolist())
+    r = _identify(run, run, "--replay-timing")
+    assert r.returncode == 2 and "--replay-timing" in r.stderr and "Traceback" not in r.stderr

@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from afvsc_cli.config import Firmware as FirmwareConfig
 from afvsc_cli.robot.emulator import EmulatedRobot
 from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.parser import PacketParser
@@ -53,8 +54,11 @@ def test_commands_before_open_are_ignored():
     assert not robot.is_open and not robot.enabled and robot.v_cmd == 0.0
 
 
+ON_TIME = FirmwareConfig(timing={"late_window": 0.0, "start_late": 0.0})  # ramps, not timing
+
+
 def test_velocity_needs_enable_and_follows_the_seta_ramp():
-    robot = opened()
+    robot = opened(firmware=ON_TIME)
     send(robot, codec.vel(300))
     run(robot, 0.5)
     assert robot.state.plant.v == pytest.approx(0.0)  # motors off: VEL dropped
@@ -69,7 +73,7 @@ def test_velocity_needs_enable_and_follows_the_seta_ramp():
 
 
 def test_rvel_setra_and_estop():
-    robot = opened()
+    robot = opened(firmware=ON_TIME)
     send(robot, codec.enable(True), codec.setra(90), codec.rvel(-30))
     run(robot, 0.2)  # one cycle in flight, one step of 90 deg/s^2
     assert robot.state.omega_set == pytest.approx(-math.radians(9), abs=1e-9)
@@ -151,7 +155,6 @@ def test_sips_decode_to_the_true_motion_relative_to_seto():
 
 
 def test_the_timing_follows_the_seed_and_a_late_cycle_holds_the_command():
-    from afvsc_cli.config import Firmware as FirmwareConfig
 
     late_always = FirmwareConfig(timing={"late_window": 1.0})
     robot = opened(firmware=late_always)

@@ -79,7 +79,7 @@ def test_ten_seconds_of_the_eight_over_a_pty(ten_second_runs):
     assert summary["control_period_mean_s"] == pytest.approx(0.1, abs=0.01)
     assert summary["latency_p99_s"] < 0.05
     assert "beta2_7" in columns and columns[-5:] == ["v_sent", "omega_sent", "latency", "battery", "stall"]  # fmt: skip
-    assert summary["rms_xy_e"] < 0.15  # it tracks: starts at 0.25 m and converges
+    assert summary["rms_xy_e"] < 0.2  # it tracks: starts at 0.25 m and converges
     # the client's session as the robot saw it, in order
     lines = r["lines"]
     start = ["SYNC0", "SYNC1", "SYNC2", "OPEN 1", "CONFIG 1", "SETO", "ENABLE 1", "SETA 1000",
@@ -95,7 +95,8 @@ def test_ten_seconds_of_the_eight_over_tcp(ten_second_runs):
     assert r["where"].startswith("tcp://127.0.0.1:")
     summary, _, _ = check_run_folder(robot_run(ten_second_runs["out"], "vsc"))
     assert summary["status"] == "completed" and 99 <= summary["steps"] <= 101
-    assert summary["rms_xy_e"] < 0.15 and summary["checksum_errors"] == 0
+    # tracking: below the 0.25 m initial error (a lap that is thrown off grows beyond it)
+    assert summary["rms_xy_e"] < 0.2 and summary["checksum_errors"] == 0
     assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
 
 

@@ -291,3 +291,30 @@ def test_each_run_draws_its_own_timing_as_the_single_run_simulator_does(config):
     _assert_summaries_equal(res, exps)
     assert len({res.summary(i)["rms_xy_e"] for i in range(4)}) > 1  # the timing differs
     assert set(res.summary(0)) >= {"off_track_time", "lost"}
+
+
+def _with_timing(run, **timing):
+    fw = run.realistic.firmware
+    new_fw = fw.model_copy(update={"timing": fw.timing.model_copy(update=timing)})
+    return run.model_copy(
+        update={"realistic": run.realistic.model_copy(update={"firmware": new_fw})}
+    )
+
+
+def test_given_late_cycles_act_as_the_drawn_ones_in_both_engines():
+    """late_cycles (a recorded run's, `identify --replay-timing`) replace the drawn late
+    cycles in the single-run simulator and the batch alike: every cycle given equals a
+    window that makes every cycle late, none given a timing that is never late."""
+    run = load_experiment(CONFIGS / "eight-amrisim.yaml").for_controller("vsc", 10.0)
+    n = run.control_steps
+    pairs = [
+        (_with_timing(run, late_cycles=tuple(range(n))), _with_timing(run, late_window=1.0)),
+        (_with_timing(run, late_cycles=()), _with_timing(run, late_window=0.0, start_late=0.0)),
+    ]
+    for given, drawn in pairs:
+        assert simulate(given).summary()["rms_xy_e"] == simulate(drawn).summary()["rms_xy_e"]
+        for e in (given, drawn):  # late_cycles are structure: each its own batch
+            _assert_summaries_equal(simulate_batch([e]), [e])
+    assert (
+        simulate(pairs[0][0]).summary()["rms_xy_e"] != simulate(pairs[1][0]).summary()["rms_xy_e"]
+    )
