@@ -22,9 +22,12 @@ from typing import Any
 
 import numpy as np
 
-from afvsc_cli.config import Experiment, load_experiment
+from afvsc_cli.config import Experiment, Firmware, load_experiment
 from afvsc_cli.errors import SimulationError
+from afvsc_cli.model.identification import AXIS_PARAMS, fit_kinematic, fit_timing
 from afvsc_cli.paper import paper_rms
+from afvsc_cli.robot.run_log import read_velocity_log
+from afvsc_cli.sim.batch import simulate_batch
 from afvsc_cli.sim.simulator import simulate
 from afvsc_cli.studies.sweep import apply_overrides
 
@@ -173,30 +176,57 @@ def _over_seeds(exp: Experiment, name: str, seeds: int = SEEDS) -> dict[str, lis
 
 
 def _dist(values: list[float], digits: int = 3) -> str:
-    a = np.array([v for v in values if math.isfinite(v)])
+    """median [10-90%]; a run stopped at the singular region ranks above every other
+    ("stopped" where a percentile falls on such runs)."""
+    a = np.array([v if math.isfinite(v) else math.inf for v in values])
     if not a.size:
         return "-"
-    lo, med, hi = np.percentile(a, [10, 50, 90])
-    return f"{med:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+    with np.errstate(invalid="ignore"):  # inf - inf where a percentile falls among them
+        lo, med, hi = (
+            float(x) for x in np.nan_to_num(np.percentile(a, [10, 50, 90]), nan=math.inf)
+        )
+    return " ".join(
+        (f"{x:.{digits}f}" if math.isfinite(x) else "stopped").join(fix)
+        for x, fix in ((med, ("", "")), (lo, ("[", ",")), (hi, ("", "]")))
+    )
 
 
 def amrisim_lap() -> str:
     """VSC on the paper's eight: simulate's distribution beside the recorded AMRISim lap."""
     lap = json.loads((ROOT / "data/amrisim/eight-vsc-amrisim-ramps/summary.json").read_text())
-    d = _over_seeds(_load("eight-amrisim.yaml"), "vsc")
+    exp = _load("eight-amrisim.yaml")
+    d = _over_seeds(exp, "vsc")
+    replayed = simulate(_lap_timing(exp).for_controller("vsc")).summary()
     rows = []
     for metric, label in (("rms_xy_e", "xy_e [m]"), ("rms_theta_e", "theta_e [rad]")):
         med = float(np.median(d[metric]))
         rows.append(
-            [label, f"{lap[metric]:.4f}", _dist(d[metric], 4), f"{med / lap[metric] - 1:+.1%}"]
+            [
+                label,
+                f"{lap[metric]:.4f}",
+                _dist(d[metric], 4),
+                f"{med / lap[metric] - 1:+.1%}",
+                f"{replayed[metric]:.4f} ({replayed[metric] / lap[metric] - 1:+.1%})",
+            ]
         )
     header = [
         "VSC, one 50 s lap",
         "AMRISim (recorded run-robot lap)",
         f"simulate, median [10-90%] of {SEEDS} seeds",
         "median / recorded - 1",
+        "simulate with the lap's own late cycles (/ recorded - 1)",
     ]
     return _table(header, rows)
+
+
+def _lap_timing(exp: Experiment) -> Experiment:
+    """`exp` with the recorded lap's late cycles, as `afvsc identify LAP --replay-timing`
+    finds them (the fit on that one run, its undetermined parameters left to the preset)."""
+    log, _ = read_velocity_log(ROOT / "data/amrisim/eight-vsc-amrisim-ramps")
+    fit = fit_kinematic([log], Firmware(preset="amrisim"), exp.command_delay)
+    cycles = list(fit.timing[0].filled_late_cycles)
+    path = "realistic.firmware.timing.late_cycles"
+    return Experiment.model_validate(apply_overrides(exp.as_dict(), [(path, cycles)]))
 
 
 DIST_SETTINGS = {
@@ -407,6 +437,115 @@ def sweep() -> str:
     return _table(header, rows)
 
 
+RECORDINGS = ROOT / "data/amrisim"
+UNITS = {"max_v": "m/s", "trans_accel": "m/s²", "trans_decel": "m/s²", "max_omega": "rad/s",
+         "rot_accel": "rad/s²", "rot_decel": "rad/s²"}  # fmt: skip
+
+
+def identify() -> str:
+    """`afvsc identify data/amrisim/probes/*.csv --preset powerbot`, and the timing of every
+    recording (probes and the lap) under the fitted model."""
+    probes = [read_velocity_log(p)[0] for p in sorted((RECORDINGS / "probes").glob("*.csv"))]
+    start = Firmware(preset="powerbot")
+    fit = fit_kinematic(probes, start, 1)
+    scores = {k: v for k, v in fit.choices.items() if k.endswith("delay 1")}
+    rule = fit.fitted["reversal"]
+    others = ", ".join(
+        f"{k.split(',')[0]} {v:.3g}" for k, v in sorted(scores.items(), key=lambda kv: kv[1])
+        if not k.startswith(f"{rule},")
+    )  # fmt: skip
+    rows = [
+        ["reversal", str(fit.start["reversal"]),
+         f"{rule} (mean square error {scores[f'{rule}, delay 1']:.2g}; {others})", ""],
+        ["delay (whole cycles in flight)", str(fit.start["delay"]),
+         f"{fit.fitted['delay']} ({fit.late_share:.1%} of the cycles that could show it one "
+         "later)", ""],
+        ["snap", ", ".join(f"{x:g}" for x in fit.start["snap"]),
+         f"{fit.fitted['snap'][0]:g} m/s, {fit.fitted['snap'][1]:g} rad/s", ""],
+    ]  # fmt: skip
+    for key in (k for keys in AXIS_PARAMS.values() for k in keys):
+        value = (
+            f"{fit.fitted[key]:.3f} {UNITS[key]}"
+            if fit.determined[key]
+            else "undetermined (no cycle bounded it)"
+        )
+        rows.append([key, f"{fit.start[key]:g}", value, str(fit.active[key])])
+    (v0, w0), (v1, w1) = fit.rms_start, fit.rms_fitted
+    probe_table = _table(
+        ["parameter", "start (powerbot)", "fitted", "cycles that bounded it"], rows
+    )
+    lap = read_velocity_log(RECORDINGS / "eight-vsc-amrisim-ramps")[0]
+    every = fit_kinematic([*probes, lap], Firmware(preset="amrisim"), 1)
+    timing = fit_timing(every.timing)
+    (k, n), (late, cycles) = timing.starts, timing.later
+    timing_rows = [
+        ["start_late", f"{timing.start_late:.2f}",
+         f"the first command one cycle late in {k} of {n} recordings"],
+        ["late_window", f"{timing.late_window:.2f}",
+         f"{late} of the {cycles} later cycles that could show it late"],
+    ]  # fmt: skip
+    return (
+        f"{probe_table}\n\nReplay error RMS over the {sum(p.rows for p in probes)} SIPs of the "
+        f"probes: start v {v0:.3g} m/s, omega {w0:.3g} rad/s; fitted v {v1:.2g} m/s, omega "
+        f"{w1:.2g} rad/s.\n\nTiming of all {n} recordings (`afvsc identify "
+        "data/amrisim/probes/*.csv data/amrisim/eight-vsc-amrisim-ramps`):\n\n"
+        + _table(["timing", "fitted", "from"], timing_rows)
+    )
+
+
+TIMINGS: dict[str, dict[str, Any]] = {  # realistic.firmware.timing overrides; "fitted" is the amrisim preset itself
+    "fitted (amrisim preset)": {},
+    "the lap's lateness persisting: phase from [0, 0.2], late_window 0.15, no start_late": {
+        "phase": (0.0, 0.2), "late_window": 0.15, "start_late": 0.0},
+    "never late (late_window 0, start_late 0)": {"late_window": 0.0, "start_late": 0.0},
+    "always late (late_window 1)": {"late_window": 1.0},
+}  # fmt: skip
+
+
+def _batch_over_seeds(exp: Experiment, name: str) -> dict[str, list[float]]:
+    """As `_over_seeds`, by the batch engine (equal to single runs to 1e-9)."""
+    base = exp.for_controller(name)
+    runs = [
+        Experiment.model_validate(apply_overrides(base.as_dict(), [("disturbances.seed", s)]))
+        for s in range(SEEDS)
+    ]
+    res = simulate_batch(runs)
+    out: dict[str, list[float]] = {k: [] for k in ("rms_xy_e", "rms_theta_e", "lost")}
+    for i in range(SEEDS):
+        s = res.summary(i)
+        for k in out:
+            out[k].append(1.0 if k == "lost" and res.failed[i] else float(s[k]))
+    return out
+
+
+def timing() -> str:
+    """How the findings depend on the drawn timing: the fitted one beside alternatives."""
+    own = _load("eight-amrisim.yaml")
+    fast = _load("eight-amrisim-fast.yaml")
+    lap = json.loads((RECORDINGS / "eight-vsc-amrisim-ramps/summary.json").read_text())
+    rows = []
+    for label, changes in TIMINGS.items():
+        tm = own.realistic.firmware.timing.model_copy(update=changes)
+        fw = {"realistic": {"firmware": {"timing": tm.model_dump()}}}
+        vsc = _batch_over_seeds(_with(own, **fw), "vsc")
+        afvsc = _batch_over_seeds(_with(own, **fw), "afvsc")
+        afvsc_fast = _batch_over_seeds(_with(fast, **fw), "afvsc")
+        dx, dth = (float(np.median(vsc[k])) / lap[k] - 1 for k in ("rms_xy_e", "rms_theta_e"))
+        rows.append([
+            label,
+            f"{dx:+.1%} / {dth:+.1%}",
+            f"{100 * np.mean(afvsc['lost']):.0f}%",
+            _dist(afvsc_fast["rms_theta_e"]),
+        ])  # fmt: skip
+    header = [
+        "timing",
+        "VSC, own ramps: median / recorded lap - 1 (xy_e / theta_e)",
+        "AFVSC, own ramps: lost",
+        "AFVSC, run-robot's SETA/SETRA: theta_e [rad] median [10-90%]",
+    ]
+    return f"{SEEDS} seeds each:\n\n" + _table(header, rows)
+
+
 # region name -> (page relative to the repository, the function that writes its text)
 REGIONS: dict[str, tuple[str, Callable[[], str]]] = {
     "ideal": ("README.md", ideal),
@@ -416,6 +555,8 @@ REGIONS: dict[str, tuple[str, Callable[[], str]]] = {
     "windup": ("docs/windup.md", windup),
     "sweep": ("docs/windup.md", sweep),
     "amrisim_lap": ("docs/realistic.md", amrisim_lap),
+    "identify": ("docs/realistic.md", identify),
+    "timing": ("docs/realistic.md", timing),
     "distributions": ("docs/windup.md", distributions),
 }
 

@@ -727,6 +727,9 @@ def _message(err: Any) -> str:
     if err["type"] == "literal_error":
         return f"must be {err['ctx']['expected']}, got {_short(repr(err['input']))}"
     template = _MESSAGES.get(err["type"])
+    if template and err["type"].endswith(("_type", "_parsing", "_from_float")):
+        # what was given, e.g. `--set field=[2]` read as a one-element list
+        template += f", got {_short(repr(err.get('input'))).replace('{', '{{').replace('}', '}}')}"
     if template:
         ctx = {k: str(v).replace("'", "") if k == "expected_tags" else
                _short(v) if isinstance(v, str) else v

@@ -123,7 +123,8 @@ def test_executors_agree_in_process_pool_and_dask(tmp_path):
     ("controllers[1].k[0]=0.05:0.5:0", "controllers[1].k[0]=0.05:0.5:0: empty range"),
     ("robot.mass~uniform(200, 100)", "robot.mass~uniform(200, 100): empty range"),
     ("robot.mass=", "robot.mass=: empty range"),
-    ("robot.mass=heavy,light", "robot.mass: must be a number"),
+    ("robot.mass=heavy,light", "robot.mass: must be a number, got 'heavy'"),
+    ("sampling.command_delay=[2]", "sampling.command_delay: must be a whole number, got [2]"),
     ("controllers[1].k[0]=0:1:ten", "controllers[1].k[0]=0:1:ten: the count 'ten' must be a whole number"),
     ("controllers[1].k[0]=-1:1:3", "controllers[1].k[0]: must be >= 0"),
 ])  # fmt: skip
