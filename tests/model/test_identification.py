@@ -27,6 +27,8 @@ from afvsc_cli.model.identification import (
     log_timing,
     replay_axis,
 )
+from afvsc_cli.model.plant import integrate_pose
+from afvsc_cli.ops import ARRAY
 from afvsc_cli.robot.emulator import SIP_PERIOD, EmulatedRobot
 from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.parser import PacketParser
@@ -209,3 +211,22 @@ def test_replay_timing_writes_the_runs_late_cycles_and_takes_one_run(tmp_path):
     assert given is not None and set(given) & set(np.flatnonzero(robot.timing.late).tolist())
     r = _identify(run, run, "--replay-timing")
     assert r.returncode == 2 and "--replay-timing" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_kinematic_drive_moves_as_amrisim_does():
+    """Each recorded SIP's pose follows from the previous one by one forward-Euler step of
+    the velocities that SIP reports, with the heading before the step (`integrate_pose`):
+    the fit is within a few SIP units and far better than with the heading after the step."""
+    errors: dict[str, list[np.ndarray]] = {"before": [], "after": []}
+    for path in sorted(PROBES.glob("random*.csv")):
+        with open(path, newline="") as fh:
+            rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+        x, y = (np.array([r[k] / 1000.0 for r in rows]) for k in ("x_mm", "y_mm"))
+        th = np.unwrap([r["th_rad"] for r in rows])
+        v = np.array([(r["lvel"] + r["rvel"]) / 2000.0 for r in rows])
+        w = np.array([(r["rvel"] - r["lvel"]) / 2 * 0.00373 for r in rows])
+        for label, heading in (("before", th[:-1]), ("after", th[1:])):
+            px, py, _ = integrate_pose(x[:-1], y[:-1], heading, v[1:], w[1:], SIP_PERIOD, ARRAY)
+            errors[label].append(np.hypot(px - x[1:], py - y[1:]))
+    rms = {k: float(np.sqrt(np.mean(np.concatenate(e) ** 2))) for k, e in errors.items()}
+    assert rms["before"] < 0.002 and rms["before"] < 0.5 * rms["after"], rms
