@@ -142,6 +142,11 @@ def identify_command(
         f"replay error RMS (predicted - measured): start v {v0:.4g} m/s, omega {w0:.4g} rad/s;"
         f" fitted v {v1:.4g} m/s, omega {w1:.4g} rad/s"
     )
+    if not result.improved:
+        console.print(
+            "the fit replays the logs no better than the start: the start is kept (the logs "
+            "hold too little to fit it)"
+        )
     ranked = sorted(result.choices.items(), key=lambda kv: kv[1])[:4]
     console.print("best discrete choices (mean square error): " + "; ".join(
         f"{k} {v:.3g}" for k, v in ranked))  # fmt: skip

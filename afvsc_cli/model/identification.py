@@ -86,6 +86,7 @@ class FitResult:
     late_share: float  # of the cycles that could show it (informative), over all logs
     choices: dict[str, float] = field(default_factory=dict)  # objective per discrete choice
     timing: list[LogTiming] = field(default_factory=list)  # per log, under the fitted model
+    improved: bool = True  # False: the fit replayed worse than the start, which is kept
 
 
 def _settings(base: dict[str, Any], log: Log) -> dict[str, Any]:
@@ -307,15 +308,21 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
     for key in ("reversal", "delay"):
         if not determined[key]:
             fit_all[key] = start_all[key]
+    rms_start, rms_fitted = replay_rms(logs, start_all), replay_rms(logs, fit_all)
+    improved = _weighted(rms_fitted) <= _weighted(rms_start)
+    if not improved:  # too little in the logs to beat the start: keep it, claim nothing
+        fit_all, rms_fitted = dict(start_all), rms_start
+        determined = dict.fromkeys(determined, False)
     result = FitResult(
         start=start_all,
         fitted=fit_all,
         determined=determined,
         active=active,
-        rms_start=replay_rms(logs, start_all),
-        rms_fitted=replay_rms(logs, fit_all),
+        rms_start=rms_start,
+        rms_fitted=rms_fitted,
         late_share=math.nan,
         choices={f"{r}, delay {d}": v[0] for (r, d), v in scores.items()},
+        improved=improved,
     )
     result.timing = [log_timing(log, fit_all) for log in logs]
     informative = sum(t.informative for t in result.timing)
@@ -354,6 +361,11 @@ def log_timing(log: Log, p: dict[str, Any]) -> LogTiming:
         filled_late_cycles=cycles(filled),
         start_late=bool(late[rows[0]]) if rows.size else None,
     )
+
+
+def _weighted(rms: tuple[float, float]) -> float:
+    """The fit's objective from (v, omega) RMS: omega weighed as wheel speed."""
+    return rms[0] ** 2 + WHEEL_WEIGHT * rms[1] ** 2
 
 
 def replay_rms(logs: Sequence[Log], p: dict[str, Any]) -> tuple[float, float]:

@@ -68,7 +68,7 @@ class EmulatedRobot:
         self.last_packet = self.t
         self.watchdog_tripped = False
         self.stop_ignored_until: float | None = None
-        self.cycle: int | None = None  # cycle index since the first motion command
+        self.cycle: int | None = None  # cycle index since the first command that moved it
         self.step_in_cycle = 0
         self.history: list[tuple[float, float]] = []  # command standing after each SIP
         self.in_force = self.new = (0.0, 0.0)
@@ -112,7 +112,8 @@ class EmulatedRobot:
         elif pid in (Cmd.VEL, Cmd.RVEL, Cmd.VEL2):
             if self.enabled:
                 self._velocity(pid, arg)
-                if self.cycle is None:  # the first motion command: the timing starts here
+                if self.cycle is None and (self.v_cmd or self.omega_cmd):
+                    # the first command that moves the robot from rest: the timing starts here
                     self.cycle, self.history = 0, []
         elif pid in (Cmd.SETA, Cmd.SETRA) and arg:
             self._ramp(pid, arg)

@@ -80,16 +80,18 @@ def _send(robot, *packets):
             robot.handle(p)
 
 
-def _emulated_probe(tmp: Path) -> tuple[Path, EmulatedRobot]:
+def _emulated_probe(
+    tmp: Path, fw: Firmware | None = None, delay: int = KNOWN_DELAY, schedule=None
+) -> tuple[Path, EmulatedRobot]:
     """A run folder as `afvsc probe` writes it, from the emulator running KNOWN (in-process:
     the same firmware, timing and SIP encoding as `afvsc emulate-robot`), and the robot."""
     factors = model_factors("powerbot")
-    fw = Firmware(preset="amrisim", **KNOWN)
-    robot = EmulatedRobot(factors, firmware=fw, command_delay=KNOWN_DELAY, seed=3)
+    fw = fw or Firmware(preset="amrisim", **KNOWN)
+    robot = EmulatedRobot(factors, firmware=fw, command_delay=delay, seed=3)
     _send(robot, codec.sync(0), codec.sync(1), codec.sync(2), codec.open_(), codec.seto(),
           codec.enable(True))  # fmt: skip
     rows, t = [], 0.0
-    for seconds, vel, rvel in _schedule(np.random.default_rng(7)):
+    for seconds, vel, rvel in schedule or _schedule(np.random.default_rng(7)):
         for _ in range(max(1, round(seconds / SIP_PERIOD))):
             for _ in range(robot.substeps):
                 robot.advance(SIP_PERIOD / robot.substeps)
@@ -174,7 +176,8 @@ def test_identify_bad_input(tmp_path):
 
 def test_the_late_cycles_identify_finds_are_the_emulators(tmp_path):
     """On every cycle where a late and an on-time command differ, the replay calls it late
-    exactly when the emulator took it late (cycle j: from SIP j to SIP j + 1)."""
+    exactly when the emulator took it late (cycle j: from SIP j to SIP j + 1; the emulator's
+    cycle 0 is the one after the first command that moved the robot)."""
     run, robot = _emulated_probe(tmp_path)
     log, _ = read_velocity_log(run)
     params = {**KNOWN, "delay": KNOWN_DELAY}
@@ -185,7 +188,9 @@ def test_the_late_cycles_identify_finds_are_the_emulators(tmp_path):
         r = replay_axis(log, ax, cap, acc, dec, KNOWN["reversal"], KNOWN_DELAY, 0.0)
         informative |= r.informative[:, 0]
     cycles = np.flatnonzero(informative[1:])  # SIP k shows cycle k - 1
-    truth = robot.timing.late[cycles]
+    # the emulator counts its cycles from the first command that moved the robot
+    first = int(np.flatnonzero((log.cmd_v != 0) | (log.cmd_omega != 0))[0])
+    truth = robot.timing.late[cycles - first]
     assert truth.any() and not truth.all()  # the test sees both kinds
     assert sorted(timing.late_cycles) == cycles[truth].tolist()
     assert timing.informative == informative.sum()
@@ -230,3 +235,30 @@ def test_the_kinematic_drive_moves_as_amrisim_does():
             errors[label].append(np.hypot(px - x[1:], py - y[1:]))
     rms = {k: float(np.sqrt(np.mean(np.concatenate(e) ** 2))) for k, e in errors.items()}
     assert rms["before"] < 0.002 and rms["before"] < 0.5 * rms["after"], rms
+
+
+@pytest.mark.parametrize("name", ["rvel_cap.csv", "vel_default.csv", "chatter_default.csv"])
+def test_a_fit_never_replays_worse_than_its_start(name):
+    """On one short log the search may pick what its few cycles favour (a late first step
+    read as a longer delay); a fit that replays the log worse than the start keeps the
+    start and determines nothing."""
+    log, _ = read_velocity_log(PROBES / name)
+    fit = fit_kinematic([log], Firmware(preset="amrisim"), 1)
+    weight = 0.268**2  # omega as wheel speed, as the fit weighs it
+    start = fit.rms_start[0] ** 2 + weight * fit.rms_start[1] ** 2
+    fitted = fit.rms_fitted[0] ** 2 + weight * fit.rms_fitted[1] ** 2
+    assert fitted <= start
+    if not fit.improved:
+        assert fit.fitted == fit.start and not any(fit.determined.values())
+
+
+def test_a_late_first_step_is_not_read_as_a_longer_delay(tmp_path):
+    """A log whose one informative event is a first step taken a cycle late (as AMRISim's
+    often is): identify keeps the whole-cycle delay of the robot that made it."""
+    fw = Firmware(preset="amrisim", timing={"late_window": 0.0, "start_late": 1.0})
+    steps = [(1.0, 0, 0), (4.0, 0, 200), (1.0, 0, 30), (2.0, 0, 0)]  # as rvel_cap.csv
+    run, _ = _emulated_probe(tmp_path, fw, delay=1, schedule=steps)
+    r = _identify(run, "--preset", "amrisim")
+    assert r.returncode == 0, r.stderr
+    fragment = yaml.safe_load(r.stdout[r.stdout.index("sampling:") :])
+    assert fragment["sampling"]["command_delay"] == 1
