@@ -84,9 +84,10 @@ def identify_command(
         ),
     ] = False,
 ) -> None:
-    """Fit caps, accelerations, decelerations, the reversal rule, the snap and the delay by
-    replaying the recorded commands through the firmware model; print each parameter before
-    and after and the replay error, and a config fragment (or write a config with --out)."""
+    """Fit caps, accelerations, decelerations, the reversal rule, the snap, the delay and its
+    late cycles (start_late, late_window) by replaying the recorded commands through the
+    firmware model; print each parameter before and after and the replay error, and a config
+    fragment (or write a config with --out)."""
     if preset is not None and preset not in FIRMWARE_PRESETS:
         raise ConfigError(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
     if out is not None and out.exists() and not force:
