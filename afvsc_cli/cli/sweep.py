@@ -131,18 +131,20 @@ MAX_ROWS = 60
 
 
 def _cell(r: dict[str, Any]) -> str:
-    """mean ± half the 95% interval of the mean, over the seeds of one grid point."""
+    """median and 10-90% range over the seeds of one grid point (a split outcome, some runs
+    lost, shows as such; the mean and its interval are in aggregate.md)."""
     if r["n"] == 0:
         return "-"
-    half = (r["ci95_high"] - r["ci95_low"]) / 2.0
-    return f"{r['mean']:.4g}\n± {half:.2g}" if r["n"] > 1 else f"{r['mean']:.4g}"
+    if r["n"] == 1:
+        return f"{r['median']:.4g}"
+    return f"{r['median']:.4g}\n{r['p10']:.3g} – {r['p90']:.3g}"  # the metrics shown are >= 0
 
 
 def summary_table(
     spec: SweepSpec, table_rows: list[dict[str, Any]], agg: list[dict[str, Any]], title: str
 ) -> Table:
     """The terminal table: a grid's runs one per grid point (their values, not statistics
-    across the grid); with seeds, each grid point's mean ± 95% interval over the seeds."""
+    across the grid); with seeds, each grid point's median and 10-90% range over the seeds."""
     from rich.markup import escape
     from rich.table import Table
 
@@ -163,7 +165,7 @@ def summary_table(
         shown: list[list[str]] = []
         for key, metrics in groups.items():
             first = metrics[SHOWN[0][0]]
-            n = f"{first['n']}" + (f" ({first['failed']} failed)" if first["failed"] else "")
+            n = f"{first['n']}" + (f"\n({first['failed']} failed)" if first["failed"] else "")
             lost = first["lost_share"]
             share = "-" if math.isnan(lost) else f"{100 * lost:.0f}%"
             shown.append([*map(_text, key), n, *(_cell(metrics[m]) for m, _ in SHOWN), share])
@@ -178,7 +180,8 @@ def summary_table(
     fixed = [f"{a.path} = {_text(a.values[0])}" for a in spec.axes if len(a.values) == 1]
     notes = ["; ".join(fixed)] if fixed else []
     if spec.seeds:
-        notes.append(f"mean ± half the 95% interval of the mean over {spec.seeds} seed(s)")
+        notes.append(f"median and 10-90% range over {spec.seeds} seed(s); the mean and its "
+                     "95% interval are in aggregate.md")  # fmt: skip
     if len(shown) > MAX_ROWS:
         notes.append(f"first {MAX_ROWS} of {len(shown)} rows: see sweep.csv, aggregate.md")
     table.caption = escape("; ".join(notes)) if notes else None

@@ -15,6 +15,7 @@ from afvsc_cli.studies.sweep import SweepSpec, build_spec, run_seed, variants
 
 ROOT = Path(__file__).resolve().parents[2]
 EIGHT = ROOT / "configs" / "eight.yaml"
+CONFIGS = ROOT / "configs"
 TINY = ["--set", "controllers[*].k[0]=0.05:0.2:2", "--set", "trajectory.initial_error[0]~uniform(0.1, 0.2)",
         "--set", "robot.mass~normal(150, 10)", "--seeds", "2", "--duration", "2"]  # fmt: skip
 
@@ -301,3 +302,20 @@ def test_sweep_aggregate_reports_median_range_and_lost_share(tmp_path):
     table = list(csv.DictReader((folder / "sweep.csv").read_text().splitlines()))
     assert {t["lost"] for t in table} <= {"0.0", "1.0"}
     assert "lost" in (folder / "aggregate.md").read_text()
+
+
+def test_with_seeds_the_terminal_shows_each_median_and_its_10_90_range(tmp_path):
+    """A split outcome (some laps lost) must show as one: the terminal table gives the
+    median and the 10-90% range that aggregate.csv holds, not a mean."""
+    r = afvsc("sweep", CONFIGS / "eight-amrisim.yaml", "--seeds", "20", "--controller", "vsc",
+              "--duration", "5", "--out", tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    (folder,) = (tmp_path / "eight-amrisim" / "sweep").iterdir()
+    with open(folder / "aggregate.csv", newline="") as fh:
+        (row,) = [x for x in csv.DictReader(fh) if x["metric"] == "rms_xy_e"]
+    median, lo, hi = (float(row[k]) for k in ("median", "p10", "p90"))
+    assert lo < hi  # the seeds' timing differs
+    text = " ".join(r.stdout.split())
+    assert f"{median:.4g}" in text and f"{lo:.3g} – {hi:.3g}" in text, r.stdout
+    assert "median and 10-90% range over 20 seed(s)" in text
+    assert all(len(line) <= 80 for line in r.stdout.splitlines()), r.stdout
