@@ -157,21 +157,22 @@ SEEDS = 200  # runs per controller and setting in the distribution tables
 
 
 def _over_seeds(exp: Experiment, name: str, seeds: int = SEEDS) -> dict[str, list[float]]:
-    """Each metric of `name`'s runs over seeds 0..seeds-1 (disturbances.seed: the timing);
-    a run stopped by the singular region counts as lost, with NaN errors."""
+    """Each metric of `name`'s runs over seeds 0..seeds-1 (disturbances.seed: the timing), by
+    the batch engine (equal to single runs to 1e-9); a run stopped by the singular region
+    counts as lost, with NaN errors."""
+    base = exp.for_controller(name)
+    runs = [
+        Experiment.model_validate(apply_overrides(base.as_dict(), [("disturbances.seed", s)]))
+        for s in range(seeds)
+    ]
+    res = simulate_batch(runs)
     out: dict[str, list[float]] = {
         k: [] for k in ("rms_xy_e", "rms_theta_e", "chattering_omega_c", "lost")
     }
-    base = exp.for_controller(name)
-    for seed in range(seeds):
-        data = apply_overrides(base.as_dict(), [("disturbances.seed", seed)])
-        try:
-            s = simulate(Experiment.model_validate(data)).summary()
-        except SimulationError:
-            s = {"rms_xy_e": math.nan, "rms_theta_e": math.nan, "chattering_omega_c": math.nan,
-                 "lost": 1.0}  # fmt: skip
+    for i in range(seeds):
+        summary = res.summary(i)
         for k in out:
-            out[k].append(float(s[k]))
+            out[k].append(1.0 if k == "lost" and res.failed[i] else float(summary[k]))
     return out
 
 
@@ -502,22 +503,6 @@ TIMINGS: dict[str, dict[str, Any]] = {  # realistic.firmware.timing overrides; "
 }  # fmt: skip
 
 
-def _batch_over_seeds(exp: Experiment, name: str) -> dict[str, list[float]]:
-    """As `_over_seeds`, by the batch engine (equal to single runs to 1e-9)."""
-    base = exp.for_controller(name)
-    runs = [
-        Experiment.model_validate(apply_overrides(base.as_dict(), [("disturbances.seed", s)]))
-        for s in range(SEEDS)
-    ]
-    res = simulate_batch(runs)
-    out: dict[str, list[float]] = {k: [] for k in ("rms_xy_e", "rms_theta_e", "lost")}
-    for i in range(SEEDS):
-        s = res.summary(i)
-        for k in out:
-            out[k].append(1.0 if k == "lost" and res.failed[i] else float(s[k]))
-    return out
-
-
 def timing() -> str:
     """How the findings depend on the drawn timing: the fitted one beside alternatives."""
     own = _load("eight-amrisim.yaml")
@@ -527,9 +512,9 @@ def timing() -> str:
     for label, changes in TIMINGS.items():
         tm = own.realistic.firmware.timing.model_copy(update=changes)
         fw = {"realistic": {"firmware": {"timing": tm.model_dump()}}}
-        vsc = _batch_over_seeds(_with(own, **fw), "vsc")
-        afvsc = _batch_over_seeds(_with(own, **fw), "afvsc")
-        afvsc_fast = _batch_over_seeds(_with(fast, **fw), "afvsc")
+        vsc = _over_seeds(_with(own, **fw), "vsc")
+        afvsc = _over_seeds(_with(own, **fw), "afvsc")
+        afvsc_fast = _over_seeds(_with(fast, **fw), "afvsc")
         dx, dth = (float(np.median(vsc[k])) / lap[k] - 1 for k in ("rms_xy_e", "rms_theta_e"))
         rows.append([
             label,

@@ -68,10 +68,6 @@ class LogTiming:
     filled_late_cycles: tuple[int, ...]  # every cycle, an uninformative one as its nearest
     start_late: bool | None  # the first informative cycle late (None: no such cycle)
 
-    @property
-    def late_share(self) -> float:
-        return len(self.late_cycles) / self.informative if self.informative else math.nan
-
 
 @dataclass
 class FitResult:
@@ -83,10 +79,16 @@ class FitResult:
     active: dict[str, int]
     rms_start: tuple[float, float]  # (v m/s, omega rad/s) over all logs
     rms_fitted: tuple[float, float]
-    late_share: float  # of the cycles that could show it (informative), over all logs
     choices: dict[str, float] = field(default_factory=dict)  # objective per discrete choice
     timing: list[LogTiming] = field(default_factory=list)  # per log, under the fitted model
     improved: bool = True  # False: the fit replayed worse than the start, which is kept
+
+    @property
+    def late_share(self) -> float:
+        """Late cycles among those that could show it (informative), over all logs."""
+        informative = sum(t.informative for t in self.timing)
+        late = sum(len(t.late_cycles) for t in self.timing)
+        return late / informative if informative else math.nan
 
 
 def _settings(base: dict[str, Any], log: Log) -> dict[str, Any]:
@@ -308,40 +310,45 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
     for key in ("reversal", "delay"):
         if not determined[key]:
             fit_all[key] = start_all[key]
-    rms_start, rms_fitted = replay_rms(logs, start_all), replay_rms(logs, fit_all)
+    start_replays = [replay_log(log, start_all) for log in logs]
+    fit_replays = [replay_log(log, fit_all) for log in logs]
+    rms_start, rms_fitted = _replay_rms(logs, start_replays), _replay_rms(logs, fit_replays)
     improved = _weighted(rms_fitted) <= _weighted(rms_start)
     if not improved:  # too little in the logs to beat the start: keep it, claim nothing
-        fit_all, rms_fitted = dict(start_all), rms_start
+        fit_all, rms_fitted, fit_replays = dict(start_all), rms_start, start_replays
         determined = dict.fromkeys(determined, False)
-    result = FitResult(
+    return FitResult(
         start=start_all,
         fitted=fit_all,
         determined=determined,
         active=active,
         rms_start=rms_start,
         rms_fitted=rms_fitted,
-        late_share=math.nan,
         choices={f"{r}, delay {d}": v[0] for (r, d), v in scores.items()},
+        timing=[log_timing(log, r) for log, r in zip(logs, fit_replays)],
         improved=improved,
     )
-    result.timing = [log_timing(log, fit_all) for log in logs]
-    informative = sum(t.informative for t in result.timing)
-    late = sum(len(t.late_cycles) for t in result.timing)
-    result.late_share = late / informative if informative else math.nan
-    return result
 
 
-def log_timing(log: Log, p: dict[str, Any]) -> LogTiming:
-    """The late cycles of one log, replaying `p` (with the log's own SETA/SETRA)."""
+def replay_log(log: Log, p: dict[str, Any]) -> dict[str, AxisReplay]:
+    """Both axes of one log replayed with one parameter set `p` (and the log's own
+    SETA/SETRA) on the kinematic drive, late cycles allowed."""
     q = _settings(p, log)
-    informative = np.zeros(log.rows, dtype=bool)
-    late = np.zeros(log.rows, dtype=bool)
+    out = {}
     for ax_i, ax in enumerate(AXES):
         cap_key, acc_key, dec_key = AXIS_PARAMS[ax]
-        r = replay_axis(
+        out[ax] = replay_axis(
             log, ax, q[cap_key], q[acc_key], q[dec_key], str(p["reversal"]), int(p["delay"]),
             float(p["snap"][ax_i]),
         )  # fmt: skip
+    return out
+
+
+def log_timing(log: Log, replays: dict[str, AxisReplay]) -> LogTiming:
+    """The late cycles of one log from its replay (`replay_log`)."""
+    informative = np.zeros(log.rows, dtype=bool)
+    late = np.zeros(log.rows, dtype=bool)
+    for r in replays.values():
         informative |= r.informative[:, 0]
         late |= r.late[:, 0] & r.informative[:, 0]
     rows = np.flatnonzero(informative)
@@ -368,21 +375,13 @@ def _weighted(rms: tuple[float, float]) -> float:
     return rms[0] ** 2 + WHEEL_WEIGHT * rms[1] ** 2
 
 
-def replay_rms(logs: Sequence[Log], p: dict[str, Any]) -> tuple[float, float]:
-    """RMS of predicted minus measured (v, omega) over every SIP of the logs, replaying
-    `p` (with each log's own SETA/SETRA) on the kinematic drive, late cycles allowed."""
-    errs: dict[str, list[np.ndarray]] = {"v": [], "omega": []}
-    for ax_i, ax in enumerate(AXES):
-        cap_key, acc_key, dec_key = AXIS_PARAMS[ax]
-        for log in logs:
-            q = _settings(p, log)
-            pred, _, _, _ = replay_axis(
-                log, ax, q[cap_key], q[acc_key], q[dec_key], str(p["reversal"]), int(p["delay"]),
-                float(p["snap"][ax_i]),
-            )  # fmt: skip
-            meas = log.v if ax == "v" else log.omega
-            errs[ax].append(pred[:, 0] - meas)
-    return _rms(errs["v"]), _rms(errs["omega"])
+def _replay_rms(
+    logs: Sequence[Log], replays: Sequence[dict[str, AxisReplay]]
+) -> tuple[float, float]:
+    """RMS of predicted minus measured (v, omega) over every SIP of the replayed logs."""
+    v = [r["v"].pred[:, 0] - log.v for log, r in zip(logs, replays)]
+    omega = [r["omega"].pred[:, 0] - log.omega for log, r in zip(logs, replays)]
+    return _rms(v), _rms(omega)
 
 
 MIN_START_LOGS = 3  # logs whose start shows its timing before start_late counts as fitted

@@ -26,6 +26,7 @@ from afvsc_cli.model.identification import (
     fit_timing,
     log_timing,
     replay_axis,
+    replay_log,
 )
 from afvsc_cli.model.plant import integrate_pose
 from afvsc_cli.ops import ARRAY
@@ -181,7 +182,7 @@ def test_the_late_cycles_identify_finds_are_the_emulators(tmp_path):
     run, robot = _emulated_probe(tmp_path)
     log, _ = read_velocity_log(run)
     params = {**KNOWN, "delay": KNOWN_DELAY}
-    timing = log_timing(log, params)
+    timing = log_timing(log, replay_log(log, params))
     informative = np.zeros(log.rows, dtype=bool)
     for ax in AXES:
         cap, acc, dec = (params[k] for k in AXIS_PARAMS[ax])
