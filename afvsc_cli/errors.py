@@ -27,3 +27,7 @@ class OutputError(AfvscError):
 
 class RunFolderError(AfvscError):
     """A run folder that cannot be read: a file missing, truncated or inconsistent."""
+
+
+class PlausibilityWarning(UserWarning):
+    """A value that passes the types but is likely not what was meant (degrees for radians)."""

@@ -4,16 +4,44 @@ from __future__ import annotations
 
 import functools
 import sys
+import warnings
 from collections.abc import Callable
-from typing import Any, TypeVar
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 
-from ..errors import AfvscError
+from ..errors import AfvscError, PlausibilityWarning
+
+if TYPE_CHECKING:
+    from ..config import Experiment
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_BAD_INPUT = 2
+
+# simulate, run-robot and probe: single values (sweep's --set adds ranges and draws)
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set", help="PATH=VALUE: set one config field, e.g. robot.mass=150 (repeatable)"
+    ),
+]
+
+
+PAPERS_EXPERIMENT = "the paper's experiment"
+
+
+def load_config(config: Path | None, settings: list[str] | None) -> tuple[Experiment, str]:
+    """The experiment of CONFIG (default: the paper's, shipped in the package) with its
+    `--set` values, and how messages name it (never the package's internal path)."""
+    from ..config import default_experiment_path, load_experiment
+    from ..config.overrides import with_settings
+
+    if config is not None:
+        return load_experiment(config, settings or ()), str(config)
+    paper = load_experiment(default_experiment_path())
+    return with_settings(paper, settings or (), PAPERS_EXPERIMENT), PAPERS_EXPERIMENT
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
@@ -28,7 +56,10 @@ def reports_errors(func: F) -> F:
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
-            return func(*args, **kwargs)
+            with warnings.catch_warnings():
+                warnings.simplefilter("always", PlausibilityWarning)
+                warnings.showwarning = _show_warning
+                return func(*args, **kwargs)
         except AfvscError as exc:
             raise fail(str(exc)) from None
         except OSError as exc:  # a path the system refuses (too long, no permission, ...)
@@ -38,3 +69,14 @@ def reports_errors(func: F) -> F:
             raise fail("interrupted", 130) from None
 
     return wrapper  # type: ignore[return-value]
+
+
+def _show_warning(message: Warning | str, category: type[Warning], *args: Any, **kw: Any) -> None:
+    """A plausibility warning as one line, `afvsc: warning: ...`; others as Python shows them."""
+    if issubclass(category, PlausibilityWarning):
+        print(f"afvsc: warning: {message}", file=sys.stderr, flush=True)
+    else:
+        _python_showwarning(message, category, *args, **kw)
+
+
+_python_showwarning = warnings.showwarning

@@ -7,12 +7,11 @@ from typing import Annotated
 
 import typer
 
-from ..config import default_experiment_path, load_experiment
 from ..robot.client import Peer
 from ..robot.excitation import PARTS, parse_parts
 from ..robot.probe import DEFAULT_MAX_DISTANCE, Probe
 from ..robot.session import Interrupted, SessionOptions, run_session
-from .common import fail, reports_errors
+from .common import SetOption, fail, load_config, reports_errors
 from .run_robot import BaudOption, PortOption, end_of_run, warn
 
 
@@ -38,12 +37,13 @@ def probe_command(
     ] = DEFAULT_MAX_DISTANCE,
     out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
     baud: BaudOption = None,
+    set_: SetOption = None,
 ) -> None:
     """Drive the robot through steps up and down, reversals, chatter, a rotation above its
     cap and a random schedule (about a minute, in place or within about a metre), and log
     every SIP beside the command sent after it: a run folder for `afvsc identify`.
 
-    Set-up and every stop path are run-robot's (SETA/SETRA from run_robot). Exit code 0
+    Set-up and every stop path are run-robot's (SETA/SETRA from robot_settings). Exit code 0
     completed, 1 aborted (distance bound, link lost, error) or the robot not seen at rest,
     2 bad input or no connection, 128+N on signal N.
     """
@@ -51,7 +51,7 @@ def probe_command(
         parts = parse_parts(schedule)
     except ValueError as exc:
         raise fail(str(exc)) from None
-    experiment = load_experiment(config or default_experiment_path())
+    experiment, _ = load_config(config, set_)
     drive = Probe(experiment, out, parts, seed, max_distance)
 
     def started(peer: Peer, scenario: str, path: Path) -> None:

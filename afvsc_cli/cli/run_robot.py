@@ -12,13 +12,12 @@ import typer
 from rich.console import Console
 from rich.text import Text
 
-from ..config import default_experiment_path, load_experiment
 from ..errors import ConfigError
 from ..robot.client import Peer
 from ..robot.control_loop import LiveStatus
 from ..robot.session import Interrupted, SessionOptions, SessionResult, Tracking, run_session
-from ..sim.budget import check_robot_run, duration_field
-from .common import fail, reports_errors
+from ..sim.budget import check_duration, check_robot_run, duration_field
+from .common import SetOption, fail, load_config, reports_errors
 from .progress import LiveLine, progress_console
 
 # the robot options that run-robot and probe share
@@ -53,6 +52,7 @@ def run_robot_command(
             "off, no motion command is sent (PULSE keeps the link alive)",
         ),
     ] = False,
+    set_: SetOption = None,
 ) -> None:
     """Track the experiment's trajectory on a robot (or MobileSim/AMRISim, or the emulator).
 
@@ -63,14 +63,14 @@ def run_robot_command(
     connection, 128+N on signal N (129 SIGHUP, 130 Ctrl-C, 131 SIGQUIT, 143 SIGTERM).
     Every way out stops the robot; the console says in red when it was not seen at rest.
     """
-    config = config or default_experiment_path()
-    experiment = load_experiment(config)
+    experiment, source = load_config(config, set_)
     name = controller or experiment.controllers[0].name
     try:
+        check_duration(experiment, duration, robot=True)
         run = experiment.for_controller(name, duration)
         check_robot_run(run, duration_field(duration))
     except ConfigError as exc:
-        raise ConfigError(f"{config}: {exc}") from None
+        raise ConfigError(f"{source}: {exc}") from None
 
     def started(peer: Peer, scenario: str, path: Path) -> None:
         mode = " (dry run: motors stay off)" if dry_run else ""

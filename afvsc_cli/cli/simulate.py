@@ -10,7 +10,7 @@ import typer
 
 from ..config import load_experiment
 from ..errors import ConfigError, SimulationError
-from .common import fail, reports_errors
+from .common import SetOption, fail, reports_errors
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -33,19 +33,21 @@ def simulate_command(
     ] = None,
     duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
     force: Annotated[bool, typer.Option("--force", help="replace existing run folders")] = False,
+    set_: SetOption = None,
 ) -> None:
     """Simulate the experiment: CSV time series, summary.json and config.yaml per controller.
 
     A controller whose run fails (singular control law, non-finite value) is named on
     stderr and the exit code is 1; the other controllers' runs are written all the same.
+    `--set` values are those of the runs' config.yaml.
     """
-    experiment = load_experiment(config)
+    experiment = load_experiment(config, set_ or ())
     # imported here: a bad config answers before numpy and the models load
     from rich.console import Console
     from rich.markup import escape
     from rich.table import Table
 
-    from ..sim.budget import check_run, duration_field
+    from ..sim.budget import check_duration, check_run, duration_field
     from ..sim.run_folders import (
         check_out_dir,
         check_writable,
@@ -58,6 +60,7 @@ def simulate_command(
 
     names = controller or [c.name for c in experiment.controllers]
     try:
+        check_duration(experiment, duration)
         runs = [experiment.for_controller(n, duration) for n in names]
         for r in runs:  # refuse what would not fit in memory before computing anything
             check_run(r, duration_field(duration))

@@ -62,7 +62,7 @@ def sweep_command(
     # imported here: a bad config answers before numpy and the models load
     from rich.console import Console
 
-    from ..sim.budget import check_study, duration_field
+    from ..sim.budget import check_duration, check_study, duration_field
     from ..sim.run_folders import check_out_dir
     from ..studies.executors import evaluate, make_executor, plan
     from ..studies.sweep import build_spec, variants
@@ -79,6 +79,10 @@ def sweep_command(
     from .progress import progress_console, run_progress
 
     spec = build_spec(str(config), experiment.sweep, set_ or (), seeds, controller or (), name)
+    try:
+        check_duration(experiment, duration)
+    except ConfigError as exc:
+        raise ConfigError(f"{config}: {exc}") from None
     runs = variants(experiment, spec, str(config), duration)
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers: must be >= 1, got {workers}")

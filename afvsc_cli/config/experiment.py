@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from collections.abc import Sequence
 from importlib.resources import files
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -620,6 +621,8 @@ class Experiment(Model):
         if duration is not None:
             if not duration > 0:
                 raise ConfigError(f"--duration: must be > 0, got {duration:g}")
+            if duration > MAX_DURATION:
+                raise ConfigError(f"--duration: must be <= {MAX_DURATION:g} s, got {duration:g}")
             try:
                 sampling = Sampling(**{**sampling.model_dump(), "duration": duration})
                 check_control_period(sampling.dt, duration, self.control_period)
@@ -810,8 +813,9 @@ def parse_experiment(data: Any, source: str) -> Experiment:
     return result
 
 
-def load_experiment(path: Path | str) -> Experiment:
-    """Read and validate an experiment file; every failure is a one-line ConfigError."""
+def load_experiment(path: Path | str, settings: Sequence[str] = ()) -> Experiment:
+    """Read and validate an experiment file, `--set PATH=VALUE` settings applied; every
+    failure is a one-line ConfigError (config/plausibility.py: hints and warnings)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -827,7 +831,9 @@ def load_experiment(path: Path | str) -> Experiment:
         raise ConfigError(f"{where}: YAML syntax error: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: YAML error: {exc}") from None
-    return parse_experiment(data, str(path))
+    from .plausibility import checked_experiment
+
+    return checked_experiment(data, str(path), settings)
 
 
 def default_experiment_path() -> Path:

@@ -130,3 +130,16 @@ def check_robot_run(experiment: Experiment, field: str, budget: int = RUN_BUDGET
 def series_chunk_size(experiment: Experiment, budget: int = SERIES_CHUNK_BUDGET) -> int:
     """Runs per batch chunk when their series are kept: as many as `budget` holds, >= 1."""
     return max(1, budget // max(1, series_bytes(experiment)))
+
+
+def check_duration(experiment: Experiment, duration: float | None, robot: bool = False) -> None:
+    """A --duration within the memory budget, checked before any run is built from it (a
+    length beyond the budget is told as such, not as a count of dt steps)."""
+    if duration is None or not math.isfinite(duration) or not duration > 0:
+        return  # no option, or one that for_controller refuses for what it is
+    sampling = experiment.sampling.model_copy(update={"duration": duration})
+    trial = experiment.model_copy(update={"sampling": sampling})
+    if robot:
+        check_robot_run(trial, "--duration")
+    else:
+        check_run(trial, "--duration")

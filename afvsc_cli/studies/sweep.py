@@ -1,10 +1,8 @@
 """Sweep specifications: grid axes and random draws over config fields, and the variants.
 
-A field path is written as in error messages: `controllers[1].k[0]`, `robot.mass`,
-`trajectory.initial_error[2]`; a controller may also be named (`controllers[afvsc]`) or be
-every controller (`controllers[*]`). `--set PATH=start:stop:count` is a grid axis
-(numpy.linspace), `PATH=v1,v2,...` a list of values, `PATH=v` one value, and
-`PATH~uniform(a,b)` or `PATH~normal(mu,sd)` a random draw. The run with seed s draws its
+Field paths and single values read as every command's `--set` reads them (config/overrides.py);
+`--set PATH=start:stop:count` is a grid axis (numpy.linspace), `PATH=v1,v2,...` a list of
+values, `PATH=v` one value, and `PATH~uniform(a,b)` or `PATH~normal(mu,sd)` a random draw. The run with seed s draws its
 values from numpy.random.default_rng(s) in the order the draws are listed, so a seed gives
 the same draws at every grid point, for every controller and on every executor. A run with
 random sources (torque or velocity noise, odometric drift, the realistic scenario's drawn
@@ -14,46 +12,32 @@ noise and timing, the same for every controller, reproducible.
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import itertools
 import json
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import yaml
 
-from ..config import Experiment, GridRange, SweepSection, parse_experiment
+from ..config import Experiment, GridRange, SweepSection
+from ..config.overrides import (  # apply_overrides: re-exported for older callers
+    apply_overrides,  # noqa: F401
+    overridden,
+    parse_path,
+    resolve,
+    scalar,
+    split_assignment,
+    yaml_list,
+)
 from ..errors import ConfigError
 from ..model.disturbances import random_sources
 from ..sim.budget import check_study_size
 
-Key = str | int
-_STEP = re.compile(r"(?:^|\.)([A-Za-z_][A-Za-z0-9_]*)|\[([^\]]+)\]")
 _DRAW = re.compile(r"^\s*(uniform|normal)\s*\(\s*([^,()]+?)\s*,\s*([^,()]+?)\s*\)\s*$")
-
-
-def parse_path(path: str, what: str | None = None) -> tuple[Key, ...]:
-    """`controllers[1].k[0]` -> ('controllers', 1, 'k', 0); a name or * in brackets stays str."""
-    keys: list[Key] = []
-    pos = 0
-    for m in _STEP.finditer(path):
-        if m.start() != pos:
-            break
-        name, index = m.groups()
-        if name is not None:
-            keys.append(name)
-        else:
-            index = index.strip()
-            keys.append(int(index) if re.fullmatch(r"\d+", index) else index)
-        pos = m.end()
-    if not keys or pos != len(path) or not isinstance(keys[0], str):
-        raise ConfigError(f"{what or path}: not a field path (write e.g. controllers[1].k[0])")
-    return tuple(keys)
 
 
 GRID_DIGITS = 12
@@ -70,17 +54,6 @@ def _number(text: str, what: str) -> float:
         return float(text)
     except ValueError:
         raise ConfigError(f"{what}: {text!r} is not a number") from None
-
-
-def _scalar(text: str) -> Any:
-    """A command-line value: a number where it reads as one, else YAML (true, pi/6, names)."""
-    value = yaml.safe_load(text)
-    if isinstance(value, str):
-        try:
-            return float(value)
-        except ValueError:
-            return value
-    return value
 
 
 @dataclass(frozen=True)
@@ -134,9 +107,9 @@ def parse_values(path: str, spec: Any, what: str | None = None) -> Axis:
     elif ":" in spec and not spec.strip().startswith("["):
         raise ConfigError(f"{what}: a range is start:stop:count")
     elif spec.strip().startswith("["):
-        values = [yaml.safe_load(spec)]
+        values = [yaml_list(spec, what)]
     else:
-        values = [_scalar(v) if v.strip() else "" for v in spec.split(",")]
+        values = [scalar(v) if v.strip() else "" for v in spec.split(",")]
     if not values or any(v is None or v == "" for v in values):
         raise ConfigError(f"{what}: empty range (no values)")
     return Axis(path, tuple(values))
@@ -159,12 +132,7 @@ def parse_draw(path: str, spec: str, what: str | None = None) -> Draw:
 
 def parse_assignment(text: str) -> Axis | Draw:
     """One --set option: PATH=values or PATH~distribution(a, b)."""
-    m = re.match(r"^\s*([^=~\s]+)\s*([=~])(.*)$", text)
-    if not m:
-        raise ConfigError(
-            f"--set {text!r}: write PATH=start:stop:count, PATH=v1,v2 or PATH~uniform(a,b)"
-        )
-    path, op, spec = m.group(1), m.group(2), m.group(3).strip()
+    path, op, spec = split_assignment(text)
     return parse_draw(path, spec) if op == "~" else parse_values(path, spec)
 
 
@@ -251,86 +219,6 @@ class Variant:
     seed: int | None
     experiment: Experiment = field(repr=False)
     unused: tuple[str, ...] = ()  # swept paths that do not touch this controller's run
-
-
-def resolve(data: dict[str, Any], keys: tuple[Key, ...], path: str) -> list[tuple[Key, ...]]:
-    """The concrete key paths that a path names (controller names and * resolved)."""
-    found: list[tuple[Key, ...]] = [()]
-    nodes: list[Any] = [data]
-    for depth, key in enumerate(keys):
-        last = depth == len(keys) - 1
-        nxt_found, nxt_nodes = [], []
-        for prefix, node in zip(found, nodes):
-            if isinstance(node, list):
-                where = path if last else f"{path}: {_head(path, depth + 1)}"
-                for i in _indices(node, key, where):
-                    nxt_found.append((*prefix, i))
-                    nxt_nodes.append(node[i])
-            elif isinstance(node, dict) and isinstance(key, str):
-                if key not in node and not last:
-                    raise ConfigError(f"{path}: unknown field {_head(path, depth + 1)}")
-                nxt_found.append((*prefix, key))
-                nxt_nodes.append(node.get(key))
-            else:
-                raise ConfigError(f"{path}: unknown field ({_head(path, depth)} is not a list)")
-        found, nodes = nxt_found, nxt_nodes
-    return found
-
-
-def _indices(node: list[Any], key: Key, where: str) -> list[int]:
-    if key == "*":
-        return list(range(len(node)))
-    if isinstance(key, int):
-        if key >= len(node):
-            raise ConfigError(f"{where}: index out of range (the list has {len(node)} items)")
-        return [key]
-    names = [item.get("name") if isinstance(item, dict) else None for item in node]
-    if key not in names:
-        known = ", ".join(str(n) for n in names if n is not None)
-        raise ConfigError(
-            f"{where}: no item named {key!r}" + (f" (named: {known})" if known else "")
-        )
-    return [names.index(key)]
-
-
-def _head(path: str, n: int) -> str:
-    """The first n steps of a path as written: _head('controllers[vsc].k[0]', 2) is
-    'controllers[vsc].k'."""
-    ends = [m.end() for m in _STEP.finditer(path)]
-    return path[: ends[n - 1]] if 0 < n <= len(ends) else path
-
-
-def apply_overrides(data: dict[str, Any], overrides: Iterable[tuple[str, Any]]) -> dict[str, Any]:
-    """A copy of an experiment dict with each (path, value) set; setting a `kind` or a
-    `preset` first resets its section to that kind's or preset's defaults, so
-    `plant.kind=kinematic` drops the PD gains and `realistic.firmware.preset=powerbot`
-    takes the powerbot values."""
-    data = copy.deepcopy(data)
-    ordered = sorted(overrides, key=lambda o: parse_path(o[0])[-1] not in ("kind", "preset"))
-    for path, value in ordered:
-        keys = parse_path(path)
-        for concrete in resolve(data, keys, path):
-            parent: Any = data
-            for k in concrete[:-1]:
-                parent = parent[k]
-            last = concrete[-1]
-            if last in ("kind", "preset") and isinstance(parent, dict):
-                keep = {k: parent[k] for k in ("name",) if k in parent}
-                parent.clear()
-                parent.update(keep)
-            parent[last] = value
-    return data
-
-
-def overridden(base: dict[str, Any], params: dict[str, Any], source: str) -> Experiment:
-    """The experiment dict `base` with each field path of `params` set, validated like a
-    config file; errors read `source (path=value, ...): field: message`."""
-    try:
-        data = apply_overrides(base, params.items())
-    except ConfigError as exc:
-        raise ConfigError(f"{source}: {exc}") from None
-    where = f"{source} ({', '.join(f'{p}={v}' for p, v in params.items())})"
-    return parse_experiment(data, where if params else source)
 
 
 def variants(

@@ -28,10 +28,10 @@ from typing import Any
 import numpy as np
 
 from ..config import Experiment, TuneSection, parse_experiment
+from ..config.overrides import apply_overrides, near, parse_path, resolve
 from ..errors import ConfigError
 from ..sim.batch import METRICS
 from .executors import Executor, InProcess, evaluate
-from .sweep import apply_overrides, parse_path, resolve
 
 XY_SCALE = 0.01  # m
 THETA_SCALE = 0.01  # rad
@@ -220,7 +220,11 @@ class Problem:
         for k in keys:
             node = node.get(k) if isinstance(node, dict) else node[k]
         if node is None:
-            raise ConfigError(f"{what}: unknown field of {self.controller}")
+            parent: Any = self.base
+            for k in keys[:-1]:
+                parent = parent[k]
+            hint = near(keys[-1], parent) if isinstance(parent, dict) else ""
+            raise ConfigError(f"{what}: unknown field of {self.controller}{hint}")
         if not isinstance(node, int | float) or isinstance(node, bool):
             raise ConfigError(f"{what}: not a number of {self.controller}")
         return float(node)
