@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -71,6 +72,7 @@ def sweep_command(
         aggregate,
         check_sweep_dir,
         dump_yaml,
+        no_effect,
         rows,
         spec_document,
         to_csv,
@@ -117,16 +119,18 @@ def sweep_command(
                 close()
         table = rows(spec, runs, outcomes)
         agg = aggregate(spec, table)
+        unchanged = no_effect(spec, table)
         title = f"{experiment.name}: sweep {target.name} ({len(runs)} runs)"
         folder.write_text("sweep.csv", to_csv(table))
         folder.write_text("aggregate.csv", to_csv(agg))
-        folder.write_text("aggregate.md", to_markdown(spec, agg, title))
-        folder.write_text(
-            "sweep.yaml", dump_yaml(spec_document(spec, str(config), experiment, len(runs)))
-        )
+        folder.write_text("aggregate.md", to_markdown(spec, agg, title, unchanged))
+        document = spec_document(spec, str(config), experiment, len(runs), unchanged)
+        folder.write_text("sweep.yaml", dump_yaml(document))
         folder.commit()
     wall = time.perf_counter() - started
     _print_summary(Console(), spec, runs, outcomes, table, agg, reasons, target, wall, title)
+    for u in unchanged:  # after the table: the last thing read
+        print(f"afvsc: warning: {u['note']}", file=sys.stderr, flush=True)
 
 
 SHOWN = (("rms_xy_e", "RMS xy_e\n[m]"), ("rms_theta_e", "RMS theta_e\n[rad]"),

@@ -136,7 +136,57 @@ def aggregate(spec: SweepSpec, table: Sequence[dict[str, Any]]) -> list[dict[str
     return out
 
 
-def to_markdown(spec: SweepSpec, agg: Sequence[dict[str, Any]], title: str) -> str:
+# fields whose change the run cannot see, and the fields that carry what was likely meant
+CARRIERS = {
+    "robot.mass": "robot.mass is also the mass the velocity loop assumes (model and plant "
+    "change together); a heavier plant is disturbances.payload_mass or disturbances.mass_factor",
+    "robot.inertia": "robot.inertia is also the inertia the velocity loop assumes (model and "
+    "plant change together); disturbances.payload_inertia or disturbances.inertia_factor "
+    "change the plant alone",
+}
+UNCHANGED_RTOL = 1e-9  # relative spread of a metric below which it counts as unchanged
+
+
+def no_effect(spec: SweepSpec, table: Sequence[dict[str, Any]]) -> list[dict[str, str]]:
+    """The swept or drawn fields that leave every metric unchanged: across the field's
+    values, with the controller, the other grid values and (for a grid axis) the seed
+    fixed, no metric moves beyond UNCHANGED_RTOL. Each with a note naming the field that
+    carries the effect where one is known."""
+    draws = {d.path for d in spec.draws}
+    out = []
+    for path in [a.path for a in spec.axes] + [d.path for d in spec.draws]:
+        fixed = ["controller", *(a.path for a in spec.axes if a.path != path)]
+        if path not in draws and spec.seeds:
+            fixed.append("seed")
+        groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
+        for r in table:
+            if r["status"] == "completed" and r[path] is not None:
+                groups.setdefault(tuple(_fmt(r[k]) for k in fixed), []).append(r)
+        varied = [g for g in groups.values() if len({_fmt(r[path]) for r in g}) > 1]
+        if varied and not any(_moves(g) for g in varied):
+            note = f"{path} leaves every metric unchanged"
+            carrier = CARRIERS.get(path)
+            out.append({"field": path, "note": f"{note}: {carrier}" if carrier else note})
+    return out
+
+
+def _moves(group: list[dict[str, Any]]) -> bool:
+    for m in METRICS:
+        vals = np.array([r[m] for r in group], dtype=float)
+        vals = vals[np.isfinite(vals)]
+        if vals.size > 1 and np.ptp(vals) > UNCHANGED_RTOL * max(
+            float(np.max(np.abs(vals))), 1e-300
+        ):
+            return True
+    return False
+
+
+def to_markdown(
+    spec: SweepSpec,
+    agg: Sequence[dict[str, Any]],
+    title: str,
+    unchanged: Sequence[dict[str, str]] = (),
+) -> str:
     """aggregate.md. With seeds: per grid point, the mean, its 95% interval and the spread
     over the seeds. Without: per controller, the range over the grid (statistics across grid
     values would mean nothing; sweep.csv has each grid point)."""
@@ -161,6 +211,7 @@ def to_markdown(spec: SweepSpec, agg: Sequence[dict[str, Any]], title: str) -> s
         lines.append("| " + " | ".join(cells) + " |")
     if not spec.seeds and spec.axes:
         lines += ["", "min, max: the range over the grid's points; sweep.csv has each point."]
+    lines += ["", *(f"Warning: {u['note']}." for u in unchanged)] if unchanged else []
     failed = sum(r["failed"] for r in agg if r["metric"] == METRICS[0])
     if failed:
         lines += [
@@ -170,8 +221,15 @@ def to_markdown(spec: SweepSpec, agg: Sequence[dict[str, Any]], title: str) -> s
     return "\n".join(lines) + "\n"
 
 
-def spec_document(spec: SweepSpec, source: str, experiment: Any, n_runs: int) -> dict[str, Any]:
-    """sweep.yaml: what was swept, over which config, and how seeds map to draws."""
+def spec_document(
+    spec: SweepSpec,
+    source: str,
+    experiment: Any,
+    n_runs: int,
+    unchanged: Sequence[dict[str, str]] = (),
+) -> dict[str, Any]:
+    """sweep.yaml: what was swept, over which config, how seeds map to draws, and the swept
+    fields that changed no metric."""
     return {
         "config": source,
         "experiment": experiment.name,
@@ -181,6 +239,7 @@ def spec_document(spec: SweepSpec, source: str, experiment: Any, n_runs: int) ->
         "seed_rule": "run with seed s: numpy.random.default_rng(s), draws in the order listed; "
         "a run with random sources gets disturbances.seed = the first 32-bit word of "
         "numpy.random.SeedSequence([disturbances.seed, s])",
+        "no_effect": list(unchanged),
         "version": __version__,
     }
 

@@ -61,7 +61,7 @@ def test_missing_file_and_non_mapping(tmp_path):
     with pytest.raises(ConfigError, match="no such file"):
         load_experiment(tmp_path / "absent.yaml")
     _, load = _load(tmp_path, "- 1\n- 2\n")
-    with pytest.raises(ConfigError, match="must hold a mapping"):
+    with pytest.raises(ConfigError, match="not an experiment file: it reads as a list"):
         load()
 
 
