@@ -17,12 +17,30 @@ from rich.progress import (
     TimeElapsedColumn,
     TimeRemainingColumn,
 )
+from rich.table import Table
 from rich.text import Text
 
 
 def progress_console() -> Console:
     """stderr, so that stdout keeps only the results."""
     return Console(stderr=True)
+
+
+def results_console() -> Console:
+    """stdout, for tables and results. On a terminal its width (tables narrow their wrapped
+    headers, names are not broken); on a pipe or a file no width limit, so no name or path
+    is folded or cut to 80 columns."""
+    console = Console()
+    return console if console.is_terminal else Console(width=10_000)
+
+
+def print_table(console: Console, table: Table) -> None:
+    """A table whole: where a terminal is narrower than the table, it is printed at its
+    own width (the terminal wraps the lines; no name or number is cut)."""
+    need = console.measure(table, options=console.options.update_width(10_000)).maximum
+    if need > console.width:
+        console = Console(file=console.file, width=need, force_terminal=console.is_terminal)
+    console.print(table)
 
 
 def _columns(unit_text: str) -> tuple[object, ...]:

@@ -43,7 +43,6 @@ def simulate_command(
     """
     experiment = load_experiment(config, set_ or ())
     # imported here: a bad config answers before numpy and the models load
-    from rich.console import Console
     from rich.markup import escape
     from rich.table import Table
 
@@ -56,7 +55,7 @@ def simulate_command(
         write_run,
     )
     from ..sim.simulator import simulate
-    from .progress import progress_console, weighted_progress
+    from .progress import print_table, progress_console, results_console, weighted_progress
 
     names = controller or [c.name for c in experiment.controllers]
     try:
@@ -73,7 +72,7 @@ def simulate_command(
     table = Table(title=f"{experiment.name}: RMS of the errors, {experiment.scenario} scenario")
     for col in HEADERS:
         first = col == "controller"
-        table.add_column(escape(col), justify="left" if first else "right", no_wrap=not first)
+        table.add_column(escape(col), justify="left" if first else "right", no_wrap=True)
     written, failed = [], []
     with weighted_progress(progress_console(), [r.control_steps for r in runs], "simulate") as bar:
         for run, target in zip(runs, targets):
@@ -89,11 +88,11 @@ def simulate_command(
                 written.append(f"{name}: {target}")
             if bar:
                 bar.done()
-    console = Console()
+    console = results_console()
     if written:
-        console.print(table)
+        print_table(console, table)
     for line in written:
-        console.print(line, highlight=False)
+        console.print(line, highlight=False, soft_wrap=True)
     if failed:  # one line per failed run, the last with the exit code
         for line in failed[:-1]:
             print(f"afvsc: {line}", file=sys.stderr)

@@ -61,8 +61,6 @@ def sweep_command(
     aggregate.csv, aggregate.md and sweep.yaml under OUT/<experiment>/sweep/<name>/."""
     experiment = load_experiment(config)
     # imported here: a bad config answers before numpy and the models load
-    from rich.console import Console
-
     from ..sim.budget import check_duration, check_study, duration_field
     from ..sim.run_folders import check_out_dir
     from ..studies.executors import evaluate, make_executor, plan
@@ -78,7 +76,7 @@ def sweep_command(
         to_csv,
         to_markdown,
     )
-    from .progress import progress_console, run_progress
+    from .progress import progress_console, results_console, run_progress
 
     spec = build_spec(str(config), experiment.sweep, set_ or (), seeds, controller or (), name)
     try:
@@ -128,7 +126,9 @@ def sweep_command(
         folder.write_text("sweep.yaml", dump_yaml(document))
         folder.commit()
     wall = time.perf_counter() - started
-    _print_summary(Console(), spec, runs, outcomes, table, agg, reasons, target, wall, title)
+    _print_summary(
+        results_console(), spec, runs, outcomes, table, agg, reasons, target, wall, title
+    )
     for u in unchanged:  # after the table: the last thing read
         print(f"afvsc: warning: {u['note']}", file=sys.stderr, flush=True)
 
@@ -158,15 +158,17 @@ def summary_table(
 
     axes = [a.path for a in spec.axes if len(a.values) > 1]  # one value: in the caption
     table = Table(title=title)
-    table.add_column("controller", overflow="fold", min_width=10)
+    table.add_column("controller", no_wrap=True, min_width=10)  # names never broken or cut
     for path in axes:
-        table.add_column(escape(path), overflow="fold")
+        table.add_column(escape(path), no_wrap=True)
     if spec.seeds:
-        table.add_column("runs", justify="right")
+        table.add_column("runs", justify="right", no_wrap=True)
     for _, header in SHOWN:
-        table.add_column(escape(header), justify="right")
+        table.add_column(escape(header), justify="right", no_wrap=True)
     if spec.seeds:
-        table.add_column("lost", justify="right")  # xy_e above 0.5 m for > 10 s (summary.py)
+        table.add_column(
+            "lost", justify="right", no_wrap=True
+        )  # xy_e above 0.5 m for > 10 s (summary.py)
         groups: dict[tuple[Any, ...], dict[str, dict[str, Any]]] = {}
         for r in agg:
             groups.setdefault(tuple(r[k] for k in ("controller", *axes)), {})[r["metric"]] = r
@@ -215,7 +217,9 @@ def _print_summary(
     wall: float,
     title: str,
 ) -> None:
-    console.print(summary_table(spec, table_rows, agg, title))
+    from .progress import print_table
+
+    print_table(console, summary_table(spec, table_rows, agg, title))
     failed = [o for o in outcomes if o.status == "failed"]
     single = sum(o.engine == "single" for o in outcomes)
     if single and reasons:
@@ -228,4 +232,4 @@ def _print_summary(
             f"first: run {failed[0].index}: {failed[0].message}",
             highlight=False,
         )
-    console.print(f"{len(runs)} runs in {wall:.1f} s: {target}", highlight=False)
+    console.print(f"{len(runs)} runs in {wall:.1f} s: {target}", highlight=False, soft_wrap=True)

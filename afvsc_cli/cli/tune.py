@@ -61,6 +61,7 @@ def tune_command(
     from ..sim.run_folders import check_out_dir, folder_built_aside
     from ..studies.executors import make_executor
     from ..studies.tune import Problem, tune, tune_settings
+    from .progress import results_console
 
     chosen = tune_settings(experiment, str(config), controller, bound or (), chattering_weight,
                            maxiter, popsize, seed, within_limits, seeds)  # fmt: skip
@@ -96,7 +97,7 @@ def tune_command(
     with folder_built_aside(target) as tmp:
         (tmp / "config.yaml").write_text(header + dump_experiment(tuned), encoding="utf-8")
         (tmp / "tune.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    _print(Console(), result, target)
+    _print(results_console(), result, target)
 
 
 def tuned_name(name: str) -> str:
@@ -141,16 +142,19 @@ def _document(
 def _print(console: Console, r: TuneResult, target: Path) -> None:
     from rich.table import Table
 
+    from .progress import print_table
+
     table = Table(title=f"tuned {r.controller}: J {r.j0:.4f} -> {r.j:.4f}")
     for col in ("", "configured", "tuned"):
-        table.add_column(col, justify="left" if not col else "right")
+        table.add_column(col, justify="left" if not col else "right", no_wrap=True)
     for b, a, v in zip(r.bounds, r.x0, r.x):
         table.add_row(f"{b.path} [{b.low:g}, {b.high:g}]", f"{a:.4g}", f"{v:.4g}")
     for m in ("rms_xy_e", "rms_theta_e", "chattering_omega_c", "max_abs_v_c", "max_abs_omega_c"):
         table.add_row(m, f"{r.metrics0[m]:.4g}", f"{r.metrics[m]:.4g}")
     table.add_row("J", f"{r.j0:.4f}", f"{r.j:.4f}")
-    console.print(table)
+    print_table(console, table)
     console.print(
         f"{r.nit} generations, {r.runs} runs in {r.wall_time:.1f} s: {target / 'config.yaml'}",
         highlight=False,
+        soft_wrap=True,
     )

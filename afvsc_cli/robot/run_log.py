@@ -21,7 +21,7 @@ import yaml
 from ..config import Experiment, dump_experiment
 from ..errors import ConfigError, OutputError, ProtocolError
 from ..model.identification import Log
-from ..sim.run_folders import CSV_FORMAT, check_writable, write_text_atomic
+from ..sim.run_folders import CSV_FORMAT, check_writable, rounded_times, write_text_atomic
 from .protocol.sip import model_factors
 
 
@@ -56,7 +56,7 @@ class RunLog:
         """Close the time series and write summary.json (non-finite numbers as null)."""
         if not self._csv.closed:
             self._csv.close()
-        text = json.dumps(_finite(summary), indent=2, allow_nan=False) + "\n"
+        text = json.dumps(_finite(rounded_times(summary)), indent=2, allow_nan=False) + "\n"
         write_text_atomic(self.path / "summary.json", text)
 
     def close(self) -> None:

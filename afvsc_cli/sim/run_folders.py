@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -40,6 +41,34 @@ def robot_run_dir(
 def utc_stamp() -> str:
     """Now in UTC as a folder name, e.g. 20261214T233703Z."""
     return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+
+
+_STAMP = re.compile(r"^(\d{4})(\d{2})(\d{2})T(\d{2})(\d{2})(\d{2})Z(?:-(\d+))?$")
+
+
+def run_label(controller: str, path: Path) -> str:
+    """How tables and legends name a run: its controller, and for a robot run (a folder
+    .../robot/<controller>/<UTC time>/) when it started, `vsc, robot 2026-12-16 20:27:40Z`
+    (`dry run` for .../dry-run/...; a second run in the same second adds `#2`)."""
+    m = _STAMP.match(path.name)
+    kind = path.parent.parent.name if m else ""
+    if not m or kind not in ("robot", "dry-run"):
+        return controller
+    y, mo, d, h, mi, sec, n = m.groups()
+    again = f" #{n}" if n else ""
+    return f"{controller}, {kind.replace('-', ' ')} {y}-{mo}-{d} {h}:{mi}:{sec}Z{again}"
+
+
+TIME_FIELDS = ("duration", "dt", "control_period")
+
+
+def rounded_times(summary: dict[str, Any]) -> dict[str, Any]:
+    """summary.json's times as meant: 41 cycles of 0.1 s are 4.1 s, not 4.1000000000000005
+    (12 significant digits, far below any clock's resolution)."""
+    return {
+        k: float(f"{v:.12g}") if k in TIME_FIELDS and isinstance(v, float) else v
+        for k, v in summary.items()
+    }
 
 
 def new_stamped_dir(base: Path, name: str) -> Path:
@@ -131,7 +160,7 @@ def summary_document(
 ) -> dict[str, Any]:
     """summary.json: metrics plus what produced them."""
     c = experiment.controllers[0]
-    return {
+    document = {
         "experiment": experiment.name,
         "scenario": scenario or experiment.scenario,
         "controller": c.name,
@@ -143,6 +172,7 @@ def summary_document(
         "version": __version__,
         "config_sha256": experiment.sha256(),
     }
+    return rounded_times(document)
 
 
 def write_text_atomic(path: Path, text: str) -> None:
