@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -59,14 +60,16 @@ def run_label(controller: str, path: Path) -> str:
     return f"{controller}, {kind.replace('-', ' ')} {y}-{mo}-{d} {h}:{mi}:{sec}Z{again}"
 
 
-TIME_FIELDS = ("duration", "dt", "control_period")
+TIME_FIELDS = ("duration", "dt", "control_period")  # and every field named ..._s
 
 
 def rounded_times(summary: dict[str, Any]) -> dict[str, Any]:
     """summary.json's times as meant: 41 cycles of 0.1 s are 4.1 s, not 4.1000000000000005
     (12 significant digits, far below any clock's resolution)."""
     return {
-        k: float(f"{v:.12g}") if k in TIME_FIELDS and isinstance(v, float) else v
+        k: float(f"{v:.12g}")
+        if (k in TIME_FIELDS or k.endswith("_s")) and isinstance(v, float) and math.isfinite(v)
+        else v
         for k, v in summary.items()
     }
 

@@ -41,10 +41,13 @@ def test_robot_runs_are_labelled_by_controller_and_time():
 
 
 def test_times_written_for_people_are_as_meant():
-    summary = {"duration": 41 * 0.1, "dt": 0.005, "rms_xy_e": 0.1 + 0.2, "steps": 41}
+    summary = {"duration": 41 * 0.1, "dt": 0.005, "rms_xy_e": 0.1 + 0.2, "steps": 41,
+               "rest_wait_s": 1.4769999999999999, "latency_p50_s": float("nan")}  # fmt: skip
     assert 41 * 0.1 == 4.1000000000000005
-    assert rounded_times(summary) == {"duration": 4.1, "dt": 0.005, "rms_xy_e": 0.1 + 0.2,
-                                      "steps": 41}  # fmt: skip
+    out = rounded_times(summary)
+    assert out["duration"] == 4.1 and out["rest_wait_s"] == 1.477 and out["dt"] == 0.005
+    assert out["rms_xy_e"] == 0.1 + 0.2 and out["steps"] == 41  # metrics in full
+    assert str(out["latency_p50_s"]) == "nan"
 
 
 def test_probe_help_names_the_config_section_as_it_is():

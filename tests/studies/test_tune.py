@@ -80,6 +80,8 @@ def test_tiny_tune_end_to_end_writes_a_config_that_simulates(tmp_path):
     (("--bound", "lambda[0]=0:1"), "controllers[1].lambda[0]: must be > 0"),
     (("--bound", "lambda[0]=2:1"), "lambda[0]=2:1: empty range"),
     (("--bound", "colour=0:1"), "colour: unknown field of afvsc"),
+    (("--bound", "kappa[0]=0:1"), "unknown field controllers[1].kappa (did you mean 'k'?)"),
+    (("--bound", "adaptation_rte=0:1"), "unknown field of afvsc (did you mean 'adaptation_rate'?)"),
     (("--bound", "breakpoints=0:1"), "breakpoints: not a number"),
     (("--bound", "k[0]=0.1"), "write PATH=low:high"),
     ((), "no gains to tune"),
