@@ -86,9 +86,8 @@ def _unknown_keys(data: Any, schemas: list[dict[str, Any]]) -> Iterator[tuple[st
     alts = _alternatives(schemas)
     if isinstance(data, dict):
         objects = [s for s in alts if "properties" in s]
-        kinds = [
-            s for s in objects if _tags(s.get("properties", {}).get("kind")) & {data.get("kind")}
-        ]
+        kind = data.get("kind")
+        kinds = [s for s in objects if any(kind == t for t in _tags(s["properties"].get("kind")))]
         objects = kinds or objects
         known = set().union(*(s["properties"] for s in objects)) if objects else set()
         for key, value in data.items():

@@ -61,7 +61,9 @@ def test_simulate_table_has_units_and_fits_80_columns(tmp_path):
     r = afvsc("simulate", EIGHT, "--out", tmp_path, "--duration", "1")
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
-    assert all(len(line) <= 80 for line in lines), r.stdout
+    paths = [f"{c}: {tmp_path / 'eight' / 'ideal' / c}" for c in ("vsc", "afvsc")]
+    assert lines[-2:] == paths  # whole, however long
+    assert all(len(line) <= 80 for line in lines[:-2]), r.stdout
     for unit in ("[m]", "[rad]", "[rad/s²]", "[s]"):
         assert unit in r.stdout
     assert "…" not in r.stdout
