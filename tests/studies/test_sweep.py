@@ -243,7 +243,8 @@ def test_grid_values_fields_of_other_controllers_and_names_read_right(tmp_path):
     assert values == ["0.05", "0.1", "0.15", "0.2", "0.25"]
     spec_text = (folder / "sweep.yaml").read_text()
     assert "0.15000000000000002" not in spec_text and "- 0.15\n" in spec_text
-    assert all(len(line) <= 80 for line in r.stdout.splitlines()), r.stdout
+    *shown, last = r.stdout.splitlines()  # the table in 80 columns, the folder whole
+    assert all(len(line) <= 80 for line in shown) and last.endswith(f": {folder}"), r.stdout
     assert "mean" not in r.stdout and "0.15 " in r.stdout  # one row per grid point
     paths = draw_sweep(folder, tmp_path / "fig", ("png",))
     assert [p.name for p in paths] == ["vs-controllers_afvsc_k_0.png"]
@@ -318,4 +319,5 @@ def test_with_seeds_the_terminal_shows_each_median_and_its_10_90_range(tmp_path)
     text = " ".join(r.stdout.split())
     assert f"{median:.4g}" in text and f"{lo:.3g} – {hi:.3g}" in text, r.stdout
     assert "median and 10-90% range over 20 seed(s)" in text
-    assert all(len(line) <= 80 for line in r.stdout.splitlines()), r.stdout
+    *shown, last = r.stdout.splitlines()  # the table in 80 columns, the folder whole
+    assert all(len(line) <= 80 for line in shown) and last.endswith(f": {folder}"), r.stdout
