@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from typing import Annotated
 
 from pydantic import Field
 
+from ..robot_models import POWERBOT
 from .base import Angle, Model, NonNegative, Positive
 
 # --- odometry --------------------------------------------------------------------------
@@ -22,9 +22,13 @@ class Odometry(Model):
     """
 
     quantise: bool = Field(True, description="count whole encoder ticks and report SIP units")
-    encoder_tick: Positive = Field(0.0005813, description="wheel travel per encoder count, m")
-    position_unit: Positive = Field(0.0005813, description="SIP x, y unit, m (DistConvFactor)")
-    angle_unit: Positive = Field(2.0 * math.pi / 4096.0, description="SIP heading unit, rad")
+    encoder_tick: Positive = Field(
+        POWERBOT.position_unit, description="wheel travel per encoder count, m"
+    )
+    position_unit: Positive = Field(
+        POWERBOT.position_unit, description="SIP x, y unit, m (DistConvFactor)"
+    )
+    angle_unit: Positive = Field(POWERBOT.angle_conv, description="SIP heading unit, rad")
     heading_random_walk: NonNegative = Field(
         0.0, description="random drift of the odometric heading, rad/sqrt(s) (seeded)"
     )

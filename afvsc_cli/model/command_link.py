@@ -17,13 +17,9 @@ from typing import Any
 
 from ..config import Experiment
 from ..ops import SCALAR, Ops
-
-_DEG = 180.0 / math.pi
-
-
-def round_half_away(x: Any, ops: Ops = SCALAR) -> Any:
-    """Nearest whole number, halves away from zero."""
-    return ops.sign(x) * ops.floor(abs(x) + 0.5)
+from ..protocol_units import DEG_PER_RAD as _DEG
+from ..protocol_units import MM_PER_M as _MM
+from ..protocol_units import round_half_away as round_half_away  # re-exported
 
 
 @dataclass(frozen=True)
@@ -37,7 +33,7 @@ class CommandLink:
     @classmethod
     def whole_units(cls, max_v: float, max_omega: float) -> CommandLink:
         """Quantised commands capped at max_v m/s and max_omega rad/s, in whole units."""
-        return cls(True, float(math.floor(max_v * 1000.0)), float(math.floor(max_omega * _DEG)))
+        return cls(True, float(math.floor(max_v * _MM)), float(math.floor(max_omega * _DEG)))
 
     @classmethod
     def from_experiment(cls, e: Experiment) -> CommandLink:
@@ -45,16 +41,16 @@ class CommandLink:
         cap_v, cap_omega = e.command_caps()
         if e.realistic.quantise_commands:
             return cls.whole_units(cap_v, cap_omega)
-        return cls(False, cap_v * 1000.0, cap_omega * _DEG)
+        return cls(False, cap_v * _MM, cap_omega * _DEG)
 
     @property
     def caps(self) -> tuple[float, float]:
         """The caps in SI units: m/s, rad/s."""
-        return self.max_vel / 1000.0, self.max_rvel / _DEG
+        return self.max_vel / _MM, self.max_rvel / _DEG
 
     def to_wire(self, v_c: Any, omega_c: Any, ops: Ops = SCALAR) -> tuple[Any, Any]:
         """(VEL mm/s, RVEL deg/s) as sent, whole numbers when quantised, within the caps."""
-        vel, rvel = v_c * 1000.0, omega_c * _DEG
+        vel, rvel = v_c * _MM, omega_c * _DEG
         if self.quantise:
             vel, rvel = round_half_away(vel, ops), round_half_away(rvel, ops)
         return (
@@ -65,4 +61,4 @@ class CommandLink:
     @staticmethod
     def to_si(vel: Any, rvel: Any) -> tuple[Any, Any]:
         """What the firmware makes of VEL and RVEL: m/s and rad/s."""
-        return vel / 1000.0, rvel / _DEG
+        return vel / _MM, rvel / _DEG

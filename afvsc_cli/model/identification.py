@@ -26,6 +26,7 @@ import numpy as np
 
 from ..config import Firmware
 from ..ops import ARRAY
+from ..robot_models import POWERBOT
 from .firmware import next_setpoint
 
 AXES = ("v", "omega")
@@ -273,7 +274,7 @@ def _discrete_scores(
     return out
 
 
-WHEEL_WEIGHT = 0.268**2  # omega errors weighed as wheel speed, b omega
+WHEEL_WEIGHT = POWERBOT.half_wheel_separation**2  # omega errors weighed as wheel speed, b omega
 
 
 def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> FitResult:

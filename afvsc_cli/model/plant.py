@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 from ..config import DynamicPlant, KinematicPlant, Plant, Robot
 from ..config.scenarios import Disturbances
 from ..ops import SCALAR, Ops
+from ..robot_models import POWERBOT
 
 
 class PlantState(NamedTuple):
@@ -68,7 +69,7 @@ class Kinematic:
 
     extra_columns: tuple[str, ...] = ()
     slip: tuple[float, float] | None = None  # [right, left] fractions; half wheel separation
-    half_wheel_separation: float = 0.268
+    half_wheel_separation: float = POWERBOT.half_wheel_separation
 
     def initial_state(self, x: Any, y: Any, theta: Any) -> PlantState:
         return PlantState(x, y, theta)

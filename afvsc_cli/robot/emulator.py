@@ -3,27 +3,57 @@ sends SIPs. It is the codec plus the project's firmware model (`firmware.Firmwar
 capping and ramps over the PD loop and body dynamics); no I/O here (see emulator_transport).
 
 The emulator names itself `afvsc-emulator` in SYNC2 and sends serial `SIM` in CONFIG, as
-AMRISim does, so clients treat it as a simulator. Time only advances through `advance(dt)`.
+AMRISim does, so clients treat it as a simulator. Its CONFIG packet fills every field ARIA
+reads from the robot model's table, the firmware's caps and the settings in force
+(docs/protocol.md section 8). Every command ARIA sends is obeyed or ignored as the firmware
+would, and the log names each ignored or unknown command once a session. Time only
+advances through `advance(dt)`.
 """
 
 from __future__ import annotations
-
-import math
 
 from ..config import Firmware as FirmwareConfig
 from ..config import FirmwareTiming, Robot
 from ..model.command_timing import CycleTiming, draw_timing
 from ..model.firmware import Firmware, FirmwareState
 from ..model.posture import posture_error
+from ..protocol_units import (
+    ACCELERATION_KEYS,
+    acceleration_command,
+    from_units,
+    round_half_away,
+    to_units,
+)
+from ..robot_models import RobotModel
 from .protocol import codec
 from .protocol.codec import Cmd, Packet, frame, read_int_arg, split_vel2
-from .protocol.sip import ModelFactors, encode_config, encode_sip, identity_data, sip_from_motion
+from .protocol.sip import encode_config, encode_sip, identity_data, sip_from_motion
 
 EMULATOR_NAME = "afvsc-emulator"
 TIMING_CYCLES = 100_000  # cycles of drawn timing (2.8 h at 100 ms), then it repeats
 WATCHDOG = 2.0  # s without any packet: the robot stops (AMRISim's default period)
 SIP_PERIOD = 0.1  # s
 TEMPERATURE_NONE = -127  # what AMRISim sends without a temperature sensor
+HOST_BAUD_CODES = {9600: 0, 19200: 1, 38400: 2, 57600: 3, 115200: 4}  # HOSTBAUD, CONFIG
+# What AMRISim's CONFIG reports as the ramps in force until a client sets them (its session
+# defaults, EmulatePioneer.hh), mm/s^2 and deg/s^2. Its robot meanwhile slows down at
+# 600 mm/s^2 (data/amrisim probes), so ARIA, which sends CONFIG's ramps back as SETA/SETRA,
+# leaves AMRISim at 300 mm/s^2 down. The amrisim preset reports the same.
+AMRISIM_CONFIG_RAMPS = {"trans_accel": 300, "trans_decel": 300, "rot_accel": 100, "rot_decel": 100}
+# Commands the firmware accepts and the emulator ignores, with the reason for the log.
+IGNORED = {
+    Cmd.PULSE: "",  # keep-alive: only resets the watchdog
+    Cmd.MOVE: "position moves are not emulated",
+    Cmd.HEAD: "position moves are not emulated",
+    Cmd.DHEAD: "position moves are not emulated",
+    Cmd.ENCODER: "no encoder packets",
+    Cmd.SETRVDIR: "per-direction caps are not emulated (AMRISim ignores them too)",
+    Cmd.SONAR: "no sonar",
+    Cmd.IOREQUEST: "no IO packets",
+    Cmd.BUMPSTALL: "no bump rings",
+    Cmd.HOSTBAUD: "no baud switch on this transport",
+    Cmd.BATTERYINFO: "no battery packets (plain batteries, no smart-battery board)",
+}
 
 
 class EmulatedRobot:
@@ -31,7 +61,7 @@ class EmulatedRobot:
 
     def __init__(
         self,
-        factors: ModelFactors,
+        factors: RobotModel,
         robot: Robot | None = None,
         firmware: FirmwareConfig | None = None,
         name: str = EMULATOR_NAME,
@@ -46,6 +76,16 @@ class EmulatedRobot:
         self.watchdog = watchdog
         self.ignore_stop = ignore_stop  # s: a faulty robot that ignores STOP (and its watchdog)
         self.firmware = Firmware(robot or Robot(), firmware or FirmwareConfig())
+        fw = self.firmware.config
+        self.vel_top = int(round_half_away(to_units("v", fw.max_v)))  # mm/s
+        self.rvel_top = int(round_half_away(to_units("omega", fw.max_omega)))  # deg/s
+        self.vel_cap: int | None = None  # SETV, mm/s (None: the firmware's own cap)
+        self.rvel_cap: int | None = None  # SETRV, deg/s
+        self.reported_ramps: dict[str, int] = {  # CONFIG's ramps in force, protocol units
+            key: int(round_half_away(to_units(key, getattr(fw, key)))) for key in ACCELERATION_KEYS
+        }
+        if fw.preset == "amrisim":
+            self.reported_ramps = dict(AMRISIM_CONFIG_RAMPS)
         self._loop = self.firmware.loop
         self.state: FirmwareState = self.firmware.initial_state(0.0, 0.0, 0.0)
         self.command_delay = command_delay
@@ -72,6 +112,7 @@ class EmulatedRobot:
         self.step_in_cycle = 0
         self.history: list[tuple[float, float]] = []  # command standing after each SIP
         self.in_force = self.new = (0.0, 0.0)
+        self.named_once: set[int] = set()  # ignored or unknown commands already logged
 
     # --- commands --------------------------------------------------------------------
 
@@ -109,7 +150,7 @@ class EmulatedRobot:
         elif pid == Cmd.SETO:
             s = self.state.plant
             self.origin = (s.x, s.y, s.theta)
-        elif pid in (Cmd.VEL, Cmd.RVEL, Cmd.VEL2):
+        elif pid in (Cmd.VEL, Cmd.RVEL, Cmd.ROTATE, Cmd.VEL2):
             if self.enabled:
                 self._velocity(pid, arg)
                 if self.cycle is None and (self.v_cmd or self.omega_cmd):
@@ -117,6 +158,8 @@ class EmulatedRobot:
                     self.cycle, self.history = 0, []
         elif pid in (Cmd.SETA, Cmd.SETRA) and arg:
             self._ramp(pid, arg)
+        elif pid in (Cmd.SETV, Cmd.SETRV):
+            self._velocity_cap(pid, arg)
         elif pid in (Cmd.STOP, Cmd.ESTOP) and self._ignores_stop():
             pass
         elif pid in (Cmd.STOP, Cmd.ESTOP):
@@ -127,7 +170,21 @@ class EmulatedRobot:
             self.cycle = None
         elif pid == Cmd.CONFIG:
             return [frame(codec.CONFIG_PACKET, self.config_data())]
-        return []  # PULSE, OPEN again, SETV/SETRV (position moves only), unknown
+        elif pid != Cmd.OPEN:  # OPEN again: nothing to do
+            self._name_once(pid)
+        return []
+
+    def _name_once(self, pid: int) -> None:
+        """Log an ignored or unknown command the first time it arrives in a session."""
+        if pid in self.named_once:
+            return
+        self.named_once.add(pid)
+        if pid in IGNORED:
+            reason = IGNORED[Cmd(pid)]
+            if reason:
+                self.events.append(f"ignored: {Cmd(pid).name} ({reason})")
+        else:
+            self.events.append(f"unknown command {pid}, ignored (logged once)")
 
     def _ignores_stop(self) -> bool:
         """True for `ignore_stop` seconds from the first STOP of the session."""
@@ -138,21 +195,36 @@ class EmulatedRobot:
         return self.t < self.stop_ignored_until
 
     def _velocity(self, pid: int, arg: int) -> None:
+        """VEL, RVEL (ROTATE) and VEL2, within the SETV / SETRV caps."""
         if pid == Cmd.VEL:
-            self.v_cmd = arg / 1000.0
-        elif pid == Cmd.RVEL:
-            self.omega_cmd = math.radians(arg)
+            self.v_cmd = from_units("v", _clip(arg, self.vel_cap))
+        elif pid in (Cmd.RVEL, Cmd.ROTATE):
+            self.omega_cmd = from_units("omega", _clip(arg, self.rvel_cap))
         else:
             left, right = (u * self.factors.vel2_divisor for u in split_vel2(arg))  # mm/s
-            self.v_cmd = 0.5e-3 * (left + right)
-            self.omega_cmd = 0.5 * (right - left) * self.factors.diff_conv
+            self.v_cmd = from_units("v", _clip(0.5 * (left + right), self.vel_cap))
+            omega = 0.5 * (right - left) * self.factors.diff_conv
+            if self.rvel_cap is not None:
+                cap = from_units("omega", self.rvel_cap)
+                omega = max(-cap, min(cap, omega))
+            self.omega_cmd = omega
+
+    def _velocity_cap(self, pid: int, arg: int) -> None:
+        """SETV / SETRV: the cap on VEL / RVEL, never above the firmware's own (CONFIG's top)."""
+        if arg <= 0:
+            self.events.append(f"ignored: {Cmd(pid).name} {arg} (not a positive cap)")
+        elif pid == Cmd.SETV:
+            self.vel_cap = min(arg, self.vel_top)
+        else:
+            self.rvel_cap = min(arg, self.rvel_top)
 
     def _ramp(self, pid: int, arg: int) -> None:
-        if pid == Cmd.SETA:
-            key, value = ("trans_accel" if arg > 0 else "trans_decel"), abs(arg) / 1000.0
-        else:
-            key, value = ("rot_accel" if arg > 0 else "rot_decel"), math.radians(abs(arg))
+        """SETA / SETRA: a ramp, never above CONFIG's acceleration top."""
+        top = self.factors.trans_accel_top if pid == Cmd.SETA else self.factors.rot_accel_top
+        units = max(-top, min(top, arg))
+        key, value = acceleration_command("trans" if pid == Cmd.SETA else "rot", units)
         self.firmware = self.firmware.with_accelerations(**{key: value})
+        self.reported_ramps[key] = abs(units)
 
     # --- time and SIPs ---------------------------------------------------------------
 
@@ -210,14 +282,26 @@ class EmulatedRobot:
         return frame(*encode_sip(sip))
 
     def config_data(self) -> bytes:
-        fw = self.firmware.config
+        """CONFIG (0x20): tops from the firmware's caps and the model's table, the caps and
+        ramps in force; fields the emulator has no counterpart for are 0 (no gyro, sonar,
+        gripper, charger, lateral axis or PID gains to report)."""
+        m = self.factors
         return encode_config({
-            "robot_class": "Pioneer", "subclass": self.factors.subclass, "serial": "SIM",
-            "rot_vel_top": round(math.degrees(fw.max_omega)), "trans_vel_top": round(1000 * fw.max_v),
+            "robot_class": "Pioneer", "subclass": m.subclass, "serial": "SIM",
+            "rot_vel_top": self.rvel_top, "trans_vel_top": self.vel_top,
+            "rot_accel_top": m.rot_accel_top, "trans_accel_top": m.trans_accel_top,
+            "pwm_max": m.pwm_max,
             "name": self.name, "sip_cycle": round(1000 * SIP_PERIOD),
-            "watchdog": round(1000 * self.watchdog),
-            "rot_vel_max": round(math.degrees(fw.max_omega)), "trans_vel_max": round(1000 * fw.max_v),
-            "rot_accel": round(math.degrees(fw.rot_accel)), "rot_decel": round(math.degrees(fw.rot_decel)),
-            "trans_accel": round(1000 * fw.trans_accel), "trans_decel": round(1000 * fw.trans_decel),
+            "host_baud": HOST_BAUD_CODES.get(m.baud, 0), "watchdog": round(1000 * self.watchdog),
+            "rot_vel_max": self.rvel_cap or self.rvel_top,
+            "trans_vel_max": self.vel_cap or self.vel_top,
+            **self.reported_ramps,
+            "front_bumps": m.front_bumpers, "rear_bumps": m.rear_bumpers,
+            "reset_baud": 2,  # like AMRISim: the host port returns to 9600 on disconnect
             "firmware_version": "afvsc",
         })  # fmt: skip
+
+
+def _clip(units: float, cap: int | None) -> float:
+    """A velocity in protocol units within +-cap (None: as it is)."""
+    return units if cap is None else max(-cap, min(cap, units))

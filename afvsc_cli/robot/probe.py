@@ -18,6 +18,7 @@ from .. import __version__
 from ..config import Experiment
 from ..errors import RobotLinkError
 from ..model.command_link import CommandLink
+from ..protocol_units import acceleration_command
 from ..sim.run_folders import new_stamped_dir, utc_stamp
 from .client import Peer, prepare_motion
 from .control_loop import LoopResult, StopFlag, loop_timing, settled_sips
@@ -70,11 +71,9 @@ def settings_sent(data: bytes) -> dict[str, Any]:
         out[key] = None
     for p in packets:
         if p.id in (Cmd.SETA, Cmd.SETRA) and p.data:
-            arg = codec.read_int_arg(p.data)
-            if p.id == Cmd.SETA:
-                out["trans_accel" if arg > 0 else "trans_decel"] = abs(arg) / 1000.0
-            else:
-                out["rot_accel" if arg > 0 else "rot_decel"] = math.radians(abs(arg))
+            axis = "trans" if p.id == Cmd.SETA else "rot"
+            key, value = acceleration_command(axis, codec.read_int_arg(p.data))
+            out[key] = value
     return out
 
 

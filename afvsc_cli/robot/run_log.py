@@ -21,6 +21,7 @@ import yaml
 from ..config import Experiment, dump_experiment
 from ..errors import ConfigError, OutputError, ProtocolError
 from ..model.identification import Log
+from ..protocol_units import as_sent
 from ..sim.run_folders import CSV_FORMAT, check_writable, write_text_atomic
 from .protocol.sip import model_factors
 
@@ -101,11 +102,7 @@ def _sent_accelerations(config: dict[str, Any]) -> dict[str, float]:
     for key in ACCELERATION_KEYS:
         value = section.get(key)
         if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
-            out[key] = (
-                round(1000.0 * value) / 1000.0
-                if key.startswith("trans")
-                else math.radians(round(math.degrees(value)))
-            )
+            out[key] = as_sent(key, float(value))
     return out
 
 

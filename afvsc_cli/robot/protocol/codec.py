@@ -32,14 +32,25 @@ class Cmd(IntEnum):
     SETA = 5
     SETV = 6
     SETO = 7
+    MOVE = 8
+    ROTATE = 9
     SETRV = 10
     VEL = 11
+    HEAD = 12
+    DHEAD = 13
     CONFIG = 18
+    ENCODER = 19
+    SETRVDIR = 20
     RVEL = 21
     SETRA = 23
+    SONAR = 28
     STOP = 29
     VEL2 = 32
+    IOREQUEST = 40
+    BUMPSTALL = 44
+    HOSTBAUD = 50
     ESTOP = 55
+    BATTERYINFO = 62  # "exit" in old simulators: AMRISim ignores it, and so does the emulator
 
 
 # Robot-to-client packet types.

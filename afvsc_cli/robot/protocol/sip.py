@@ -1,7 +1,7 @@
 """Robot-to-client packets: the standard SIP (0x32), the SYNC2 identity, CONFIG (0x20).
 
-Field order as in docs/protocol.md sections 7 and 8. Per-model conversion factors come from
-ARIA's parameter files (AriaCoda params/<subclass>.p), except AngleConvFactor (below).
+Field order as in docs/protocol.md sections 7 and 8. Per-model conversion factors are in
+`afvsc_cli.robot_models` (from ARIA's parameter files).
 """
 
 from __future__ import annotations
@@ -12,51 +12,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from ...errors import ProtocolError
+from ...robot_models import MODELS as MODELS  # re-exported
+from ...robot_models import RobotModel, robot_model
 
-# The files give 0.00153 and ARIA's built-in default is 0.001534, both meant as 2 pi/4096
-# (the files' own comment); heading units are 1/4096 turn, so use that exactly (the three
-# differ by at most 0.26 %), on the client and in the emulator alike (pitfall 5).
-ANGLE_CONV = 2.0 * math.pi / 4096.0
-
-
-@dataclass(frozen=True)
-class ModelFactors:
-    """Conversion factors and limits of one robot model (ARIA parameter file)."""
-
-    subclass: str
-    dist_conv: float  # mm per position unit (DistConvFactor)
-    diff_conv: float  # omega [rad/s] = (v_R - v_L)/2 * diff_conv [1/mm] (DiffConvFactor)
-    max_velocity: float  # mm/s (MaxVelocity), ARIA's absolute cap without CONFIG
-    max_rot_velocity: float  # deg/s (MaxRVelocity)
-    angle_conv: float = ANGLE_CONV  # rad per heading unit
-    vel_conv: float = 1.0  # mm/s per wheel-velocity unit (VelConvFactor)
-    range_conv: float = 1.0  # mm per sonar unit (RangeConvFactor)
-    vel2_divisor: float = 20.0  # mm/s per VEL2 unit (Vel2Divisor)
-    baud: int = 9600  # ARIA connects at 9600 (-robotBaud) ...
-    switch_baud: int = 38400  # ... then may switch (SwitchToBaudRate; not done here)
-    battery_dv: int = 130  # nominal battery, decivolts (emulator only)
-
-
-MODELS: dict[str, ModelFactors] = {
-    m.subclass: m
-    for m in (
-        ModelFactors("powerbot", 0.5813, 0.00373, 2000, 360, battery_dv=240),
-        ModelFactors("powerbot-sh", 1.0, 0.00373, 2000, 360, battery_dv=240),
-        ModelFactors("p3dx", 0.485, 0.0056, 2200, 500),
-        ModelFactors("p3dx-sh", 1.0, 0.0056, 2200, 500),
-        ModelFactors("p3at", 0.465, 0.0034, 1200, 300),
-        ModelFactors("p3at-sh", 1.0, 0.0034, 1200, 300),
-    )
-}
-
-
-def model_factors(name: str) -> ModelFactors:
-    """The factors of a model by ARIA subclass name (case-insensitive)."""
-    try:
-        return MODELS[name.lower()]
-    except KeyError:
-        known = ", ".join(MODELS)
-        raise ProtocolError(f"unknown robot model {name!r} (known: {known})") from None
+# The models' factors live in afvsc_cli.robot_models; the names below are the protocol's
+# view of them (what a SIP's units are, by SYNC2 subclass).
+ModelFactors = RobotModel
+model_factors = robot_model
 
 
 # --- the standard SIP ------------------------------------------------------------------
@@ -212,7 +174,8 @@ def identity_data(name: str, robot_class: str, subclass: str) -> bytes:
     return b"".join(s.encode("ascii") + b"\x00" for s in (name, robot_class, subclass))
 
 
-# CONFIG 0x20, groups 1-9 of section 8 (ARIA reads zeros past the end, and so do we).
+# CONFIG 0x20, groups 1-11 of section 8, every field ARIA's ArRobotConfigPacketReader reads
+# (it reads zeros past the end, and so do we).
 CONFIG_LAYOUT: tuple[tuple[str, str], ...] = (
     ("robot_class", "s"), ("subclass", "s"), ("serial", "s"), ("four_motors", "B"),
     ("rot_vel_top", "H"), ("trans_vel_top", "H"), ("rot_accel_top", "H"),
@@ -230,6 +193,12 @@ CONFIG_LAYOUT: tuple[tuple[str, str], ...] = (
     ("drift_factor", "h"), ("aux2_baud", "B"), ("aux3_baud", "B"), ("ticks_mm", "H"),
     ("shutdown_voltage", "H"),
     ("firmware_version", "s"), ("gyro_cw", "H"), ("gyro_ccw", "H"), ("kinematics_delay", "B"),
+    ("lat_vel_top", "H"), ("lat_accel_top", "H"), ("lat_vel_max", "H"), ("lat_accel", "H"),
+    ("lat_decel", "H"), ("charge_threshold", "H"),
+    ("pdb_port", "B"), ("gyro_rate_limit", "H"), ("high_temperature_shutdown", "b"),
+    ("power_bits", "H"), ("battery_type", "B"), ("state_of_charge_low", "H"),
+    ("state_of_charge_shutdown", "H"), ("bootloader_version", "s"), ("config_flags", "I"),
+    ("gyro_fw_version", "h"),
 )  # fmt: skip
 
 
