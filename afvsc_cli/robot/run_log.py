@@ -21,7 +21,7 @@ import yaml
 from ..config import Experiment, dump_experiment
 from ..errors import ConfigError, OutputError, ProtocolError
 from ..model.identification import Log
-from ..protocol_units import as_sent
+from ..protocol_units import ACCELERATION_KEYS, as_sent
 from ..sim.run_folders import CSV_FORMAT, check_writable, write_text_atomic
 from .protocol.sip import model_factors
 
@@ -76,8 +76,6 @@ def _finite(value: Any) -> Any:
 
 
 # --- reading a run back for `afvsc identify` ----------------------------------------------
-
-ACCELERATION_KEYS = ("trans_accel", "trans_decel", "rot_accel", "rot_decel")
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
