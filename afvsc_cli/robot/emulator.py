@@ -156,8 +156,11 @@ class EmulatedRobot:
                 if self.cycle is None and (self.v_cmd or self.omega_cmd):
                     # the first command that moves the robot from rest: the timing starts here
                     self.cycle, self.history = 0, []
-        elif pid in (Cmd.SETA, Cmd.SETRA) and arg:
-            self._ramp(pid, arg)
+        elif pid in (Cmd.SETA, Cmd.SETRA):
+            if arg:
+                self._ramp(pid, arg)
+            else:
+                self.events.append(f"ignored: {Cmd(pid).name} 0 (not a ramp)")
         elif pid in (Cmd.SETV, Cmd.SETRV):
             self._velocity_cap(pid, arg)
         elif pid in (Cmd.STOP, Cmd.ESTOP) and self._ignores_stop():
