@@ -139,16 +139,23 @@ def simple_motion_pose(echo_config: bool, seed: int = 0) -> tuple[float, float, 
 AMRISIM_POSES = ((1706.7, -574.9, -49.9), (1741.6, -565.6, -49.0))
 
 
-def test_simple_motion_commands_ends_where_amrisim_does():
-    x, y, th = simple_motion_pose(echo_config=True)
-    xs, ys = [p[0] for p in AMRISIM_POSES], [p[1] for p in AMRISIM_POSES]
-    assert min(xs) * 0.98 <= x <= max(xs) * 1.02
-    assert min(ys) * 1.02 <= y <= max(ys) * 0.98
+XS, YS = [p[0] for p in AMRISIM_POSES], [p[1] for p in AMRISIM_POSES]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_simple_motion_commands_ends_where_amrisim_does(seed):
+    x, y, th = simple_motion_pose(echo_config=True, seed=seed)
+    print(f"seed {seed}: ({x:.1f}, {y:.1f}, {th:.1f})")
+    assert min(XS) * 0.98 <= x <= max(XS) * 1.02  # AMRISim's two runs, 2 % either side
+    assert min(YS) * 1.02 <= y <= max(YS) * 0.98
     assert abs(th - (-50.0)) < 1.5
-    # a client that sends no SETA/SETRA (ARIA after a CONFIG with zero tops) leaves the
-    # robot at its 600 mm/s^2 deceleration: every stop comes short, and x with it
+
+
+def test_without_seta_from_config_every_stop_comes_short():
+    """A client that sends no SETA/SETRA (ARIA after a CONFIG with zero tops) leaves the
+    amrisim preset at its 600 mm/s^2 deceleration: the emulator's old shortfall in x."""
     x_short, _, _ = simple_motion_pose(echo_config=False)
-    assert x_short < 0.97 * min(xs)
+    assert x_short < 0.97 * min(XS)
 
 
 def test_aria_like_client_over_loopback_tcp():
