@@ -41,8 +41,10 @@ realistic:
     timing:                 # drawn per run from disturbances.seed
       phase: [0.0, 1.0]     # the robot's cycle against the client's, fraction of a cycle
       phase_walk: 0.01      # its random walk per cycle
-      late_window: 0.17     # below this phase a command waits one more cycle
-      start_late: 0.73      # chance that the first command (robot at rest) waits one more
+      late_window: 0.3      # below this phase a command waits one more cycle (unused here)
+      start_late: 1.0       # chance that the first command (robot at rest) waits one more
+      late_share: [0.76, 1.04]   # each run's share of late cycles ~ Beta(a, b)
+      late_spell: [9.42, 0.8]    # each run's mean late spell: median cycles, sigma of its log
     velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps (dynamic)
       kind: dynamic
       pd_output: acceleration   # docs/model.md, gap 5

@@ -1,18 +1,35 @@
-"""`afvsc identify RUN... [--preset NAME] [--out FILE]`: fit the firmware's velocity handling."""
+"""`afvsc identify RUN... [--preset NAME] [--out FILE]`: fit the firmware's velocity handling
+and the timing of the runs."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Annotated, Any
 
+import numpy as np
 import typer
 import yaml
 from rich.console import Console
 from rich.table import Table
 
-from ..config import FIRMWARE_PRESETS, Firmware, dump_experiment, parse_experiment
+from ..config import (
+    FIRMWARE_PRESETS,
+    Firmware,
+    FirmwareTiming,
+    dump_experiment,
+    parse_experiment,
+)
 from ..errors import ConfigError, OutputError
-from ..model.identification import AXIS_PARAMS, FitResult, TimingFit, fit_kinematic, fit_timing
+from ..model.identification import (
+    AXIS_PARAMS,
+    FitResult,
+    LogTiming,
+    TimingFit,
+    fit_kinematic,
+    fit_timing,
+    spread_goodness,
+    timing_under,
+)
 from ..robot.run_log import read_velocity_log
 from ..sim.run_folders import write_text_atomic
 from .common import reports_errors
@@ -33,13 +50,19 @@ def _fmt(value: Any) -> str:
 
 
 def firmware_fragment(
-    result: FitResult, start: Firmware, timing: TimingFit, replay_timing: bool = False
+    result: FitResult | None,
+    start: Firmware,
+    timing: TimingFit,
+    log_timings: list[LogTiming],
+    start_delay: int,
+    replay_timing: bool = False,
 ) -> dict[str, Any]:
-    """The fitted firmware section (undetermined parameters left to the preset) and delay;
-    with `replay_timing`, the one log's own late cycles."""
+    """The fitted firmware section (undetermined parameters left to the preset; without a
+    `result`, the timing alone) and delay; with `replay_timing`, the one log's own late
+    cycles."""
     fw: dict[str, Any] = {"preset": start.preset, "drive": "kinematic"}
     for key in ("reversal", "snap", *CONTINUOUS):
-        if key == "snap" or result.determined.get(key, False):
+        if result is not None and (key == "snap" or result.determined.get(key, False)):
             value = result.fitted[key]
             fw[key] = list(value) if isinstance(value, tuple) else value
     fitted_timing: dict[str, Any] = {}
@@ -47,11 +70,16 @@ def firmware_fragment(
         value = getattr(timing, key)
         if value is not None:
             fitted_timing[key] = round(value, 2)
+    if timing.spread is not None:
+        fitted_timing["late_share"] = [round(x, 2) for x in timing.spread.late_share]
+        fitted_timing["late_spell"] = [round(x, 2) for x in timing.spread.late_spell]
     if replay_timing:
-        fitted_timing["late_cycles"] = list(result.timing[0].filled_late_cycles)
+        fitted_timing["late_cycles"] = list(log_timings[0].filled_late_cycles)
     if fitted_timing:
         fw["timing"] = fitted_timing
-    delay = result.fitted["delay"] if result.determined.get("delay") else result.start["delay"]
+    delay = start_delay
+    if result is not None and result.determined.get("delay"):
+        delay = result.fitted["delay"]
     return {"sampling": {"command_delay": int(delay)}, "realistic": {"firmware": fw}}
 
 
@@ -83,11 +111,20 @@ def identify_command(
             help="write the run's own late cycles (one run): simulate then replays its timing",
         ),
     ] = False,
+    timing_only: Annotated[
+        bool,
+        typer.Option(
+            "--timing-only",
+            help="fit the timing alone, under the starting velocity handling (--preset)",
+        ),
+    ] = False,
 ) -> None:
     """Fit caps, accelerations, decelerations, the reversal rule, the snap, the delay and its
-    late cycles (start_late, late_window) by replaying the recorded commands through the
-    firmware model; print each parameter before and after and the replay error, and a config
-    fragment (or write a config with --out)."""
+    late cycles (start_late, late_window; over several runs each run's late share and late
+    spells, and their spread: late_share, late_spell) by replaying the recorded commands
+    through the firmware model; print each parameter before and after, the replay error, the
+    per-run timing with the spread's fit against the runs, and a config fragment (or write a
+    config with --out)."""
     if preset is not None and preset not in FIRMWARE_PRESETS:
         raise ConfigError(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
     if out is not None and out.exists() and not force:
@@ -107,7 +144,34 @@ def identify_command(
             f"note: preset {start_fw.preset} has a dynamic drive; identify replays the "
             "set-point handling on the kinematic drive (the PD loop is not fitted)"
         )
-    result = fit_kinematic(logs, start_fw, start_delay)
+    if timing_only:
+        params = _velocity_handling(start_fw, start_delay)
+        log_timings, result = timing_under(logs, params), None
+    else:
+        result = fit_kinematic(logs, start_fw, start_delay)
+        log_timings = result.timing
+        _print_fit(console, result, logs)
+    timing = fit_timing(log_timings)
+    _print_timing(console, timing, start_fw.timing, log_timings)
+    fragment = firmware_fragment(result, start_fw, timing, log_timings, start_delay, replay_timing)
+    if out is None:
+        print(yaml.safe_dump(fragment, sort_keys=False), end="")
+        return
+    whole = _merge(base or {"name": "identified", "controllers": PAPER_CONTROLLERS}, fragment)
+    whole = {k: v for k, v in whole.items() if k not in ("sweep", "tune")}
+    whole["scenario"] = "realistic"
+    experiment = parse_experiment(whole, f"--out {out}")
+    write_text_atomic(out, dump_experiment(experiment))
+    console.print(f"wrote {out}")
+
+
+def _velocity_handling(fw: Firmware, delay: int) -> dict[str, Any]:
+    """A firmware section's velocity handling as the replay takes it (`FitResult.fitted`)."""
+    params: dict[str, Any] = {k: float(getattr(fw, k)) for k in CONTINUOUS}
+    return {**params, "reversal": fw.reversal, "delay": delay, "snap": tuple(fw.snap)}
+
+
+def _print_fit(console: Console, result: FitResult, logs: list[Any]) -> None:
     table = Table(
         title=f"velocity handling fitted to {len(logs)} run(s), {sum(g.rows for g in logs)} SIPs"
     )
@@ -126,17 +190,6 @@ def identify_command(
                 "could show it one later"
             )
         table.add_row(key, _fmt(result.start[key]), _fmt(result.fitted[key]), note)
-    timing = fit_timing(result.timing)
-    (k, n), (late, cycles) = timing.starts, timing.later
-    rows = {
-        "start_late": (timing.start_late, f"first command one cycle late in {k} of {n} runs"),
-        "late_window": (timing.late_window, f"{late} of {cycles} later cycles late"),
-    }
-    for key, (value, note) in rows.items():
-        shown = "undetermined" if value is None else f"{value:.2f}"
-        if value is None:
-            note += ": too few to tell (start kept)"
-        table.add_row(key, _fmt(getattr(start_fw.timing, key)), shown, note)
     console.print(table)
     (v0, w0), (v1, w1) = result.rms_start, result.rms_fitted
     console.print(
@@ -151,16 +204,58 @@ def identify_command(
     ranked = sorted(result.choices.items(), key=lambda kv: kv[1])[:4]
     console.print("best discrete choices (mean square error): " + "; ".join(
         f"{k} {v:.3g}" for k, v in ranked))  # fmt: skip
-    fragment = firmware_fragment(result, start_fw, timing, replay_timing)
-    if out is None:
-        print(yaml.safe_dump(fragment, sort_keys=False), end="")
+
+
+def _print_timing(
+    console: Console, timing: TimingFit, start: FirmwareTiming, log_timings: list[LogTiming]
+) -> None:
+    """The timing fitted (start_late, late_window, the spread), the per-run figures and
+    the spread's fit against the runs."""
+    table = Table(title=f"timing of {len(log_timings)} run(s)")
+    for col in ("parameter", "start", "fitted", ""):
+        table.add_column(col, justify="left" if col in ("parameter", "") else "right")
+    (k, n), (late, cycles) = timing.starts, timing.later
+    spread = timing.spread
+    rows: dict[str, tuple[Any, str]] = {
+        "start_late": (timing.start_late, f"first command one cycle late in {k} of {n} runs"),
+        "late_window": (timing.late_window, f"{late} of {cycles} later cycles late"),
+        "late_share": (
+            spread and spread.late_share,
+            "Beta(a, b) of each run's late share, maximum likelihood over the runs",
+        ),
+        "late_spell": (
+            spread and spread.late_spell,
+            "each run's mean late spell (median, sigma of its log), cycles",
+        ),
+    }
+    for key, (value, note) in rows.items():
+        shown = "undetermined" if value is None else _fmt(value)
+        if value is None:
+            note += ": too few to tell (start kept)"
+        table.add_row(key, _fmt(getattr(start, key)), shown, note)
+    console.print(table)
+    if spread is None:
         return
-    whole = _merge(base or {"name": "identified", "controllers": PAPER_CONTROLLERS}, fragment)
-    whole = {k: v for k, v in whole.items() if k not in ("sweep", "tune")}
-    whole["scenario"] = "realistic"
-    experiment = parse_experiment(whole, f"--out {out}")
-    write_text_atomic(out, dump_experiment(experiment))
-    console.print(f"wrote {out}")
+    runs = Table(title="per run, after its first informative cycle (the fit's runs)")
+    for col in ("run", "informative cycles", "late", "late share", "late spells", "mean spell"):
+        runs.add_column(col, justify="left" if col == "run" else "right")
+    for r in spread.runs:
+        runs.add_row(
+            r.name, str(r.cycles), str(r.late), f"{r.share:.3f}", str(r.spells),
+            f"{r.mean_spell:.1f}" if r.spells else "-",
+        )  # fmt: skip
+    console.print(runs)
+    model = FirmwareTiming(late_share=spread.late_share, late_spell=spread.late_spell)
+    g = spread_goodness(model, log_timings, spread.runs)
+    q = [f"{x:.2f}" for x in np.percentile(g.model, [10, 50, 90])]
+    rec = [f"{x:.2f}" for x in np.percentile(g.recorded, [10, 50, 90])]
+    console.print(
+        f"the spread against the runs: late share 10/50/90% recorded {', '.join(rec)}, model "
+        f"{', '.join(q)} ({g.model.size} model runs on the runs' own informative cycles); "
+        f"two-sample KS D {g.ks_statistic:.3f}, p {g.ks_pvalue:.3f}; Anderson-Darling p "
+        f"{g.ad_pvalue:.3f} (capped to [0.001, 0.25]); mean late spell KS p "
+        f"{g.spell_ks_pvalue:.3f}"
+    )
 
 
 def _start(config: dict[str, Any] | None, preset: str | None) -> tuple[Firmware, int]:

@@ -184,7 +184,11 @@ class FirmwareTiming(Model):
     by a normal step of `phase_walk` per cycle, from `disturbances.seed` (stream 5). The
     first command of a run (the robot at rest) waits one more cycle with probability
     `start_late` (stream 6), whatever the phase.
-    `late_cycles` replaces the drawn late cycles by given ones (a recorded run's, as
+    `late_share` [a, b] draws instead, per run, the share of late cycles from Beta(a, b)
+    and `late_spell` [median, sigma] the mean length of its late spells (cycles, log-normal),
+    and makes the late cycles a two-state chain with that share and spell (stream 7; the
+    phase is still drawn, late_window then unused); `afvsc identify` over several runs fits
+    both. `late_cycles` replaces the drawn late cycles by given ones (a recorded run's, as
     `afvsc identify --replay-timing` finds them).
     """
 
@@ -200,6 +204,16 @@ class FirmwareTiming(Model):
     start_late: UnitInterval = Field(
         0.73, description="probability that a run's first command waits one more cycle"
     )
+    late_share: tuple[Positive, Positive] | None = Field(
+        None,
+        description="[a, b]: each run's share of late cycles ~ Beta(a, b); "
+        "null: late below late_window",
+    )
+    late_spell: tuple[Annotated[float, Field(ge=1.0)], NonNegative] | None = Field(
+        None,
+        description="[median, sigma]: each run's mean late spell, cycles, log-normal "
+        "(with late_share; null: cycles late independently)",
+    )
     late_cycles: tuple[Annotated[int, Field(ge=0, le=MAX_TIMING_CYCLE)], ...] | None = Field(
         None,
         max_length=MAX_TIMING_CYCLE,
@@ -211,6 +225,8 @@ class FirmwareTiming(Model):
     def _ordered(self) -> FirmwareTiming:
         if self.phase[0] > self.phase[1]:
             raise ValueError("phase: needs low <= high")
+        if self.late_spell is not None and self.late_share is None:
+            raise ValueError("late_spell: needs late_share")
         return self
 
 
@@ -229,11 +245,13 @@ FIRMWARE_PRESETS: dict[str, dict[str, Any]] = {
         "trans_decel": 0.6,
         "rot_accel": 1.7453,
         "rot_decel": 1.7453,
-        "timing": {
+        "timing": {  # fitted to the closed-loop laps (`afvsc identify --timing-only`)
             "phase": (0.0, 1.0),
             "phase_walk": 0.01,
-            "late_window": 0.17,
-            "start_late": 0.73,
+            "late_window": 0.3,
+            "start_late": 1.0,
+            "late_share": (0.76, 1.04),
+            "late_spell": (9.42, 0.8),
         },
     },
     "powerbot": {
@@ -299,7 +317,11 @@ class Firmware(Model):
                 out = {**FIRMWARE_PRESETS[preset], **data}
                 timing = data.get("timing")
                 if isinstance(timing, dict):  # a partial timing keeps the preset's other keys
-                    out["timing"] = {**FIRMWARE_PRESETS[preset]["timing"], **timing}
+                    own = dict(FIRMWARE_PRESETS[preset]["timing"])
+                    if "late_window" in timing and "late_share" not in timing:
+                        own.pop("late_share", None)  # a late window given means the phase rule
+                        own.pop("late_spell", None)
+                    out["timing"] = {**own, **timing}
                 return out
         return data
 

@@ -7,12 +7,16 @@ after SIP j is in force from `command_delay` cycles later plus that phase; while
 below `late_window` the robot picks the command up one cycle later still (it arrived just
 after the robot's own update), and the run's first command may wait one cycle more
 (`start_late`: AMRISim's robot at rest); given `late_cycles` replace the drawn late flags (the phase
-is still drawn, for the dynamic drive's switch step). Pure: numpy arrays in, numpy arrays
-out.
+is still drawn, for the dynamic drive's switch step). With `late_share` the late cycles
+come instead from a spread over runs (its own stream): each run draws its share of late
+cycles and the mean length of its late spells, and its cycles alternate between late and
+on-time spells of geometric lengths with that share and that mean. Pure: numpy arrays in,
+numpy arrays out.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +25,7 @@ from ..config import FirmwareTiming
 
 STREAM_TIMING = 5  # numpy.random.default_rng([seed, STREAM_TIMING]); 1-3 in disturbances.py
 STREAM_START = 6  # the draw of the first command's extra cycle (start_late)
+STREAM_SPREAD = 7  # the run's late share, its late spell and its late cycles (late_share)
 
 
 @dataclass(frozen=True)
@@ -41,8 +46,8 @@ def draw_timing(
     timing: FirmwareTiming, seed: int, n_cycles: int, substeps: int, delay: int = 1
 ) -> CycleTiming:
     """The run's timing: phase_0 ~ uniform(phase), phase_(j+1) = phase_j + phase_walk N(0, 1),
-    wrapped into [0, 1); late where the phase is below late_window, or on the given
-    late_cycles; the first command (in force from cycle `delay`) late also with probability
+    wrapped into [0, 1); late where the phase is below late_window (or as
+    `draw_late_spells` draws them, with late_share), or on the given late_cycles; the first command (in force from cycle `delay`) late also with probability
     start_late. The same draws are made whatever the settings."""
     rng = np.random.default_rng([seed, STREAM_TIMING])
     lo, hi = timing.phase
@@ -50,7 +55,8 @@ def draw_timing(
     walk = timing.phase_walk * rng.standard_normal(n_cycles)
     phase = np.mod(start + np.concatenate(([0.0], np.cumsum(walk[:-1]))), 1.0)
     if timing.late_cycles is None:
-        late = phase < timing.late_window
+        spread = timing.late_share is not None
+        late = draw_late_spells(timing, seed, n_cycles) if spread else phase < timing.late_window
         first_late = np.random.default_rng([seed, STREAM_START]).random() < timing.start_late
         if first_late and delay < n_cycles:
             late[delay] = True
@@ -58,3 +64,41 @@ def draw_timing(
         late = np.isin(np.arange(n_cycles), np.asarray(timing.late_cycles, dtype=int))
     switch = np.minimum(np.floor(phase * substeps), substeps - 1).astype(int)
     return CycleTiming(phase, late, switch)
+
+
+def spell_chain(share: float, spell: float) -> tuple[float, float]:
+    """The two-state chain with a stationary late share `share` and a mean late spell of
+    `spell` cycles: (P(late -> on time), P(on time -> late)) per cycle. Where the on-time
+    spells would be shorter than a cycle, they last one cycle and the late ones lengthen."""
+    leave = 1.0 / spell
+    enter = share / (1.0 - share) * leave if share < 1.0 else 1.0
+    if enter > 1.0:
+        enter, leave = 1.0, (1.0 - share) / share
+    return leave, enter
+
+
+def draw_late_spells(timing: FirmwareTiming, seed: int, n_cycles: int) -> np.ndarray:
+    """One run's late flags under `late_share`: its share ~ Beta(a, b), its mean late spell
+    ~ median exp(sigma N(0, 1)) (at least a cycle; without late_spell, cycles late
+    independently, a mean spell of 1 / (1 - share)), the first cycle late with that share,
+    then spells of geometric lengths (`spell_chain`); all from stream 7."""
+    assert timing.late_share is not None
+    rng = np.random.default_rng([seed, STREAM_SPREAD])
+    share = float(rng.beta(*timing.late_share))
+    z = float(rng.standard_normal())
+    if timing.late_spell is None:
+        spell = 1.0 / (1.0 - share) if share < 1.0 else math.inf
+    else:
+        median, sigma = timing.late_spell
+        spell = max(1.0, median * math.exp(sigma * z))
+    leave, enter = spell_chain(share, spell)
+    late = np.zeros(n_cycles, dtype=bool)
+    state, j = bool(rng.random() < share), 0
+    while j < n_cycles:
+        p = leave if state else enter
+        length = int(rng.geometric(p)) if p > 0.0 else n_cycles
+        if state:
+            late[j : j + length] = True
+        j += length
+        state = not state
+    return late

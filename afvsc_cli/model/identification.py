@@ -18,13 +18,14 @@ its starting value. Pure: arrays in, results out; the CLI (`afvsc identify`) doe
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..config import Firmware
+from ..config import Firmware, FirmwareTiming
 from ..ops import ARRAY
 from .firmware import next_setpoint
 
@@ -67,6 +68,7 @@ class LogTiming:
     late_cycles: tuple[int, ...]  # informative cycles whose command was one cycle late
     filled_late_cycles: tuple[int, ...]  # every cycle, an uninformative one as its nearest
     start_late: bool | None  # the first informative cycle late (None: no such cycle)
+    on_time_cycles: tuple[int, ...] = ()  # informative cycles whose command was on time
 
 
 @dataclass
@@ -367,6 +369,7 @@ def log_timing(log: Log, replays: dict[str, AxisReplay]) -> LogTiming:
         late_cycles=cycles(late),
         filled_late_cycles=cycles(filled),
         start_late=bool(late[rows[0]]) if rows.size else None,
+        on_time_cycles=cycles(informative & ~late),
     )
 
 
@@ -388,6 +391,127 @@ MIN_START_LOGS = 3  # logs whose start shows its timing before start_late counts
 MIN_TIMING_CYCLES = 30  # informative cycles after the starts before late_window counts
 
 
+MIN_SPREAD_RUNS = 5  # runs with their own late share before the spread over runs counts
+MIN_RUN_CYCLES = 10  # informative cycles after its start before a run's late share counts
+
+
+@dataclass(frozen=True)
+class RunLateness:
+    """One run's timing after its first informative cycle (the start, which start_late
+    covers): the informative cycles, how many were late, in how many late spells (an
+    uninformative cycle neither ends nor starts one)."""
+
+    name: str
+    cycles: int
+    late: int
+    spells: int
+
+    @property
+    def share(self) -> float:
+        return self.late / self.cycles if self.cycles else math.nan
+
+    @property
+    def mean_spell(self) -> float:
+        """Late cycles per late spell (nan: none late)."""
+        return self.late / self.spells if self.spells else math.nan
+
+
+def run_lateness(timing: LogTiming) -> RunLateness:
+    """The per-run figures of one log's timing (`RunLateness`)."""
+    flags = sorted(
+        [(c, True) for c in timing.late_cycles] + [(c, False) for c in timing.on_time_cycles]
+    )
+    late = np.array([f for _, f in flags[1:]], dtype=bool)
+    spells = int(np.sum(late[1:] & ~late[:-1]) + (late[0] if late.size else 0))
+    return RunLateness(timing.name, int(late.size), int(late.sum()), spells)
+
+
+@dataclass(frozen=True)
+class SpreadFit:
+    """The timing's spread over runs: each run's late share ~ Beta(a, b) (maximum
+    likelihood over the runs' shares) and its mean late spell log-normal (the median and
+    the standard deviation of the log over the runs with a late spell)."""
+
+    late_share: tuple[float, float]
+    late_spell: tuple[float, float]
+    runs: tuple[RunLateness, ...]  # those the fit used
+
+
+def fit_spread(timings: Sequence[LogTiming]) -> SpreadFit | None:
+    """`SpreadFit` from the runs with MIN_RUN_CYCLES informative cycles after their start;
+    None with fewer than MIN_SPREAD_RUNS such runs."""
+    from scipy import stats
+
+    runs = tuple(r for r in map(run_lateness, timings) if r.cycles >= MIN_RUN_CYCLES)
+    if len(runs) < MIN_SPREAD_RUNS:
+        return None
+    # a share of 0 or 1 has no Beta density: half a cycle from the edge
+    shares = np.array([min(max(r.late, 0.5), r.cycles - 0.5) / r.cycles for r in runs])
+    a, b, _, _ = stats.beta.fit(shares, floc=0.0, fscale=1.0)
+    logs = np.log([r.mean_spell for r in runs if r.spells])
+    sigma = float(np.std(logs, ddof=1)) if logs.size > 1 else 0.0
+    median = max(1.0, float(np.exp(np.mean(logs)))) if logs.size else 1.0
+    return SpreadFit((float(a), float(b)), (median, sigma), runs)
+
+
+@dataclass(frozen=True)
+class SpreadGoodness:
+    """The recorded runs' late shares against the model's: per recorded run `draws` model
+    runs counted on that run's own informative cycles, a two-sample Kolmogorov-Smirnov
+    test and the Anderson-Darling k-sample test (scipy) on the shares, and the same for
+    the mean late spells."""
+
+    recorded: np.ndarray  # (runs,) late shares
+    model: np.ndarray  # (runs x draws,) late shares
+    ks_statistic: float
+    ks_pvalue: float
+    ad_pvalue: float  # scipy caps it to [0.001, 0.25]
+    spell_ks_pvalue: float  # the mean late spells, runs with a late spell
+
+
+def spread_goodness(
+    timing: FirmwareTiming, timings: Sequence[LogTiming], runs: Sequence[RunLateness],
+    draws: int = 200,
+) -> SpreadGoodness:  # fmt: skip
+    """`SpreadGoodness` of a timing with late_share against the logs' own figures (the runs
+    `fit_spread` used, `runs`); seeds 0 .. draws - 1 for every run (reproducible)."""
+    from scipy import stats
+
+    from .command_timing import draw_late_spells
+
+    used = {r.name for r in runs}
+    model_shares, model_spells = [], []
+    for t in timings:
+        if t.name not in used:
+            continue
+        cycles = np.array(sorted(t.late_cycles + t.on_time_cycles)[1:], dtype=int)
+        for seed in range(draws):
+            late = draw_late_spells(timing, seed, int(cycles.max()) + 1)[cycles]
+            model_shares.append(late.mean())
+            n_spells = int(np.sum(late[1:] & ~late[:-1]) + late[0])
+            if n_spells:
+                model_spells.append(late.sum() / n_spells)
+    recorded = np.array([r.share for r in runs])
+    spells = np.array([r.mean_spell for r in runs if r.spells])
+    ks = stats.ks_2samp(recorded, model_shares)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the p-value beyond scipy's table is capped
+        ad = stats.anderson_ksamp([recorded, np.asarray(model_shares)])
+    return SpreadGoodness(
+        recorded=recorded,
+        model=np.asarray(model_shares),
+        ks_statistic=float(ks.statistic),
+        ks_pvalue=float(ks.pvalue),
+        ad_pvalue=float(ad.pvalue),
+        spell_ks_pvalue=float(stats.ks_2samp(spells, model_spells).pvalue),
+    )
+
+
+def timing_under(logs: Sequence[Log], params: dict[str, Any]) -> list[LogTiming]:
+    """Each log's late cycles under one velocity handling `params` (as `FitResult.fitted`)."""
+    return [log_timing(log, replay_log(log, params)) for log in logs]
+
+
 @dataclass(frozen=True)
 class TimingFit:
     """The timing the logs show: the share of runs whose first command was late
@@ -399,10 +523,12 @@ class TimingFit:
     starts: tuple[int, int]  # (late, logs that show their start)
     late_window: float | None
     later: tuple[int, int]  # (late, informative cycles after the starts)
+    spread: SpreadFit | None = None  # over runs (None: too few runs to tell)
 
 
 def fit_timing(timings: Sequence[LogTiming]) -> TimingFit:
-    """start_late and late_window from the logs' late cycles (see `TimingFit`)."""
+    """start_late and late_window from the logs' late cycles, and their spread over the
+    logs (see `TimingFit`)."""
     shown = [t for t in timings if t.start_late is not None]
     k = sum(bool(t.start_late) for t in shown)
     late = sum(len(t.late_cycles) - int(bool(t.start_late)) for t in shown)
@@ -412,4 +538,5 @@ def fit_timing(timings: Sequence[LogTiming]) -> TimingFit:
         starts=(k, len(shown)),
         late_window=late / cycles if cycles >= MIN_TIMING_CYCLES else None,
         later=(late, cycles),
+        spread=fit_spread(timings),
     )
