@@ -10,7 +10,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic import (
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from ..errors import ConfigError
 from .base import Angle, Model, NonNegative, Positive
@@ -221,6 +228,16 @@ class FirmwareTiming(Model):
         "null: drawn from the phase",
     )
 
+    @model_serializer(mode="wrap")
+    def _without_unset_spread(self, handler: Any) -> Any:
+        """late_share and late_spell written only when set: a file without them dumps (and
+        hashes) as it did before they existed."""
+        out = handler(self)
+        for key in ("late_share", "late_spell"):
+            if out.get(key, 0) is None:
+                del out[key]
+        return out
+
     @model_validator(mode="after")
     def _ordered(self) -> FirmwareTiming:
         if self.phase[0] > self.phase[1]:
@@ -250,7 +267,7 @@ FIRMWARE_PRESETS: dict[str, dict[str, Any]] = {
             "phase_walk": 0.01,
             "late_window": 0.3,
             "start_late": 1.0,
-            "late_share": (0.76, 1.04),
+            "late_share": (0.55, 0.71),
             "late_spell": (9.42, 0.8),
         },
     },

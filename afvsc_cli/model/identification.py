@@ -428,30 +428,60 @@ def run_lateness(timing: LogTiming) -> RunLateness:
 
 @dataclass(frozen=True)
 class SpreadFit:
-    """The timing's spread over runs: each run's late share ~ Beta(a, b) (maximum
-    likelihood over the runs' shares) and its mean late spell log-normal (the median and
-    the standard deviation of the log over the runs with a late spell)."""
+    """The timing's spread over runs: each run's late share ~ Beta(a, b) and its mean late
+    spell log-normal (the median and the standard deviation of the log over the runs with a
+    late spell). The Beta's mean is the runs' mean share; its a + b is the one whose model
+    runs, counted on the runs' own informative cycles, spread their shares as the runs do
+    (a run's share shows the Beta's spread plus its own spells', so a Beta fitted to the
+    shares themselves would be too wide)."""
 
     late_share: tuple[float, float]
     late_spell: tuple[float, float]
     runs: tuple[RunLateness, ...]  # those the fit used
 
 
+CONCENTRATIONS = tuple(float(c) for c in np.geomspace(0.2, 50.0, 13))  # a + b searched
+FIT_DRAWS = 10  # model runs per recorded run for each a + b
+
+
+def _observed(timing: FirmwareTiming, cycles: Sequence[np.ndarray], draws: int) -> np.ndarray:
+    """(runs, draws) late shares of model runs counted on each run's own cycles."""
+    from .command_timing import draw_late_spells
+
+    return np.array(
+        [[draw_late_spells(timing, seed, int(c.max()) + 1)[c].mean() for seed in range(draws)]
+         for c in cycles]
+    )  # fmt: skip
+
+
+def _run_cycles(timing: LogTiming) -> np.ndarray:
+    """A log's informative cycles after its first (the start)."""
+    return np.array(sorted(timing.late_cycles + timing.on_time_cycles)[1:], dtype=int)
+
+
 def fit_spread(timings: Sequence[LogTiming]) -> SpreadFit | None:
     """`SpreadFit` from the runs with MIN_RUN_CYCLES informative cycles after their start;
     None with fewer than MIN_SPREAD_RUNS such runs."""
-    from scipy import stats
-
-    runs = tuple(r for r in map(run_lateness, timings) if r.cycles >= MIN_RUN_CYCLES)
-    if len(runs) < MIN_SPREAD_RUNS:
+    used = [(t, r) for t in timings if (r := run_lateness(t)).cycles >= MIN_RUN_CYCLES]
+    if len(used) < MIN_SPREAD_RUNS:
         return None
-    # a share of 0 or 1 has no Beta density: half a cycle from the edge
-    shares = np.array([min(max(r.late, 0.5), r.cycles - 0.5) / r.cycles for r in runs])
-    a, b, _, _ = stats.beta.fit(shares, floc=0.0, fscale=1.0)
+    runs = tuple(r for _, r in used)
+    shares = np.array([r.share for r in runs])
     logs = np.log([r.mean_spell for r in runs if r.spells])
     sigma = float(np.std(logs, ddof=1)) if logs.size > 1 else 0.0
     median = max(1.0, float(np.exp(np.mean(logs)))) if logs.size else 1.0
-    return SpreadFit((float(a), float(b)), (median, sigma), runs)
+    mean = min(max(float(np.mean(shares)), 1e-3), 1.0 - 1e-3)
+    target = float(np.var(shares, ddof=1))
+    cycles = [_run_cycles(t) for t, _ in used]
+    best, best_gap = CONCENTRATIONS[0], math.inf
+    for kappa in CONCENTRATIONS:
+        model = FirmwareTiming(
+            late_share=(mean * kappa, (1 - mean) * kappa), late_spell=(median, sigma)
+        )
+        gap = abs(float(np.var(_observed(model, cycles, FIT_DRAWS))) - target)
+        if gap < best_gap:
+            best, best_gap = kappa, gap
+    return SpreadFit((mean * best, (1 - mean) * best), (median, sigma), runs)
 
 
 @dataclass(frozen=True)
@@ -484,7 +514,7 @@ def spread_goodness(
     for t in timings:
         if t.name not in used:
             continue
-        cycles = np.array(sorted(t.late_cycles + t.on_time_cycles)[1:], dtype=int)
+        cycles = _run_cycles(t)
         for seed in range(draws):
             late = draw_late_spells(timing, seed, int(cycles.max()) + 1)[cycles]
             model_shares.append(late.mean())

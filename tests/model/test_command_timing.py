@@ -42,3 +42,32 @@ def test_given_late_cycles_replace_the_drawn_ones():
     assert np.array_equal(t.phase, drawn.phase)
     with pytest.raises(ValueError):
         FirmwareTiming(late_cycles=(-1,))
+
+
+SPREAD = FirmwareTiming(late_share=(0.8, 1.2), late_spell=(8.0, 0.6))
+
+
+def test_the_spread_draws_each_runs_share_and_spells_from_the_seed_alone():
+    """late_share: the late cycles come from stream 7 (reproducible, the phase's draws
+    unmoved); the per-run shares spread as Beta(a, b) and the spells are long."""
+    a = draw_timing(SPREAD, 3, N, 1)
+    assert np.array_equal(a.late, draw_timing(SPREAD, 3, N, 1).late)
+    assert np.array_equal(a.phase, draw_timing(FirmwareTiming(), 3, N, 1).phase)
+    shares, spells = [], []
+    for seed in range(300):
+        late = draw_timing(SPREAD.model_copy(update={"start_late": 0.0}), seed, 1000, 1).late
+        shares.append(late.mean())
+        starts = int(np.sum(late[1:] & ~late[:-1]) + late[0])
+        if starts:
+            spells.append(late.sum() / starts)
+    # Beta(0.8, 1.2): mean 0.4, sd 0.28; 300 runs give a standard error of 0.016
+    assert np.mean(shares) == pytest.approx(0.4, abs=0.05)
+    assert np.std(shares) == pytest.approx(0.283, abs=0.04)
+    assert np.median(spells) > 4.0  # independent cycles would give spells of 1/(1 - share)
+
+
+def test_late_spell_needs_late_share_and_a_cycle():
+    with pytest.raises(ValueError):
+        FirmwareTiming(late_spell=(5.0, 0.5))
+    with pytest.raises(ValueError):
+        FirmwareTiming(late_share=(1.0, 1.0), late_spell=(0.5, 0.5))

@@ -16,17 +16,23 @@ from afvsc_cli.config import (
     FIRMWARE_PRESETS,
     Experiment,
     Firmware,
+    FirmwareTiming,
     dump_experiment,
     load_experiment,
 )
+from afvsc_cli.model.command_timing import draw_late_spells
 from afvsc_cli.model.identification import (
     AXES,
     AXIS_PARAMS,
+    LogTiming,
     fit_kinematic,
+    fit_spread,
     fit_timing,
     log_timing,
     replay_axis,
     replay_log,
+    spread_goodness,
+    timing_under,
 )
 from afvsc_cli.model.plant import integrate_pose
 from afvsc_cli.ops import ARRAY
@@ -39,6 +45,7 @@ from afvsc_cli.robot.run_log import read_velocity_log
 ROOT = Path(__file__).resolve().parents[2]
 PROBES = ROOT / "data" / "amrisim" / "probes"
 LAP = ROOT / "data" / "amrisim" / "eight-vsc-amrisim-ramps"
+LAPS = ROOT / "data" / "amrisim" / "laps"
 PROBE_COLUMNS = ("t", "cmd_vel", "cmd_rvel", "x_mm", "y_mm", "th_rad", "lvel", "rvel")
 
 # a firmware unlike both presets: the fit starts from amrisim and must find these
@@ -197,15 +204,52 @@ def test_the_late_cycles_identify_finds_are_the_emulators(tmp_path):
     assert timing.informative == informative.sum()
 
 
-def test_the_amrisim_preset_timing_is_what_identify_finds_in_the_recordings():
-    """start_late and late_window of the amrisim preset are identify's figures on every
-    AMRISim recording (data/amrisim), rounded as the fragment writes them."""
-    logs = [read_velocity_log(p)[0] for p in [*sorted(PROBES.glob("*.csv")), LAP]]
-    fit = fit_timing(fit_kinematic(logs, Firmware(preset="amrisim"), 1).timing)
+def test_the_amrisim_preset_timing_is_what_identify_finds_in_the_closed_loop_laps():
+    """The amrisim preset's timing is identify's on every closed-loop AMRISim recording
+    (data/amrisim/laps and the earlier lap) under the preset's velocity handling (fitted to
+    the probes), rounded as the fragment writes it; the spread fits the laps' shares."""
+    logs = [read_velocity_log(p)[0] for p in [*sorted(LAPS.iterdir()), LAP]]
+    fw = Firmware(preset="amrisim")
+    params = {k: float(getattr(fw, k)) for ax in AXES for k in AXIS_PARAMS[ax]}
+    params.update(reversal=fw.reversal, delay=1, snap=tuple(fw.snap))
+    timings = timing_under(logs, params)
+    fit = fit_timing(timings)
     preset = FIRMWARE_PRESETS["amrisim"]["timing"]
-    assert fit.start_late is not None and fit.late_window is not None
+    assert fit.start_late is not None and fit.late_window is not None and fit.spread
     assert round(fit.start_late, 2) == preset["start_late"]
     assert round(fit.late_window, 2) == preset["late_window"]
+    assert tuple(round(x, 2) for x in fit.spread.late_share) == preset["late_share"]
+    assert tuple(round(x, 2) for x in fit.spread.late_spell) == preset["late_spell"]
+    g = spread_goodness(Firmware(preset="amrisim").timing, timings, fit.spread.runs, 50)
+    assert g.ks_pvalue > 0.05
+
+
+def _synthetic_timings(timing: FirmwareTiming, runs: int, cycles: int) -> list[LogTiming]:
+    """Logs whose every cycle shows its timing, late as `draw_late_spells` draws them."""
+    out = []
+    for seed in range(runs):
+        late = draw_late_spells(timing, 1000 + seed, cycles)
+        out.append(
+            LogTiming(f"run{seed}", cycles, tuple(np.flatnonzero(late).tolist()), (), None,
+                      tuple(np.flatnonzero(~late).tolist()))
+        )  # fmt: skip
+    return out
+
+
+def test_the_spread_fit_recovers_a_drawn_spread_and_its_test_rejects_a_wrong_one():
+    truth = FirmwareTiming(late_share=(0.7, 1.0), late_spell=(10.0, 0.5))
+    timings = _synthetic_timings(truth, 40, 300)
+    fit = fit_spread(timings)
+    assert fit is not None
+    (a, b), (median, sigma) = fit.late_share, fit.late_spell
+    assert a / (a + b) == pytest.approx(0.7 / 1.7, abs=0.15)  # sd of the mean of 40: 0.06
+    assert median == pytest.approx(10.0, rel=0.35) and sigma < 1.0
+    good = spread_goodness(FirmwareTiming(late_share=(a, b), late_spell=(median, sigma)),
+                           timings, fit.runs, 20)  # fmt: skip
+    wrong = FirmwareTiming(late_share=(20.0, 80.0), late_spell=(median, sigma))  # all near 0.2
+    bad = spread_goodness(wrong, timings, fit.runs, 20)
+    assert good.ks_pvalue > 0.05 > 0.001 > bad.ks_pvalue
+    assert fit_spread(timings[:4]) is None  # too few runs to tell
 
 
 def test_replay_timing_writes_the_runs_late_cycles_and_takes_one_run(tmp_path):
