@@ -45,7 +45,7 @@ realistic:
       phase_walk: 0.01      # its random walk per cycle
       late_window: 0.3      # below this phase a command waits one more cycle (unused here)
       start_late: 1.0       # chance that the first command (robot at rest) waits one more
-      late_share: [0.55, 0.71]   # each run's share of late cycles ~ Beta(a, b)
+      late_share: [0.88, 1.12]   # each run's share of late cycles ~ Beta(a, b)
       late_spell: [9.42, 0.8]    # each run's mean late spell: median cycles, sigma of its log
     velocity_loop:          # the PD (4)-(5) and body dynamics (2) under the ramps (dynamic)
       kind: dynamic

@@ -5,13 +5,15 @@ usage: python scripts/lap_sensitivity.py RUN REPLAY.yaml [--controller NAME] [--
 
 RUN is a run-robot folder, REPLAY.yaml the config `afvsc identify RUN --replay-timing --out
 REPLAY.yaml` wrote for it. Runs the replay as given, then families of small perturbations of
-it through the batch engine (one batch per family) and prints, per family, how many of its
-variants lost the trajectory (summary.json's `lost`) and their xy_e RMS (median, range):
+it through the batch engine and prints, per family, how many of its variants tracked, lost
+the trajectory (summary.json's `lost`) or stopped at the singular point of (18), and the
+xy_e RMS of those that tracked (median, range):
 
 - uncertain flags: the cycles whose lateness the log cannot show (identify gives them their
   nearest informative neighbour's flag) drawn late or on time at random;
 - one flag: each of the first cycles' flags (to --last) flipped alone;
-- start pose: q_e(0) moved by up to half a SIP unit (0.29 mm, 0.77 mrad) at random;
+- start pose: q_e(0) moved by up to half a SIP unit (0.29 mm, 0.77 mrad) at random, and
+  by a fifth of that;
 - pose rounding off, command rounding off: the reported pose, or VEL/RVEL, unrounded.
 """
 
@@ -26,7 +28,7 @@ import numpy as np
 import yaml
 
 from afvsc_cli.config import Experiment, parse_experiment
-from afvsc_cli.model.identification import timing_under
+from afvsc_cli.model.identification import timing_under, velocity_handling
 from afvsc_cli.robot.run_log import read_velocity_log
 from afvsc_cli.sim.batch import simulate_batch
 
@@ -37,11 +39,13 @@ def _experiment(data: dict[str, Any], controller: str) -> Experiment:
     return parse_experiment(data, "variant").for_controller(controller)
 
 
-def _outcomes(variants: list[dict[str, Any]], controller: str) -> tuple[np.ndarray, np.ndarray]:
-    """Each variant through the batch engine (given late cycles make each its own batch)."""
+def _outcomes(variants: list[dict[str, Any]], controller: str) -> tuple[np.ndarray, ...]:
+    """Each variant through the batch engine (given late cycles make each its own batch):
+    per variant lost, failed (the run stopped, e.g. at the singular x_e of (18)), xy_e RMS."""
     results = [simulate_batch([_experiment(v, controller)]) for v in variants]
-    lost = np.array([r.metrics["lost"][0] for r in results])
-    return lost, np.array([r.metrics["rms_xy_e"][0] for r in results])
+    lost = np.array([r.metrics["lost"][0] > 0.5 for r in results])
+    failed = np.array([bool(r.failed[0]) for r in results])
+    return lost, failed, np.array([r.metrics["rms_xy_e"][0] for r in results])
 
 
 def main() -> None:
@@ -57,12 +61,9 @@ def main() -> None:
     given = set(timing["late_cycles"])
     log, _ = read_velocity_log(args.run)
     fw = parse_experiment(base, str(args.replay)).realistic.firmware
-    params = {k: float(getattr(fw, k)) for k in
-              ("max_v", "trans_accel", "trans_decel", "max_omega", "rot_accel", "rot_decel")}
-    params.update(reversal=fw.reversal, delay=base["sampling"]["command_delay"],
-                  snap=tuple(fw.snap))  # fmt: skip
-    shown = timing_under([log], params)[0]
-    informative = set(shown.late_cycles) | set(shown.on_time_cycles)
+    params = velocity_handling(fw, base["sampling"]["command_delay"])
+    replayed = timing_under([log], params)[0]
+    informative = set(replayed.late_cycles) | set(replayed.on_time_cycles)
     n = log.rows
     uncertain = [c for c in range(n) if c not in informative]
     rng = np.random.default_rng(0)
@@ -88,6 +89,14 @@ def main() -> None:
         v["trajectory"]["initial_error"] = [e[i] + float(d[i]) for i in range(3)]
         starts.append(v)
     families["start pose within half a SIP unit"] = starts
+    tenth = copy.deepcopy(starts)
+    for v, w in zip(tenth, starts):
+        e0 = parse_experiment(base, "base").trajectory.initial_error
+        v["trajectory"]["initial_error"] = [
+            float(e0[i]) + 0.2 * (w["trajectory"]["initial_error"][i] - float(e0[i]))
+            for i in range(3)
+        ]
+    families["start pose within a tenth of a SIP unit"] = tenth
     unrounded = copy.deepcopy(base)
     unrounded["realistic"]["firmware"]["odometry"]["quantise"] = False
     families["reported pose unrounded"] = [unrounded]
@@ -96,12 +105,15 @@ def main() -> None:
     families["commands unrounded"] = [raw]
     print(f"{args.run}: {args.controller}, {len(informative)} informative cycles, "
           f"{len(uncertain)} uncertain of {n}")  # fmt: skip
-    print("| perturbation | variants | lost | xy_e RMS [m] median [min, max] |")
-    print("|---|---|---|---|")
+    print("| perturbation | variants | tracked | lost | stopped singular (18) | "
+          "xy_e RMS [m] of those tracked |")  # fmt: skip
+    print("|---|---|---|---|---|---|")
     for name, variants in families.items():
-        lost, rms = _outcomes(variants, args.controller)
-        print(f"| {name} | {len(variants)} | {int(np.sum(lost > 0.5))} | "
-              f"{np.median(rms):.3f} [{np.min(rms):.3f}, {np.max(rms):.3f}] |")  # fmt: skip
+        lost, failed, rms = _outcomes(variants, args.controller)
+        ok = ~lost & ~failed
+        shown = f"{np.median(rms[ok]):.3f} [{np.min(rms[ok]):.3f}, {np.max(rms[ok]):.3f}]"
+        print(f"| {name} | {len(variants)} | {int(ok.sum())} | {int(lost.sum())} | "
+              f"{int(failed.sum())} | {shown if ok.any() else '-'} |")  # fmt: skip
 
 
 if __name__ == "__main__":

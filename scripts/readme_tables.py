@@ -24,7 +24,16 @@ import numpy as np
 
 from afvsc_cli.config import Experiment, Firmware, load_experiment
 from afvsc_cli.errors import SimulationError
-from afvsc_cli.model.identification import AXIS_PARAMS, fit_kinematic, fit_timing
+from afvsc_cli.model.identification import (
+    AXIS_PARAMS,
+    MIN_RUN_CYCLES,
+    fit_kinematic,
+    fit_timing,
+    run_lateness,
+    spread_goodness,
+    timing_under,
+    velocity_handling,
+)
 from afvsc_cli.paper import paper_rms
 from afvsc_cli.robot.run_log import read_velocity_log
 from afvsc_cli.sim.batch import simulate_batch
@@ -475,32 +484,85 @@ def identify() -> str:
     probe_table = _table(
         ["parameter", "start (powerbot)", "fitted", "cycles that bounded it"], rows
     )
-    lap = read_velocity_log(RECORDINGS / "eight-vsc-amrisim-ramps")[0]
-    every = fit_kinematic([*probes, lap], Firmware(preset="amrisim"), 1)
-    timing = fit_timing(every.timing)
+    closed = [RECORDINGS / "laps" / p.name for p in sorted((RECORDINGS / "laps").iterdir())]
+    closed.append(RECORDINGS / "eight-vsc-amrisim-ramps")
+    logs = [read_velocity_log(p)[0] for p in closed]
+    timings = timing_under(logs, velocity_handling(Firmware(preset="amrisim"), 1))
+    timing = fit_timing(timings)
+    assert timing.start_late is not None and timing.late_window is not None and timing.spread
+    spread = timing.spread
     (k, n), (late, cycles) = timing.starts, timing.later
     timing_rows = [
         ["start_late", f"{timing.start_late:.2f}",
-         f"the first command one cycle late in {k} of {n} recordings"],
+         f"the first command one cycle late in {k} of {n} laps"],
         ["late_window", f"{timing.late_window:.2f}",
-         f"{late} of the {cycles} later cycles that could show it late"],
+         f"{late} of the {cycles} later cycles that could show it late (pooled)"],
+        ["late_share", ", ".join(f"{x:.2f}" for x in spread.late_share),
+         "Beta(a, b): mean the laps' mean share, a + b matching their spread"],
+        ["late_spell", ", ".join(f"{x:.2f}" for x in spread.late_spell),
+         "median cycles, sigma of the log of each lap's mean late spell"],
     ]  # fmt: skip
+    per_run = _table(
+        ["lap", "informative cycles", "late", "late share", "late spells", "mean spell"],
+        [[r.name.split("/")[-1], str(r.cycles), str(r.late), f"{r.share:.3f}",
+          str(r.spells), f"{r.mean_spell:.1f}" if r.spells else "-"] for r in spread.runs],
+    )  # fmt: skip
+    g = spread_goodness(Firmware(preset="amrisim").timing, timings, spread.runs)
+    probe_timing = [run_lateness(t) for t in timing_under(probes, velocity_handling(
+        Firmware(preset="amrisim"), 1))]  # fmt: skip
+    probe_timing = [r for r in probe_timing if r.cycles >= MIN_RUN_CYCLES]
+    from scipy.stats import ks_2samp
+
+    vs = ks_2samp([r.share for r in probe_timing], g.recorded)
     return (
         f"{probe_table}\n\nReplay error RMS over the {sum(p.rows for p in probes)} SIPs of the "
         f"probes: start v {v0:.3g} m/s, omega {w0:.3g} rad/s; fitted v {v1:.2g} m/s, omega "
-        f"{w1:.2g} rad/s.\n\nTiming of all {n} recordings (`afvsc identify "
-        "data/amrisim/probes/*.csv data/amrisim/eight-vsc-amrisim-ramps`):\n\n"
+        f"{w1:.2g} rad/s.\n\nTiming of the {n} closed-loop laps under that velocity handling "
+        "(`afvsc identify data/amrisim/laps/* data/amrisim/eight-vsc-amrisim-ramps --preset "
+        "amrisim --timing-only`):\n\n"
         + _table(["timing", "fitted", "from"], timing_rows)
+        + "\n\nPer lap, after its first informative cycle:\n\n"
+        + per_run
+        + f"\n\nThe spread against the laps ({g.model.size} model runs, {g.model.size // n} "
+        "per lap on its own informative cycles): late share 10/50/90% laps "
+        + ", ".join(f"{x:.2f}" for x in np.percentile(g.recorded, [10, 50, 90]))
+        + ", model "
+        + ", ".join(f"{x:.2f}" for x in np.percentile(g.model, [10, 50, 90]))
+        + f"; two-sample Kolmogorov-Smirnov p {g.ks_pvalue:.2f}, Anderson-Darling p "
+        f"{g.ad_pvalue:.2f} (scipy caps it at 0.25); the mean late spells, KS p "
+        f"{g.spell_ks_pvalue:.2f}. The {len(probe_timing)} probes with {MIN_RUN_CYCLES} or "
+        "more informative cycles were late in "
+        + ", ".join(f"{r.late} of {r.cycles}" for r in probe_timing)
+        + f" cycles after their start; their shares against the laps': KS p {vs.pvalue:.3f}."
     )
 
 
+NO_SPREAD = {"late_share": None, "late_spell": None}
 TIMINGS: dict[str, dict[str, Any]] = {  # realistic.firmware.timing overrides; "fitted" is the amrisim preset itself
-    "fitted (amrisim preset)": {},
-    "the lap's lateness persisting: phase from [0, 0.2], late_window 0.15, no start_late": {
-        "phase": (0.0, 0.2), "late_window": 0.15, "start_late": 0.0},
-    "never late (late_window 0, start_late 0)": {"late_window": 0.0, "start_late": 0.0},
-    "always late (late_window 1)": {"late_window": 1.0},
+    "fitted (amrisim preset): each run's late share and spells drawn": {},
+    "the laps' pooled late window alone (late_window 0.30, no spread)": NO_SPREAD,
+    "the earlier fit to the probes and one lap (late_window 0.17, start_late 0.73)": {
+        **NO_SPREAD, "late_window": 0.17, "start_late": 0.73},
+    "never late (late_window 0, start_late 0)": {
+        **NO_SPREAD, "late_window": 0.0, "start_late": 0.0},
+    "always late (late_window 1)": {**NO_SPREAD, "late_window": 1.0},
 }  # fmt: skip
+
+
+def _with_timing(exp: Experiment, timing: Any) -> Experiment:
+    """A copy whose firmware timing is `timing` as a whole (no key kept from the file)."""
+    data = exp.as_dict()
+    data["realistic"]["firmware"]["timing"] = timing.model_dump()
+    return Experiment.model_validate(data)
+
+
+def _share(lost: list[float]) -> str:
+    """The lost share with its 95% Wilson interval."""
+    from scipy.stats import binomtest
+
+    k, n = int(sum(lost)), len(lost)
+    ci = binomtest(k, n).proportion_ci(method="wilson")
+    return f"{k / n:.0%} [{ci.low:.0%}, {ci.high:.0%}]"
 
 
 def timing() -> str:
@@ -511,21 +573,20 @@ def timing() -> str:
     rows = []
     for label, changes in TIMINGS.items():
         tm = own.realistic.firmware.timing.model_copy(update=changes)
-        fw = {"realistic": {"firmware": {"timing": tm.model_dump()}}}
-        vsc = _over_seeds(_with(own, **fw), "vsc")
-        afvsc = _over_seeds(_with(own, **fw), "afvsc")
-        afvsc_fast = _over_seeds(_with(fast, **fw), "afvsc")
+        vsc = _over_seeds(_with_timing(own, tm), "vsc")
+        afvsc = _over_seeds(_with_timing(own, tm), "afvsc")
+        afvsc_fast = _over_seeds(_with_timing(fast, tm), "afvsc")
         dx, dth = (float(np.median(vsc[k])) / lap[k] - 1 for k in ("rms_xy_e", "rms_theta_e"))
         rows.append([
             label,
             f"{dx:+.1%} / {dth:+.1%}",
-            f"{100 * np.mean(afvsc['lost']):.0f}%",
+            _share(afvsc["lost"]),
             _dist(afvsc_fast["rms_theta_e"]),
         ])  # fmt: skip
     header = [
         "timing",
         "VSC, own ramps: median / recorded lap - 1 (xy_e / theta_e)",
-        "AFVSC, own ramps: lost",
+        "AFVSC, own ramps: lost or stopped [95% interval]",
         "AFVSC, run-robot's SETA/SETRA: theta_e [rad] median [10-90%]",
     ]
     return f"{SEEDS} seeds each:\n\n" + _table(header, rows)

@@ -29,6 +29,7 @@ from ..model.identification import (
     fit_timing,
     spread_goodness,
     timing_under,
+    velocity_handling,
 )
 from ..robot.run_log import read_velocity_log
 from ..sim.run_folders import write_text_atomic
@@ -145,7 +146,7 @@ def identify_command(
             "set-point handling on the kinematic drive (the PD loop is not fitted)"
         )
     if timing_only:
-        params = _velocity_handling(start_fw, start_delay)
+        params = velocity_handling(start_fw, start_delay)
         log_timings, result = timing_under(logs, params), None
     else:
         result = fit_kinematic(logs, start_fw, start_delay)
@@ -163,12 +164,6 @@ def identify_command(
     experiment = parse_experiment(whole, f"--out {out}")
     write_text_atomic(out, dump_experiment(experiment))
     console.print(f"wrote {out}")
-
-
-def _velocity_handling(fw: Firmware, delay: int) -> dict[str, Any]:
-    """A firmware section's velocity handling as the replay takes it (`FitResult.fitted`)."""
-    params: dict[str, Any] = {k: float(getattr(fw, k)) for k in CONTINUOUS}
-    return {**params, "reversal": fw.reversal, "delay": delay, "snap": tuple(fw.snap)}
 
 
 def _print_fit(console: Console, result: FitResult, logs: list[Any]) -> None:

@@ -267,7 +267,7 @@ FIRMWARE_PRESETS: dict[str, dict[str, Any]] = {
             "phase_walk": 0.01,
             "late_window": 0.3,
             "start_late": 1.0,
-            "late_share": (0.55, 0.71),
+            "late_share": (0.88, 1.12),
             "late_spell": (9.42, 0.8),
         },
     },

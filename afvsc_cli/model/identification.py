@@ -449,8 +449,8 @@ def _observed(timing: FirmwareTiming, cycles: Sequence[np.ndarray], draws: int) 
     from .command_timing import draw_late_spells
 
     return np.array(
-        [[draw_late_spells(timing, seed, int(c.max()) + 1)[c].mean() for seed in range(draws)]
-         for c in cycles]
+        [[draw_late_spells(timing, i * draws + k, int(c.max()) + 1)[c].mean()
+          for k in range(draws)] for i, c in enumerate(cycles)]
     )  # fmt: skip
 
 
@@ -504,19 +504,18 @@ def spread_goodness(
     draws: int = 200,
 ) -> SpreadGoodness:  # fmt: skip
     """`SpreadGoodness` of a timing with late_share against the logs' own figures (the runs
-    `fit_spread` used, `runs`); seeds 0 .. draws - 1 for every run (reproducible)."""
+    `fit_spread` used, `runs`); run i's model runs have seeds i draws .. (i + 1) draws - 1
+    (reproducible, each its own share)."""
     from scipy import stats
 
     from .command_timing import draw_late_spells
 
     used = {r.name for r in runs}
     model_shares, model_spells = [], []
-    for t in timings:
-        if t.name not in used:
-            continue
+    for i, t in enumerate(t for t in timings if t.name in used):
         cycles = _run_cycles(t)
-        for seed in range(draws):
-            late = draw_late_spells(timing, seed, int(cycles.max()) + 1)[cycles]
+        for k in range(draws):
+            late = draw_late_spells(timing, i * draws + k, int(cycles.max()) + 1)[cycles]
             model_shares.append(late.mean())
             n_spells = int(np.sum(late[1:] & ~late[:-1]) + late[0])
             if n_spells:
@@ -535,6 +534,12 @@ def spread_goodness(
         ad_pvalue=float(ad.pvalue),
         spell_ks_pvalue=float(stats.ks_2samp(spells, model_spells).pvalue),
     )
+
+
+def velocity_handling(fw: Firmware, delay: int) -> dict[str, Any]:
+    """A firmware section's velocity handling as the replay takes it (`FitResult.fitted`)."""
+    params: dict[str, Any] = {k: float(getattr(fw, k)) for ax in AXES for k in AXIS_PARAMS[ax]}
+    return {**params, "reversal": fw.reversal, "delay": delay, "snap": tuple(fw.snap)}
 
 
 def timing_under(logs: Sequence[Log], params: dict[str, Any]) -> list[LogTiming]:

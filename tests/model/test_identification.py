@@ -33,6 +33,7 @@ from afvsc_cli.model.identification import (
     replay_log,
     spread_goodness,
     timing_under,
+    velocity_handling,
 )
 from afvsc_cli.model.plant import integrate_pose
 from afvsc_cli.ops import ARRAY
@@ -209,10 +210,7 @@ def test_the_amrisim_preset_timing_is_what_identify_finds_in_the_closed_loop_lap
     (data/amrisim/laps and the earlier lap) under the preset's velocity handling (fitted to
     the probes), rounded as the fragment writes it; the spread fits the laps' shares."""
     logs = [read_velocity_log(p)[0] for p in [*sorted(LAPS.iterdir()), LAP]]
-    fw = Firmware(preset="amrisim")
-    params = {k: float(getattr(fw, k)) for ax in AXES for k in AXIS_PARAMS[ax]}
-    params.update(reversal=fw.reversal, delay=1, snap=tuple(fw.snap))
-    timings = timing_under(logs, params)
+    timings = timing_under(logs, velocity_handling(Firmware(preset="amrisim"), 1))
     fit = fit_timing(timings)
     preset = FIRMWARE_PRESETS["amrisim"]["timing"]
     assert fit.start_late is not None and fit.late_window is not None and fit.spread
