@@ -111,9 +111,11 @@ def main() -> None:
     for name, variants in families.items():
         lost, failed, rms = _outcomes(variants, args.controller)
         ok = ~lost & ~failed
-        shown = f"{np.median(rms[ok]):.3f} [{np.min(rms[ok]):.3f}, {np.max(rms[ok]):.3f}]"
+        shown = "-"
+        if ok.any():
+            shown = f"{np.median(rms[ok]):.3f} [{np.min(rms[ok]):.3f}, {np.max(rms[ok]):.3f}]"
         print(f"| {name} | {len(variants)} | {int(ok.sum())} | {int(lost.sum())} | "
-              f"{int(failed.sum())} | {shown if ok.any() else '-'} |")  # fmt: skip
+              f"{int(failed.sum())} | {shown} |", flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -12,7 +12,10 @@ around its best point and polished with scipy.optimize.differential_evolution. T
 command one cycle longer where that matches the next SIP better (the late cycles of
 `command_timing`); the share of such cycles is reported. A parameter the logs never make
 active (no ramp it bounds, no command beyond the cap) is reported as undetermined and keeps
-its starting value. Pure: arrays in, results out; the CLI (`afvsc identify`) does the I/O.
+its starting value. Over several logs the timing is also taken per run (its late share,
+its late spells) and fitted as a spread over runs (`fit_spread`), which `spread_goodness`
+holds against the runs with two-sample tests. Pure: arrays in, results out; the CLI
+(`afvsc identify`) does the I/O.
 """
 
 from __future__ import annotations
