@@ -5,12 +5,13 @@ usage: python scripts/lap_sensitivity.py RUN REPLAY.yaml [--controller NAME] [--
 
 RUN is a run-robot folder, REPLAY.yaml the config `afvsc identify RUN --replay-timing --out
 REPLAY.yaml` wrote for it. Runs the replay as given, then families of small perturbations of
-it through the batch engine and prints, per family, how many of its variants tracked, lost
-the trajectory (summary.json's `lost`) or stopped at the singular point of (18), and the
-xy_e RMS of those that tracked (median, range):
+it through the batch engine and prints, per family, how many of its variants kept the
+trajectory, lost
+it (summary.json's `lost`) or stopped at the singular point of (18), and the
+xy_e RMS of those not lost (median, range):
 
 - uncertain flags: the cycles whose lateness the log cannot show (identify gives them their
-  nearest informative neighbour's flag) drawn late or on time at random;
+  nearest informative neighbour's flag) all on time, all late, or drawn at random;
 - one flag: each of the first cycles' flags (to --last) flipped alone;
 - start pose: q_e(0) moved by up to half a SIP unit (0.29 mm, 0.77 mrad) at random, and
   by a fifth of that;
@@ -74,6 +75,8 @@ def main() -> None:
         return v
 
     families: dict[str, list[dict[str, Any]]] = {"as replayed": [base]}
+    families["uncertain flags all on time"] = [with_flags(given - set(uncertain))]
+    families["uncertain flags all late"] = [with_flags(given | set(uncertain))]
     families["uncertain flags drawn"] = [
         with_flags((given - set(uncertain)) | {c for c in uncertain if rng.random() < 0.5})
         for _ in range(args.variants)
@@ -105,8 +108,8 @@ def main() -> None:
     families["commands unrounded"] = [raw]
     print(f"{args.run}: {args.controller}, {len(informative)} informative cycles, "
           f"{len(uncertain)} uncertain of {n}")  # fmt: skip
-    print("| perturbation | variants | tracked | lost | stopped singular (18) | "
-          "xy_e RMS [m] of those tracked |")  # fmt: skip
+    print("| perturbation | variants | not lost | lost | stopped singular (18) | "
+          "xy_e RMS [m] of those not lost |")  # fmt: skip
     print("|---|---|---|---|---|---|")
     for name, variants in families.items():
         lost, failed, rms = _outcomes(variants, args.controller)

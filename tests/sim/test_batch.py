@@ -293,6 +293,9 @@ def test_each_run_draws_its_own_timing_as_the_single_run_simulator_does(config):
     assert set(res.summary(0)) >= {"off_track_time", "lost"}
 
 
+PHASE = {"late_share": None, "late_spell": None}  # late cycles by the phase's late_window
+
+
 def _with_timing(run, **timing):
     fw = run.realistic.firmware
     new_fw = fw.model_copy(update={"timing": fw.timing.model_copy(update=timing)})
@@ -308,8 +311,14 @@ def test_given_late_cycles_act_as_the_drawn_ones_in_both_engines():
     run = load_experiment(CONFIGS / "eight-amrisim.yaml").for_controller("vsc", 10.0)
     n = run.control_steps
     pairs = [
-        (_with_timing(run, late_cycles=tuple(range(n))), _with_timing(run, late_window=1.0)),
-        (_with_timing(run, late_cycles=()), _with_timing(run, late_window=0.0, start_late=0.0)),
+        (
+            _with_timing(run, late_cycles=tuple(range(n))),
+            _with_timing(run, **PHASE, late_window=1.0),
+        ),
+        (
+            _with_timing(run, late_cycles=()),
+            _with_timing(run, **PHASE, late_window=0.0, start_late=0.0),
+        ),
     ]
     for given, drawn in pairs:
         assert simulate(given).summary()["rms_xy_e"] == simulate(drawn).summary()["rms_xy_e"]
