@@ -6,9 +6,8 @@ usage: python scripts/lap_sensitivity.py RUN REPLAY.yaml [--controller NAME] [--
 RUN is a run-robot folder, REPLAY.yaml the config `afvsc identify RUN --replay-timing --out
 REPLAY.yaml` wrote for it. Runs the replay as given, then families of small perturbations of
 it through the batch engine and prints, per family, how many of its variants kept the
-trajectory, lost
-it (summary.json's `lost`) or stopped at the singular point of (18), and the
-xy_e RMS of those not lost (median, range):
+trajectory, lost it (summary.json's `lost`) or stopped at the singular point of (18), and
+the xy_e RMS of those not lost (median, range):
 
 - uncertain flags: the cycles whose lateness the log cannot show (identify gives them their
   nearest informative neighbour's flag) all on time, all late, or drawn at random;
