@@ -58,10 +58,13 @@ def run_robot_command(
 
     Each run gets its own folder, OUT/<name>/robot/<controller>/<UTC time>/ (dry-run/
     instead of robot/ for a dry run); on a terminal a live line shows how it goes.
-    Exit code 0 completed, 1 aborted (tracking bound, link lost, error) or the robot not seen
-    at rest after the stop, 2 bad input or no
-    connection, 128+N on signal N (129 SIGHUP, 130 Ctrl-C, 131 SIGQUIT, 143 SIGTERM).
-    Every way out stops the robot; the console says in red when it was not seen at rest.
+    Exit code 0 completed, 1 aborted (tracking bound, link lost, robot alarm, robot not
+    taking commands, error) or the robot not seen at rest after the stop, 2 bad input or no
+    connection, 3 the run folder could not be written whole (disk full: the robot was
+    stopped first), 128+N on signal N (129 SIGHUP, 130 Ctrl-C, 131 SIGQUIT, 143 SIGTERM,
+    148 Ctrl-Z: the robot is stopped and the run ends before the process suspends).
+    Every way out stops the robot; the console says in red when it was not seen at rest;
+    a second Ctrl-C during the stop's wait cuts it short (motors off, then close).
     """
     config = config or default_experiment_path()
     experiment = load_experiment(config)
@@ -101,7 +104,10 @@ def end_of_run(result: SessionResult, completed: Callable[[], str], what: str) -
     """Say how a robot run ended (`completed()` if it did; in red where the robot was not
     seen at rest); exit with the session's code unless it completed with the robot at rest."""
     s, rest = result.summary, result.stop.at_rest
-    if result.status == "completed":
+    if result.output_error is not None:
+        _red(f"afvsc: {what} output failed: {result.output_error}; robot: {s['stop']}; "
+             f"{s['steps']} rows kept whole in {result.path}", sys.stderr)  # fmt: skip
+    elif result.status == "completed":
         print(completed(), flush=True)
         if not rest:
             _red(f"afvsc: the robot may still be moving: {s['stop']}", sys.stderr)

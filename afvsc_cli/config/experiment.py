@@ -455,6 +455,15 @@ class RunRobot(Model):
     baud: int | None = Field(
         None, gt=0, le=4_000_000, description="serial baud rate; default the model's (ARIA: 9600)"
     )
+    # the robot's own alarms (SIP flags, docs/robot.md): which end a run, after how many SIPs
+    stop_on_alarms: list[Literal["motors_off", "estop", "stall", "bumper"]] = Field(
+        ["motors_off", "estop", "stall", "bumper"],
+        max_length=4,
+        description="robot alarms that end the run (motors_off is not counted in --dry-run)",
+    )
+    alarm_sips: int = Field(
+        2, ge=1, le=50, description="SIPs in a row that must show an alarm before the run ends"
+    )
 
 
 _LEGACY_RUN_ROBOT_KEYS = ("max_v", "max_omega", *ACCELERATION_KEYS)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -89,6 +90,11 @@ def handshake(link: Link, timeout: float, attempts: int) -> Peer:
 
 def _no_sync(link: Link, sent: int) -> str:
     p = link.parser
+    if link.bytes_in and not p.packets and not (p.checksum_errors or p.bad_counts or p.discarded):
+        return (
+            f"{link.name}: the peer answers too slowly: {link.bytes_in} bytes, no complete packet"
+            " within run_robot.sync_timeout per sync (a slow or congested link?)"
+        )
     if link.bytes_in and not p.packets:
         return (
             f"{link.name}: the peer answers but not in the ARCOS protocol ({link.bytes_in} bytes,"
@@ -157,42 +163,61 @@ def _send_quietly(link: Link, data: bytes) -> bool:
 # Decelerations assumed where robot_settings sent none (the robot kept its own, unknown
 # here): slower than any preset's, so the wait errs long.
 UNSENT_DECEL = (0.3, 0.8)  # m/s^2, rad/s^2
+MAX_REST_WAIT = 5.0  # s: ENABLE 0 and CLOSE go out by then whatever the SIPs claim
+DELIVERY_WAIT = 2.0  # s: how long the stop waits for its commands to leave the send queue
+SAY_AFTER = 1.0  # s of waiting before the console is told what the stop waits for
 
 
 def rest_wait(
     speeds: tuple[float, float] | None, settings: RobotSettings, caps: tuple[float, float]
 ) -> float:
     """How long to wait for rest after STOP: the time the decelerations need to bring the
-    last reported speeds (the caps if none was reported) to zero, times REST_WAIT_FACTOR,
-    plus REST_WAIT_MARGIN for the SIPs that show it."""
+    last reported speeds (the caps if none was reported; never above the caps, which a
+    SIP may claim) to zero, times REST_WAIT_FACTOR, plus REST_WAIT_MARGIN for the SIPs
+    that show it; at most MAX_REST_WAIT."""
     v, w = speeds if speeds is not None else caps
+    v, w = min(abs(v), caps[0]), min(abs(w), caps[1])
     trans = settings.trans_decel or UNSENT_DECEL[0]
     rot = settings.rot_decel or UNSENT_DECEL[1]
-    need = max(abs(v) / trans, abs(w) / rot)
-    return REST_WAIT_FACTOR * need + REST_WAIT_MARGIN
+    need = max(v / trans, w / rot)
+    return min(REST_WAIT_FACTOR * need + REST_WAIT_MARGIN, MAX_REST_WAIT)
 
 
 @dataclass
 class StopReport:
-    """What the safe stop could do: the commands that went out, and whether the SIPs
-    showed the robot at rest (and how long after the first STOP)."""
+    """What the safe stop could do: the commands written, whether they left the send
+    queue (delivered), and whether the SIPs showed the robot at rest (and how long after
+    the first STOP)."""
 
     sent: list[str] = field(default_factory=list)
     failed: list[str] = field(default_factory=list)
+    undelivered: list[str] = field(default_factory=list)
+    delivery_known: bool = True
+    unsent_bytes: int | None = 0
     stop_packets: int = 0
     at_rest: bool = False
     at_rest_after_s: float | None = None
     wait_s: float = 0.0
+    cut_short: bool = False
     note: str = ""
+
+    @property
+    def stop_delivered(self) -> bool:
+        """A STOP was written and left the send queue (or the port cannot tell)."""
+        return "STOP" in self.sent and "STOP" not in self.undelivered
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "stopped_at_rest": self.at_rest,
             "at_rest_after_s": self.at_rest_after_s,
             "rest_wait_s": self.wait_s,
+            "rest_wait_cut_short": self.cut_short,
             "stop_packets_sent": self.stop_packets,
             "commands_sent": self.sent,
             "commands_failed": self.failed,
+            "commands_not_delivered": self.undelivered,
+            "delivery_checked": self.delivery_known,
+            "unsent_bytes_at_close": self.unsent_bytes,
         }
 
     @property
@@ -200,36 +225,74 @@ class StopReport:
         """One phrase for the console and summary.json's `stop`."""
         if not self.sent:
             return "the robot could not be reached to stop it (no command could be sent)"
-        sent = ", ".join(dict.fromkeys(self.sent))
-        failed = f"; could not send {', '.join(self.failed)}" if self.failed else ""
+        names = list(dict.fromkeys(self.sent))
+        taken = [n for n in names if n not in self.undelivered]
+        parts = []
+        if not self.delivery_known:
+            parts.append(f"{', '.join(names)} written (this port cannot tell if delivered)")
+        else:
+            if taken:
+                parts.append(f"{', '.join(taken)} delivered")
+            if self.undelivered:
+                gone = list(dict.fromkeys(self.undelivered))
+                parts.append(f"{', '.join(gone)} written but NOT delivered ({self.unsent_bytes} "
+                             f"bytes still unsent after {DELIVERY_WAIT:g} s)")  # fmt: skip
+        if self.failed:
+            parts.append(f"could not write {', '.join(dict.fromkeys(self.failed))}")
         if self.at_rest:
             rest = f"at rest after {self.at_rest_after_s:.2f} s"
+        elif self.cut_short:
+            rest = "NOT seen at rest: the wait was cut short by a signal"
         else:
             rest = f"NOT seen at rest within {self.wait_s:.2f} s{self.note}"
-        return f"{sent} sent{failed}; {rest}"
+        return "; ".join([*parts, rest])
 
 
-def safe_stop(link: Link, factors: ModelFactors, wait: float, cycle: float) -> StopReport:
-    """STOP, repeated every SIP cycle until the SIPs show rest or `wait` seconds have gone,
-    then ENABLE 0 and CLOSE. Every command is tried whatever failed before it: a link that
-    cannot be read may still carry a STOP. Never raises."""
+def safe_stop(
+    link: Link,
+    factors: ModelFactors,
+    wait: float,
+    cycle: float,
+    cut_short: Callable[[], bool] = lambda: False,
+    say: Callable[[str], None] = lambda _: None,
+) -> StopReport:
+    """STOP, repeated every SIP cycle until the SIPs show rest, `wait` seconds have gone or
+    `cut_short()` (a further signal), then ENABLE 0 and CLOSE; then up to DELIVERY_WAIT
+    seconds for what was written to leave the send queue (reading meanwhile), each command
+    reported delivered or not. Every command is tried whatever failed before it: a link
+    that cannot be read may still carry a STOP. `say` tells the console what a long wait
+    waits for. Never raises."""
     report = StopReport(wait_s=wait)
+    ends: list[tuple[str, int]] = []  # each command written and the byte count after it
 
     def send(name: str, data: bytes) -> bool:
         ok = _send_quietly(link, data)
         (report.sent if ok else report.failed).append(name)
+        if ok:
+            ends.append((name, link.bytes_out))
         return ok
 
     t0 = time.monotonic()
     writes_ok = send("STOP", codec.stop())
     report.stop_packets, next_stop, deadline = int(writes_ok), t0 + cycle, t0 + wait
+    told = False
     while (now := time.monotonic()) < deadline:
-        if now >= next_stop and writes_ok:  # once per SIP cycle until rest is seen
+        if cut_short():
+            report.cut_short = True
+            break
+        if not told and now - t0 >= SAY_AFTER:
+            told = True
+            say(f"stopping: STOP sent {report.stop_packets} times, waiting up to "
+                f"{deadline - now:.1f} s more for a SIP showing the robot at rest "
+                "(Ctrl-C again: motors off now)")  # fmt: skip
+        if now >= next_stop:  # once per SIP cycle until rest is seen, a failed write too
             writes_ok = _send_quietly(link, codec.stop())
-            report.stop_packets += writes_ok
+            if writes_ok:
+                report.stop_packets += 1
+                ends.append(("STOP", link.bytes_out))
             next_stop = next_stop + cycle if next_stop + cycle > now else now + cycle
-        left = (min(deadline, next_stop) if writes_ok else deadline) - now
-        if not writes_ok and link.read_failed:
+        left = min(deadline, next_stop) - now
+        if link.write_failed and link.read_failed:
             break  # neither direction works: nothing more to do
         if link.read_failed:
             time.sleep(max(0.0, left))  # nothing to read: keep sending STOP blind
@@ -252,4 +315,28 @@ def safe_stop(link: Link, factors: ModelFactors, wait: float, cycle: float) -> S
     send("ENABLE 0", codec.enable(False))
     time.sleep(0.1)  # ARIA waits 100 ms between ENABLE 0 and CLOSE
     send("CLOSE", codec.close())
+    _check_delivery(link, report, ends, say)
     return report
+
+
+def _check_delivery(
+    link: Link, report: StopReport, ends: list[tuple[str, int]], say: Callable[[str], None]
+) -> None:
+    """Wait (bounded) for the stop's commands to leave the send queue; record which did not."""
+    if not ends:
+        return
+    if link.delivered(ends[-1][1]) is False:
+        say(f"waiting up to {DELIVERY_WAIT:g} s for the robot to take the stop commands "
+            f"({link.unsent()} bytes not yet taken)")  # fmt: skip
+    done = link.await_delivery(ends[-1][1], DELIVERY_WAIT)
+    report.unsent_bytes = link.unsent()
+    if done is None:
+        report.delivery_known = False
+        return
+    if done:
+        return
+    taken = link.bytes_out - (report.unsent_bytes or 0)
+    stops = [end for name, end in ends if name == "STOP"]
+    if stops and stops[0] > taken:  # not even the first STOP got through
+        report.undelivered.append("STOP")
+    report.undelivered += [name for name, end in ends if name != "STOP" and end > taken]

@@ -4,10 +4,13 @@ Per SIP (100 ms): odometric pose -> reference at t = time since the first SIP ->
 -> the controller `simulate` uses -> clamp to robot_settings' caps -> VEL (mm/s) and RVEL
 (deg/s) in one write -> one flushed row. The reference is placed rigidly (rotated and
 translated) so that the first odometric pose has exactly the configured error q_e(0).
-The controller's dt is the nominal SIP cycle times the number of cycles since the last SIP
-(1 unless SIPs were lost), not the jittery PC-side interval, and the reference's time t is
-the time since the first SIP rounded to whole cycles: the robot samples on its own clock,
-and the run stays reproducible (a run against the emulator repeats `simulate`).
+Time is the client's own clock: the reference's t is the time since the first SIP
+rounded to whole control periods (`sampling.control_period`, else 100 ms), the
+controller's dt the difference of two such times (one period unless SIPs were lost), and
+a second SIP within the same period is not stepped on; a robot's claimed cycle is never
+used. Rounding drops the PC-side jitter, so a run against the emulator repeats `simulate`.
+The robot's alarms (alarms.py), a send queue that keeps growing and a SIP rate away from
+the control period (link_checks.py) end the run.
 """
 
 from __future__ import annotations
@@ -22,13 +25,15 @@ import numpy as np
 
 from ..config import Experiment, RunRobot
 from ..control.controllers import build_controller
-from ..errors import ProtocolError, RobotLinkError, SimulationError
+from ..errors import OutputError, ProtocolError, RobotLinkError, SimulationError
 from ..model.command_link import CommandLink
 from ..model.posture import posture_error, wrap_angle
 from ..model.trajectory import reference
 from ..sim.simulator import COLUMNS
 from ..sim.summary import signal_metrics
+from .alarms import AlarmRule, alarm_mask
 from .client import prepare_motion
+from .link_checks import SendBacklog, SipRate
 from .port import READ_CHUNK, Link
 from .protocol import codec
 from .protocol.codec import MAX_COUNT, SIP_IDS
@@ -36,7 +41,7 @@ from .protocol.sip import ModelFactors, Sip, decode_sip
 from .protocol.sip_odometry import Odometry, velocities
 from .run_log import RunLog
 
-ROBOT_COLUMNS = ("v_sent", "omega_sent", "latency", "battery", "stall")
+ROBOT_COLUMNS = ("v_sent", "omega_sent", "latency", "battery", "stall", "flags", "alarms")
 NOMINAL_CYCLE = 0.1  # s, when the robot's CONFIG gives none
 PULSE_EVERY = 0.5  # s of silence before a PULSE (ARIA's rhythm)
 SETTLE_CYCLES = 1.5  # SIPs read this soon after SETO may predate it: dropped
@@ -110,6 +115,7 @@ class StopFlag:
 
     signal: int | None = None
     name: str = ""
+    count: int = 0  # stop signals so far (a later one cuts the safe stop's wait short)
 
 
 # the series summary.json's metrics are computed from (see summary.signal_metrics)
@@ -130,6 +136,7 @@ class LoopResult:
     periods: list[float] = field(default_factory=list)
     latencies: list[float] = field(default_factory=list)
     last_speeds: tuple[float, float] | None = None  # (v, omega) of the last valid SIP
+    elapsed: float = 0.0  # s on the client's clock: the last row's t plus one period
     series: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in SUMMARY_SERIES})
 
     def abort(self, reason: str) -> None:
@@ -187,7 +194,7 @@ def settled_sips(
     link (FloodGuard), saying which in `res`; counts SIPs and bad SIPs and keeps the last
     reported speeds in `res`; in a dry run sends PULSEs to keep the link open.
     """
-    flood = FloodGuard(cycle)
+    flood, backlog, rate = FloodGuard(cycle), SendBacklog(rr.link_timeout), SipRate(cycle)
     last_sip = time.monotonic()
     settled = last_sip + SETTLE_CYCLES * cycle
     while True:
@@ -197,11 +204,12 @@ def settled_sips(
             return
         got = link.receive(0.05)
         now = time.monotonic()
-        too_much = flood.check(now, link.bytes_in, res.sips)
+        too_much = flood.check(now, link.bytes_in, res.sips) or backlog.check(now, link.unsent())
         if too_much:
             res.abort(too_much)
             return
-        if now - last_sip > rr.link_timeout:  # nothing, or nothing but junk and bad SIPs
+        fresh = got is not None and got[0].id in SIP_IDS  # read now, maybe after a pause
+        if not fresh and now - last_sip > rr.link_timeout:  # nothing, or junk and bad SIPs
             res.link_lost = True
             res.abort(f"link lost: no valid SIP for {rr.link_timeout:g} s")
             return
@@ -218,6 +226,10 @@ def settled_sips(
         res.sips += 1
         last_sip = t_rx
         res.last_speeds = velocities(sip, factors)
+        off_rate = rate.check(t_rx)
+        if off_rate:
+            res.abort(off_rate)
+            return
         if t_rx >= settled:
             yield sip, t_rx
 
@@ -241,17 +253,22 @@ def control_loop(
     odo = Odometry(factors)
     duration = experiment.sampling.duration
     ref: PlacedReference | None = None
-    t0 = t_prev = None
+    t0 = t_prev = t_last = None
+    alarms = AlarmRule((a for a in rr.stop_on_alarms if not dry_run or a != "motors_off"),
+                       rr.alarm_sips)  # fmt: skip
     try:
         prepare_motion(link, experiment.robot_settings, dry_run)
         for sip, t_rx in settled_sips(link, rr, stop, res, cycle, dry_run, factors):
             odo = odo.update(sip)
             if t0 is None or ref is None:
                 t0, ref = t_rx, PlacedReference(experiment, (odo.x, odo.y, odo.theta))
-            n_cycles = 1 if t_prev is None else max(1, round((t_rx - t_prev) / cycle))
-            t = cycle * round((t_rx - t0) / cycle)  # the robot's clock: whole cycles
+            t = cycle * round((t_rx - t0) / cycle)  # the client's clock in whole periods
+            if t_last is not None and t <= t_last:
+                continue  # a second SIP within one period: one controller step per period
+            step = cycle if t_last is None else t - t_last
             if t >= duration - 0.5 * cycle:
                 return res
+            t_last = t
             if t_prev is not None:
                 res.periods.append(t_rx - t_prev)
             t_prev = t_rx
@@ -260,7 +277,7 @@ def control_loop(
             xy = math.hypot(xe, ye)
             v, w = velocities(sip, factors)
             try:
-                cmd, cs = ctrl.step(cs, xe, ye, te, vr, wr, n_cycles * cycle)
+                cmd, cs = ctrl.step(cs, xe, ye, te, vr, wr, step)
             except SimulationError as exc:
                 res.abort(f"t={t:.2f} s, x_e={xe:.4g}: {exc}")
                 return res
@@ -281,15 +298,20 @@ def control_loop(
                 cmd.v_c, cmd.omega_c, v, w, cmd.v_c - v, cmd.omega_c - w,
                 cmd.sigma1, cmd.sigma2, cmd.sigma1_star, cmd.sigma2_star, cmd.comp1, cmd.comp2,
                 *cmd.extra, v_mm / 1000.0, math.radians(w_deg), latency, sip.battery / 10.0,
-                sip.stall,
+                sip.stall, sip.flags, alarm_mask(sip),
             ))  # fmt: skip
             res.rows += 1
+            res.elapsed = t + cycle
             if live is not None:
                 span = sum(res.periods[-10:])  # zero when a flood brings SIPs at once
                 rate = min(len(res.periods), 10) / span if span > 0 else math.nan
                 live(LiveStatus(t, duration, xy, te, rate, latency))
             for key, value in zip(SUMMARY_SERIES, (xy, te, cmd.v_c, cmd.omega_c, v, w)):
                 res.series[key].append(value)
+            alarm = alarms.check(sip, t)
+            if alarm:
+                res.abort(alarm)
+                return res
             if too_far:
                 res.abort(
                     f"t={t:.2f} s: tracking error xy_e = {xy:.3f} m is above "
@@ -300,6 +322,9 @@ def control_loop(
     except RobotLinkError as exc:
         res.link_lost = True
         res.abort(str(exc))
+        return res
+    except OutputError as exc:
+        res.abort(f"output failed: {exc}")
         return res
     except Exception as exc:  # any other failure must still end in a safe stop
         res.abort(f"unexpected error: {type(exc).__name__}: {exc}")
@@ -330,7 +355,8 @@ def loop_timing(res: LoopResult, cycle: float) -> dict[str, Any]:
     return {
         "steps": res.rows,
         "dt": cycle,
-        "duration": res.rows * cycle,
+        "duration": res.elapsed,
+        "sip_rate_hz": (len(periods) / float(np.sum(periods))) if periods.size else None,
         "bad_sips": res.bad_sips,
         "control_period_mean_s": stat(periods, np.mean),
         "control_period_jitter_s": stat(periods, np.std),

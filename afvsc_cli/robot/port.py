@@ -9,8 +9,11 @@ pyserial's `socket://`, for MobileSim/AMRISim and the emulator), or any pyserial
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import re
 import select
+import struct
+import termios
 import time
 from collections import deque
 from typing import Any
@@ -54,6 +57,11 @@ def open_port(port: str, baud: int) -> Any:
         raise RobotLinkError(f"{port}: cannot open: {_reason(exc)}") from None
 
 
+def _is_socket(port: Any) -> bool:
+    """A pyserial socket:// port (its descriptor is a TCP socket)."""
+    return getattr(port, "_socket", None) is not None
+
+
 def _reason(exc: BaseException) -> str:
     text = str(exc)
     if "returned no data" in text or "disconnected" in text:  # pyserial's words for EOF
@@ -85,6 +93,7 @@ class Link:
         self.write_failed = False
         self.last_write = 0.0
         self.bytes_in = 0
+        self.bytes_out = 0  # bytes written (handed to the port)
         self.recording: list[bytes] | None = None  # a list: every write is kept in it
         self.packets_dropped = 0
         try:
@@ -105,6 +114,7 @@ class Link:
             self.write_failed = True
             raise RobotLinkError(f"{self.name}: link lost while writing: {_reason(exc)}") from None
         self.last_write = time.monotonic()
+        self.bytes_out += len(data)
         if self.recording is not None:
             self.recording.append(data)
 
@@ -127,6 +137,43 @@ class Link:
         while (left := deadline - time.monotonic()) > 0:
             n += self.receive(left) is not None
         return n
+
+    def unsent(self) -> int | None:
+        """Bytes written but not yet taken by the peer, or None where the port cannot say.
+
+        A serial device: pyserial's `out_waiting` (not yet on the line). A TCP socket: the
+        kernel's send queue (ioctl SIOCOUTQ, the same request as TIOCOUTQ on Linux): bytes
+        the robot's side has not acknowledged, so 0 means everything reached its kernel.
+        """
+        try:
+            if self._fd is not None and _is_socket(self.port):
+                raw = fcntl.ioctl(self._fd, termios.TIOCOUTQ, b"\0\0\0\0")
+                return int(struct.unpack("i", raw)[0])
+            return int(self.port.out_waiting)
+        except (AttributeError, NotImplementedError, OSError, serial.SerialException, ValueError):
+            return None
+
+    def delivered(self, offset: int) -> bool | None:
+        """Whether the first `offset` bytes ever written have left the send queue (None:
+        the port cannot tell)."""
+        unsent = self.unsent()
+        return None if unsent is None else self.bytes_out - unsent >= offset
+
+    def await_delivery(self, offset: int, timeout: float) -> bool | None:
+        """Wait up to `timeout` s for the first `offset` bytes written to leave the send
+        queue, reading (and dropping) what arrives meanwhile so that the peer, blocked on
+        its own writes, may go back to reading. True, False when time ran out, None when
+        the port cannot tell."""
+        deadline = time.monotonic() + timeout
+        while True:
+            done = self.delivered(offset)
+            if done is None or done or time.monotonic() >= deadline:
+                return done
+            if self.read_failed:
+                time.sleep(POLL)
+                continue
+            with contextlib.suppress(RobotLinkError):
+                self.receive(min(0.01, max(0.0, deadline - time.monotonic())))
 
     def _wait(self, timeout: float) -> None:
         if self._fd is None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import shutil
 from collections.abc import Sequence
 from pathlib import Path
@@ -35,33 +36,68 @@ class RunLog:
         self.path = path
         self.columns = tuple(columns)
         self.rows = 0
+        self.failure: str | None = None  # why rows could no longer be written
+        self.csv_path = path / "timeseries.csv"
+        self._fd: int | None = None
         try:
             if path.exists():
                 shutil.rmtree(path)
             path.mkdir(parents=True)
             (path / "config.yaml").write_text(dump_experiment(experiment), encoding="utf-8")
-            self._csv = open(path / "timeseries.csv", "w", encoding="utf-8", buffering=1)  # noqa: SIM115
-            self._csv.write(",".join(self.columns) + "\n")
+            self._fd = os.open(self.csv_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+            self._size = 0
+            self._write((",".join(self.columns) + "\n").encode())
         except OSError as exc:
+            self.close()
             raise OutputError(f"{path}: cannot write the run folder: {exc}") from None
 
+    def _write(self, data: bytes) -> None:
+        """Append data whole or not at all: a failed write is cut back to the last row."""
+        assert self._fd is not None
+        done = 0
+        try:
+            while done < len(data):
+                done += os.write(self._fd, data[done:])
+        except OSError:
+            if done:
+                os.ftruncate(self._fd, self._size)
+            raise
+        self._size += done
+
     def append(self, row: Sequence[float]) -> None:
-        """One row, flushed to the file (line buffering) before returning."""
+        """One row, written whole to the file (no partial line, even on a full disk) before
+        returning; OutputError names the file and the row when it cannot be."""
         if len(row) != len(self.columns):
             raise ValueError(f"row of {len(row)} values for {len(self.columns)} columns")
-        self._csv.write(",".join(CSV_FORMAT % v for v in row) + "\n")
+        if self.failure is not None or self._fd is None:
+            raise OutputError(self.failure or f"{self.csv_path}: closed")
+        try:
+            self._write((",".join(CSV_FORMAT % v for v in row) + "\n").encode())
+        except OSError as exc:
+            self.failure = (f"{self.csv_path}: cannot write row {self.rows + 1}: "
+                            f"{exc.strerror or exc}")  # fmt: skip
+            raise OutputError(self.failure) from None
         self.rows += 1
 
     def finish(self, summary: dict[str, Any]) -> None:
-        """Close the time series and write summary.json (non-finite numbers as null)."""
-        if not self._csv.closed:
-            self._csv.close()
+        """Close the time series and write summary.json (non-finite numbers as null);
+        OutputError naming the file when it cannot be written."""
+        self.close()
         text = json.dumps(_finite(summary), indent=2, allow_nan=False) + "\n"
-        write_text_atomic(self.path / "summary.json", text)
+        try:
+            write_text_atomic(self.path / "summary.json", text)
+        except OutputError:
+            raise
+        except OSError as exc:
+            raise OutputError(f"{self.path / 'summary.json'}: cannot be written: {exc}") from None
 
     def close(self) -> None:
-        if not self._csv.closed:
-            self._csv.close()
+        if self._fd is not None:
+            fd, self._fd = self._fd, None
+            try:
+                os.close(fd)
+            except OSError as exc:  # a delayed write error surfaces here
+                self.failure = self.failure or f"{self.csv_path}: cannot be closed: {exc}"
 
 
 def _finite(value: Any) -> Any:

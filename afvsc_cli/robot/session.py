@@ -1,15 +1,21 @@
 """One robot run from port to run folder: connect, set up, drive, stop safely, summarise.
 
-Exit paths: the trajectory's end (completed), SIGINT/SIGTERM/SIGHUP/SIGQUIT, tracking
-error above the bound, no valid SIP for `link_timeout`, a lost link, a peer that floods the
-link, any exception (aborted). Each tries STOP (repeated until the SIPs show rest or the
-rest wait runs out), ENABLE 0 and CLOSE, whatever failed before, and keeps the rows so far.
+Exit paths: the trajectory's end (completed), SIGINT/SIGTERM/SIGHUP/SIGQUIT, a suspension
+(SIGTSTP/SIGTTIN/SIGTTOU: the robot is stopped, the run ends, then the process suspends;
+SIGCONT after an uncatchable SIGSTOP ends the run too), tracking error above the bound,
+no valid SIP for `link_timeout`, a robot that takes no commands, a SIP rate or claimed
+cycle away from the control period, the robot's alarms, a lost link, a peer that floods
+the link, an output failure, any exception (aborted). Each tries STOP (repeated until the
+SIPs show rest or the bounded rest wait runs out or a further signal cuts it short),
+ENABLE 0 and CLOSE, whatever failed before, checks they were delivered, keeps the rows
+so far and attempts the summary.
 --out is checked before the port opens; the run folder, whose name depends on the robot's
 identity, after the SYNC handshake and before OPEN.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 import time
@@ -20,7 +26,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from ..config import Experiment
-from ..errors import ConfigError, ProtocolError
+from ..errors import ConfigError, OutputError, ProtocolError
 from ..model.command_link import CommandLink
 from ..sim.run_folders import check_out_dir, check_writable, robot_run_dir, summary_document
 from .client import Peer, StopReport, handshake, open_session, rest_wait, safe_stop
@@ -34,17 +40,23 @@ from .control_loop import (
     control_loop,
     loop_summary,
 )
+from .link_checks import cycle_refusal
 from .port import Link, open_port
 from .protocol.sip import MODELS, ModelFactors, model_factors
 from .run_log import RunLog
 
 EXIT_COMPLETED = 0
 EXIT_ABORTED = 1  # also: completed, but the robot was not seen at rest
+EXIT_OUTPUT_FAILED = 3  # the run folder could not be written whole during the session
 
 
 # the signals that end a run like Ctrl-C: a terminal closing or an SSH session dropping
 # (SIGHUP) and Ctrl-backslash (SIGQUIT) among them; the exit code is 128 + the signal's number
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT)
+# a terminal's suspension (Ctrl-Z; a background job reading or, with `stty tostop`, writing
+# the terminal): during a run they end it like a stop signal, and the process suspends only
+# once the robot has been stopped and the run folder finished
+SUSPEND_SIGNALS = (signal.SIGTSTP, signal.SIGTTIN, signal.SIGTTOU)
 
 
 class Interrupted(BaseException):
@@ -70,38 +82,81 @@ class SessionResult:
     summary: dict[str, Any]
     exit_code: int
     stop: StopReport
+    output_error: str | None = None  # why the run folder is incomplete (rows or summary)
 
     @property
     def status(self) -> str:
         return str(self.summary["status"])
 
 
-@contextmanager
-def stop_on_signals(flag: StopFlag) -> Iterator[Callable[[bool], None]]:
-    """STOP_SIGNALS raise Interrupted until armed, then only set the flag.
+@dataclass
+class SignalState:
+    """What stop_on_signals yields: `arm(bool)`, and the suspension asked for, if any."""
 
-    Yields `arm(bool)`. Outside the main thread no handler is installed.
+    arm: Callable[[bool], None]
+    suspend: list[int]  # the suspension signal received while armed (at most one)
+
+
+@contextmanager
+def stop_on_signals(flag: StopFlag) -> Iterator[SignalState]:
+    """STOP_SIGNALS raise Interrupted until armed, then only set the flag (and count).
+
+    SUSPEND_SIGNALS suspend at once until armed (nothing moves), then set the flag and are
+    remembered: the caller suspends once the robot is stopped (`suspend_now`). SIGCONT
+    while armed means the process was stopped by a signal it could not catch (SIGSTOP)
+    with the robot under its last command: it ends the run. Outside the main thread no
+    handler is installed.
     """
     armed = [False]
+    state = SignalState(lambda on: armed.__setitem__(0, on), [])
 
     def handler(signum: int, frame: Any) -> None:
         if not armed[0]:
             raise Interrupted(signum)
+        flag.count += 1
         if flag.signal is None:
             flag.signal, flag.name = signum, signal.Signals(signum).name
 
-    def arm(on: bool) -> None:
-        armed[0] = on
+    def suspend(signum: int, frame: Any) -> None:
+        if not armed[0]:
+            os.kill(os.getpid(), signal.SIGSTOP)
+            return
+        if not state.suspend:
+            state.suspend.append(signum)
+        if flag.signal is None:
+            flag.signal, flag.name = signum, signal.Signals(signum).name
+
+    def resumed(signum: int, frame: Any) -> None:
+        if armed[0] and flag.signal is None:
+            flag.signal, flag.name = signum, "SIGCONT: the process had been stopped (SIGSTOP)"
 
     if threading.current_thread() is not threading.main_thread():
-        yield arm
+        yield state
         return
     old = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
+    old.update({s: signal.signal(s, suspend) for s in SUSPEND_SIGNALS})
+    old[signal.SIGCONT] = signal.signal(signal.SIGCONT, resumed)
     try:
-        yield arm
+        yield state
     finally:
         for s, h in old.items():
             signal.signal(s, h)
+
+
+def suspend_now(signum: int, warn: Callable[[str], None], stop: StopReport) -> None:
+    """Suspend the process as `signum` asked, the robot already stopped; say so before and
+    after (`fg` continues the process, which then exits: the run has ended)."""
+    name = signal.Signals(signum).name
+    warn(f"suspended ({name}): the run has ended and the robot was stopped first "
+         f"({stop.summary}); `fg` lets afvsc exit")  # fmt: skip
+    os.kill(os.getpid(), signal.SIGSTOP)
+    warn("continued: the run had ended at the suspension; exiting")
+
+
+def control_period(experiment: Experiment) -> float:
+    """The period the robot run's controller samples at, on the client's clock:
+    sampling.control_period, else NOMINAL_CYCLE (the Pioneer SIP cycle)."""
+    return experiment.sampling.control_period or NOMINAL_CYCLE
 
 
 def configured_factors(experiment: Experiment) -> ModelFactors:
@@ -194,7 +249,8 @@ def run_session(
     rr = experiment.run_robot
     check_out_dir(opts.out)  # before the port opens
     flag, factors, opened, stopped = StopFlag(), configured, False, False
-    with stop_on_signals(flag) as arm:
+    output_error: str | None = None
+    with stop_on_signals(flag) as signals:
         link = Link(open_port(opts.port, opts.baud or rr.baud or configured.baud), opts.port)
         try:
             peer = handshake(link, rr.sync_timeout, rr.sync_attempts)
@@ -209,21 +265,36 @@ def run_session(
                 path = drive.folder(peer, scenario)
             log = RunLog(path, experiment, drive.columns(), opts.force)
             started(peer, scenario, path)
-            cycle = peer.sip_cycle or NOMINAL_CYCLE
+            cycle = control_period(experiment)  # the client's clock, never the robot's claim
+            refused = cycle_refusal(peer.sip_cycle, cycle)
+            if peer.sip_cycle is not None and not refused and peer.sip_cycle != cycle:
+                warn(f"the robot's CONFIG gives a SIP cycle of {1000 * peer.sip_cycle:g} ms, the "
+                     f"control period is {1000 * cycle:g} ms")  # fmt: skip
             wire = drive.command_link(factors, peer.config)
             caps = wire.caps
-            arm(True)  # from here a signal only ends the loop: the stop below always runs
+            signals.arm(True)  # from here a signal only ends the loop: the stop below always runs
             wall = time.perf_counter()
             res = None
             try:
-                res = drive.loop(link, factors, wire, log, flag, cycle)
+                if refused:
+                    res = LoopResult()
+                    res.abort(refused)
+                else:
+                    res = drive.loop(link, factors, wire, log, flag, cycle)
             finally:
                 speeds = None if res is None else res.last_speeds
+                signals_before = flag.count
                 stop = safe_stop(
-                    link, factors, rest_wait(speeds, experiment.robot_settings, caps), cycle
+                    link,
+                    factors,
+                    rest_wait(speeds, experiment.robot_settings, caps),
+                    cycle,
+                    cut_short=lambda: flag.count > signals_before,
+                    say=lambda text: warn(text),
                 )
                 stopped = True
                 log.close()
+            output_error = log.failure
             doc = drive.summary(res, cycle, caps, scenario)
             doc["wall_time_s"] = time.perf_counter() - wall
             doc.update(
@@ -233,6 +304,7 @@ def run_session(
                 port=opts.port,
                 peer=peer.as_dict(),
                 conversion_model=factors.subclass,
+                control_period_s=cycle,
                 velocity_caps={"v": caps[0], "omega": caps[1]},
                 stop=stop.summary,
                 **stop.as_dict(),
@@ -243,18 +315,26 @@ def run_session(
                 bytes_received=link.bytes_in,
                 bytes_discarded=link.parser.discarded,
                 packets_dropped=link.packets_dropped,
+                output_error=output_error,
             )
-            log.finish(doc)
+            try:
+                log.finish(doc)
+            except OutputError as exc:
+                output_error = f"{output_error}; {exc}" if output_error else str(exc)
+            if signals.suspend:
+                suspend_now(signals.suspend[0], warn, stop)
         finally:
             if opened and not stopped:  # an error before the loop: nothing moved, but say so
-                arm(True)
+                signals.arm(True)
                 safe_stop(link, factors, 0.0, NOMINAL_CYCLE)
             link.close()
-    if res.interrupted is not None:
+    if output_error is not None:
+        code = EXIT_OUTPUT_FAILED
+    elif res.interrupted is not None:
         code = 128 + res.interrupted
     else:  # a completed run whose robot was not seen at rest is not a success
         code = EXIT_COMPLETED if res.status == "completed" and stop.at_rest else EXIT_ABORTED
-    return SessionResult(path, doc, code, stop)
+    return SessionResult(path, doc, code, stop, output_error)
 
 
 def _scenario(peer: Peer) -> str:

@@ -112,7 +112,7 @@ def test_robot_summary_metrics_from_its_series_by_hand(eight):
     plain sums over the same samples (the formulas of Section 5.1 and docs/metrics.md)."""
     r = simulate(eight.for_controller("afvsc", 2.0))
     dt, caps = eight.sampling.dt, (0.3, 0.5)  # caps the run reaches: saturation counts
-    res = LoopResult(rows=len(r.data))
+    res = LoopResult(rows=len(r.data), elapsed=len(r.data) * dt)  # the client clock
     for name in SUMMARY_SERIES:
         res.series[name] = r.column(name).tolist()
     got = loop_summary(res, dt, caps)
@@ -171,7 +171,7 @@ def test_safe_stop_repeats_stop_until_the_wait_runs_out_when_no_sip_shows_rest()
     assert not report.at_rest and report.at_rest_after_s is None
     assert 5 <= report.stop_packets <= 6  # at 0, 0.1, ..., 0.4 (0.5 if the clock allows)
     assert report.sent == ["STOP", "ENABLE 0", "CLOSE"] and report.failed == []
-    assert report.summary == "STOP, ENABLE 0, CLOSE sent; NOT seen at rest within 0.50 s"
+    assert report.summary == "STOP, ENABLE 0, CLOSE delivered; NOT seen at rest within 0.50 s"
     link.close()
 
 

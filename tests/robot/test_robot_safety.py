@@ -66,7 +66,8 @@ def test_a_link_whose_reads_fail_still_carries_the_stop(tmp_path):
     assert r.returncode == 1, r.stderr
     assert "link lost" in r.stderr and "Traceback" not in r.stderr
     assert "could not be heard" in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
+    lines = r.stderr.strip().splitlines()
+    assert [x for x in lines if "stopping: " not in x and "waiting up to" not in x] == lines[-1:]
     assert before[-1].startswith("RVEL ")
     summary, _, _ = check_run_folder(next((tmp_path / "o").rglob("summary.json")).parent)
     assert summary["status"] == "aborted" and "link lost" in summary["abort_reason"]

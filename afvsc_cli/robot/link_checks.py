@@ -1,0 +1,67 @@
+"""Checks on the link while a robot runs, pure: does the robot take what is written, and
+does it send SIPs at the rate the configuration's control period expects."""
+
+from __future__ import annotations
+
+from collections import deque
+
+RATE_WINDOW = 2.0  # s of SIPs the rate is measured over
+RATE_TOLERANCE = 0.25  # the SIP period may differ this much (relative) from the control period
+
+
+class SendBacklog:
+    """Ends a run whose robot stops taking commands: the bytes written but not taken (the
+    port's send queue) stayed above zero for `limit` seconds (a robot that reads keeps it
+    at zero between cycles), while a STOP still fits in the queue."""
+
+    def __init__(self, limit: float) -> None:
+        self.limit = limit
+        self._since: float | None = None
+        self.peak = 0
+
+    def check(self, now: float, unsent: int | None) -> str | None:
+        """None, or why the run must end; `unsent` None (the port cannot tell) never ends it."""
+        if not unsent:
+            self._since = None
+            return None
+        self.peak = max(self.peak, unsent)
+        if self._since is None:
+            self._since = now
+        if now - self._since < self.limit:
+            return None
+        return (f"the robot does not take commands: {unsent} bytes written but not taken for "
+                f"{now - self._since:.1f} s")  # fmt: skip
+
+
+class SipRate:
+    """The SIP rate measured on the client's clock against the configured control period:
+    outside RATE_TOLERANCE over RATE_WINDOW seconds the run ends."""
+
+    def __init__(self, period: float) -> None:
+        self.period = period
+        self._times: deque[float] = deque()
+
+    def check(self, t_rx: float) -> str | None:
+        """Called at each valid SIP with its read time; None, or why the run must end."""
+        times = self._times
+        times.append(t_rx)
+        while times and t_rx - times[0] > RATE_WINDOW:
+            times.popleft()
+        if len(times) < 3 or (t_rx - times[0] < RATE_WINDOW - 2 * self.period):
+            return None
+        mean = (times[-1] - times[0]) / (len(times) - 1)
+        if abs(mean / self.period - 1.0) <= RATE_TOLERANCE:
+            return None
+        return (f"the robot sends {1.0 / mean:.1f} SIPs/s (every {1000 * mean:.0f} ms); the "
+                f"control period {1000 * self.period:g} ms expects {1.0 / self.period:.1f}/s "
+                f"(at most {100 * RATE_TOLERANCE:g} % apart)")  # fmt: skip
+
+
+def cycle_refusal(claimed: float | None, period: float) -> str | None:
+    """Why a robot whose CONFIG claims SIP cycle `claimed` is refused for this control
+    period, or None (no claim, or within RATE_TOLERANCE)."""
+    if claimed is None or abs(claimed / period - 1.0) <= RATE_TOLERANCE:
+        return None
+    return (f"the robot's CONFIG gives a SIP cycle of {1000 * claimed:g} ms, the control period "
+            f"is {1000 * period:g} ms (at most {100 * RATE_TOLERANCE:g} % apart): not driven; set "
+            f"sampling.control_period to the robot's cycle")  # fmt: skip
