@@ -11,7 +11,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 from faulty_robot import Faults, Robot, faulty_robot
 from robot_helpers import EIGHT, ROOT, afvsc_cmd, config_with, run_afvsc, the_run, wait_for_rows
 
