@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import reprlib
 from importlib.resources import files
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -717,6 +718,55 @@ def _short(text: str) -> str:
     return text if len(text) <= MAX_MESSAGE else f"{text[:MAX_MESSAGE]}... ({len(text)} characters)"
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxstring, _REPR.maxother = 3, MAX_MESSAGE, MAX_MESSAGE
+
+
+def _value(value: Any) -> str:
+    """A value quoted in a message: repr, but a bounded one for lists and mappings (a YAML
+    alias can make a few bytes stand for billions of values)."""
+    if isinstance(value, list | tuple | dict | set):
+        return _short(_REPR.repr(value))
+    return _short(repr(value))
+
+
+MAX_VALUES = 1_000_000  # values a file may expand to, aliases counted each time they are used
+
+
+def check_expanded_size(data: Any, source: str) -> None:
+    """ConfigError when the YAML's aliases make `data` stand for more than MAX_VALUES values
+    or refer to themselves; linear in the file's own (unexpanded) size."""
+    sizes: dict[int, int] = {}
+    busy: set[int] = set()
+
+    def size(node: Any) -> int:
+        if not isinstance(node, list | dict):
+            return 1
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if key in busy:
+            raise ConfigError(f"{source}: a YAML alias refers to the value that holds it")
+        busy.add(key)
+        items = list(node.keys()) + list(node.values()) if isinstance(node, dict) else node
+        total = 1
+        for item in items:
+            total += size(item)
+            if total > MAX_VALUES:
+                raise ConfigError(
+                    f"{source}: the YAML expands to more than {MAX_VALUES} values (aliases "
+                    "used over and over?)"
+                )
+        busy.discard(key)
+        sizes[key] = total
+        return total
+
+    try:
+        size(data)
+    except RecursionError:
+        raise ConfigError(f"{source}: the YAML is nested too deeply") from None
+
+
 def _form(label: str) -> str:
     """'list[any]' -> 'a list', 'tuple[float, float]' -> 'a list of 2 items', ..."""
     if label.startswith("tuple["):
@@ -732,13 +782,13 @@ def _message(err: Any) -> str:
     if err["type"] == "string_pattern_mismatch" and err.get("ctx", {}).get("pattern") == (
         NAME_PATTERN
     ):
-        return f"{_short(repr(err['input']))} may hold only letters, digits, '_', '.' and '-'"
+        return f"{_value(err['input'])} may hold only letters, digits, '_', '.' and '-'"
     if err["type"] == "literal_error":
-        return f"must be {err['ctx']['expected']}, got {_short(repr(err['input']))}"
+        return f"must be {err['ctx']['expected']}, got {_value(err['input'])}"
     template = _MESSAGES.get(err["type"])
     if template and err["type"].endswith(("_type", "_parsing", "_from_float")):
         # what was given, e.g. `--set field=[2]` read as a one-element list
-        template += f", got {_short(repr(err.get('input'))).replace('{', '{{').replace('}', '}}')}"
+        template += f", got {_value(err.get('input')).replace('{', '{{').replace('}', '}}')}"
     if template:
         ctx = {k: str(v).replace("'", "") if k == "expected_tags" else
                _short(v) if isinstance(v, str) else v
@@ -811,12 +861,28 @@ def _validated(model: type[Model], data: Any, source: str) -> Any:
 
 
 def parse_experiment(data: Any, source: str) -> Experiment:
+    check_expanded_size(data, source)
     if not isinstance(data, dict):
         raise ConfigError(
             f"{source}: the file must hold a mapping of keys, not {type(data).__name__}"
         )
     result: Experiment = _validated(Experiment, data, source)
     return result
+
+
+MAX_FLOW_DEPTH = 64  # [ and { levels (a quoted bracket counts too: no experiment needs 64)
+
+
+def _flow_depth(text: str) -> int:
+    """The deepest nesting of [ and { in the text, in one pass."""
+    depth = top = 0
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+            top = max(top, depth)
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+    return top
 
 
 def load_experiment(path: Path | str) -> Experiment:
@@ -828,8 +894,12 @@ def load_experiment(path: Path | str) -> Experiment:
         raise ConfigError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{path}: cannot be read: {exc}") from None
+    if _flow_depth(text) > MAX_FLOW_DEPTH:  # the YAML parser slows with depth: refuse first
+        raise ConfigError(f"{path}: the YAML is nested more than {MAX_FLOW_DEPTH} levels deep")
     try:
         data = yaml.safe_load(text)
+    except RecursionError:
+        raise ConfigError(f"{path}: the YAML is nested too deeply") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
