@@ -54,6 +54,6 @@ def test_an_alias_that_holds_itself_and_deep_nesting_are_refused(tmp_path):
     for text in ("[" * 3000 + "]" * 3000, "\n" + "- " * 300 + "x", "{a: " * 60 + "1" + "}" * 60):
         path.write_text(f"name: e\ncontrollers: {text}\n")
         t0 = time.perf_counter()
-        with pytest.raises(ConfigError, match="nested" if text[0] == "[" else ""):
+        with pytest.raises(ConfigError, match="nested" if text[0] == "[" else None):
             load_experiment(path)
         assert time.perf_counter() - t0 < 0.5, text[:10]
