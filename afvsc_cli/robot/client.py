@@ -325,10 +325,12 @@ def _check_delivery(
     """Wait (bounded) for the stop's commands to leave the send queue; record which did not."""
     if not ends:
         return
-    if link.delivered(ends[-1][1]) is False:
-        say(f"waiting up to {DELIVERY_WAIT:g} s for the robot to take the stop commands "
-            f"({link.unsent()} bytes not yet taken)")  # fmt: skip
-    done = link.await_delivery(ends[-1][1], DELIVERY_WAIT)
+    quiet = min(SAY_AFTER / 2, DELIVERY_WAIT)  # an ACK may take a moment: no word before
+    done = link.await_delivery(ends[-1][1], quiet)
+    if done is False:
+        say(f"waiting up to {DELIVERY_WAIT - quiet:g} s more for the robot to take the stop "
+            f"commands ({link.unsent()} bytes not yet taken)")  # fmt: skip
+        done = link.await_delivery(ends[-1][1], DELIVERY_WAIT - quiet)
     report.unsent_bytes = link.unsent()
     if done is None:
         report.delivery_known = False
