@@ -33,9 +33,15 @@ class SendBacklog:
                 f"{now - self._since:.1f} s")  # fmt: skip
 
 
+SLOW_FACTOR = 2.0  # valid SIPs this many periods apart on average: too slow (or too lossy)
+
+
 class SipRate:
-    """The SIP rate measured on the client's clock against the configured control period:
-    outside RATE_TOLERANCE over RATE_WINDOW seconds the run ends."""
+    """The rate of valid SIPs measured on the client's clock against the configured control
+    period, over RATE_WINDOW seconds (a count: bunched arrivals do not move it). Faster
+    than RATE_TOLERANCE allows ends the run (loss only lowers the count, so this never
+    mistakes a lossy link); slower than one per SLOW_FACTOR periods too (a slow robot or a
+    link losing half its SIPs: either way the controller would not run at its period)."""
 
     def __init__(self, period: float) -> None:
         self.period = period
@@ -47,14 +53,14 @@ class SipRate:
         times.append(t_rx)
         while times and t_rx - times[0] > RATE_WINDOW:
             times.popleft()
-        if len(times) < 3 or (t_rx - times[0] < RATE_WINDOW - 2 * self.period):
+        span = t_rx - times[0]
+        if len(times) < 3 or span < RATE_WINDOW - 2 * self.period:
             return None
-        mean = (times[-1] - times[0]) / (len(times) - 1)
-        if abs(mean / self.period - 1.0) <= RATE_TOLERANCE:
+        mean = span / (len(times) - 1)
+        if self.period / (1.0 + RATE_TOLERANCE) <= mean <= SLOW_FACTOR * self.period:
             return None
-        return (f"the robot sends {1.0 / mean:.1f} SIPs/s (every {1000 * mean:.0f} ms); the "
-                f"control period {1000 * self.period:g} ms expects {1.0 / self.period:.1f}/s "
-                f"(at most {100 * RATE_TOLERANCE:g} % apart)")  # fmt: skip
+        return (f"the robot sends {1.0 / mean:.1f} valid SIPs/s (every {1000 * mean:.0f} ms); "
+                f"the control period {1000 * self.period:g} ms expects {1.0 / self.period:.1f}/s")  # fmt: skip
 
 
 def cycle_refusal(claimed: float | None, period: float) -> str | None:

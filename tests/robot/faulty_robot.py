@@ -20,6 +20,8 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
+from robot_helpers import fake_peer
+
 from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.codec import Cmd, describe_command, frame
 from afvsc_cli.robot.protocol.parser import PacketParser
@@ -169,30 +171,10 @@ def _serve(robot: Robot, conn: socket.socket, done: threading.Event) -> None:
 def faulty_robot(faults: Faults | None = None) -> Iterator[Robot]:
     """A misbehaving robot on 127.0.0.1 (one connection); yields its record (url set)."""
     robot = Robot(faults or Faults())
-    server = socket.socket()
-    if robot.faults.rcvbuf is not None:  # inherited by the accepted socket
-        server.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, robot.faults.rcvbuf)
-    server.bind(("127.0.0.1", 0))
-    server.listen(1)
-    server.settimeout(0.1)
-    robot.url = f"tcp://127.0.0.1:{server.getsockname()[1]}"
     done = threading.Event()
-
-    def accept() -> None:
-        while not done.is_set():
-            try:
-                conn, _ = server.accept()
-            except TimeoutError:
-                continue
-            with conn:
-                _serve(robot, conn, done)
-            return
-
-    thread = threading.Thread(target=accept, daemon=True)
-    thread.start()
-    try:
-        yield robot
-    finally:
-        done.set()
-        thread.join(5)
-        server.close()
+    with fake_peer(lambda conn: _serve(robot, conn, done), robot.faults.rcvbuf) as url:
+        robot.url = url
+        try:
+            yield robot
+        finally:
+            done.set()

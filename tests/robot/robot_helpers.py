@@ -75,9 +75,12 @@ def emulator(tmp: Path, *args: str) -> Iterator[Emulator]:
 
 
 @contextlib.contextmanager
-def fake_peer(serve: Callable[[socket.socket], None]) -> Iterator[str]:
-    """A TCP server on 127.0.0.1 that hands each connection to `serve`; yields its URL."""
+def fake_peer(serve: Callable[[socket.socket], None], rcvbuf: int | None = None) -> Iterator[str]:
+    """A TCP server on 127.0.0.1 that hands each connection to `serve`; yields its URL.
+    `rcvbuf`: the connections' SO_RCVBUF (set on the listening socket, which they inherit)."""
     server = socket.create_server(("127.0.0.1", 0))
+    if rcvbuf is not None:
+        server.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
     server.settimeout(0.2)
     done = threading.Event()
 

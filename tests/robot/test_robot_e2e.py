@@ -78,7 +78,7 @@ def test_ten_seconds_of_the_eight_over_a_pty(ten_second_runs):
     assert summary["packets_received"] >= summary["steps"]
     assert summary["control_period_mean_s"] == pytest.approx(0.1, abs=0.01)
     assert summary["latency_p99_s"] < 0.05
-    assert "beta2_7" in columns and columns[-5:] == ["v_sent", "omega_sent", "latency", "battery", "stall"]  # fmt: skip
+    assert "beta2_7" in columns and columns[-7:] == ["v_sent", "omega_sent", "latency", "battery", "stall", "flags", "alarms"]  # fmt: skip
     assert summary["rms_xy_e"] < 0.2  # it tracks: starts at 0.25 m and converges
     # the client's session as the robot saw it, in order
     lines = r["lines"]
@@ -242,7 +242,8 @@ def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
     assert r.returncode == 0, r.stderr
     summary, _, _ = check_run_folder(robot_run(tmp_path / "o"))
     assert summary["checksum_errors"] >= 3 and summary["bytes_discarded"] > 100
-    assert summary["status"] == "completed" and summary["steps"] >= 15
+    # the proxy passes SIPs on in bursts: one row per control period that saw a fresh SIP
+    assert summary["status"] == "completed" and summary["steps"] >= 10
 
 
 def _one_line_exit_2(r, *fragments):

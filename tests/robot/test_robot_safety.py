@@ -14,7 +14,7 @@ from robot_helpers import (
     stop_sequence,
 )
 
-from afvsc_cli.robot.client import REST_WAIT_FACTOR, REST_WAIT_MARGIN, rest_wait
+from afvsc_cli.robot.client import MAX_REST_WAIT, REST_WAIT_FACTOR, REST_WAIT_MARGIN, rest_wait
 from afvsc_cli.robot.control_loop import FloodGuard
 from afvsc_cli.robot.protocol.codec import SIP_IDS, Packet, frame
 
@@ -119,11 +119,15 @@ def test_rest_wait_grows_with_speed_and_shrinks_with_deceleration(eight):
     rr = eight.robot_settings  # 1 m/s^2, 5 rad/s^2
     assert rest_wait((0.0, 0.0), rr, (0.8, 1.5)) == REST_WAIT_MARGIN
     assert rest_wait((0.6, 0.5), rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.6 + 1)
-    assert rest_wait((0.1, -4.0), rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.8 + 1)
+    assert rest_wait((0.1, -1.4), rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.28 + 1)
+    # a speed above the cap (a SIP may claim anything) counts as the cap
+    assert rest_wait((0.1, -4.0), rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.3 + 1)
+    assert rest_wait((32.767, 0.0), rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.8 + 1)
     # nothing reported: assume the caps
     assert rest_wait(None, rr, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 0.8 + 1)
     slow = rr.model_copy(update={"trans_decel": 0.2})
-    assert rest_wait((0.6, 0.0), slow, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 3 + 1)
+    assert rest_wait((0.3, 0.0), slow, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 1.5 + 1)
+    assert rest_wait((0.6, 0.0), slow, (0.8, 1.5)) == MAX_REST_WAIT  # 5.5 s: bounded
     # a deceleration not sent (the robot keeps its own): the slow UNSENT_DECEL stands in
     unsent = rr.model_copy(update={"trans_decel": None})
     assert rest_wait((0.6, 0.0), unsent, (0.8, 1.5)) == pytest.approx(REST_WAIT_FACTOR * 2 + 1)
