@@ -6,6 +6,7 @@ import hashlib
 import json
 import math
 import reprlib
+from collections.abc import Sequence
 from importlib.resources import files
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -630,6 +631,8 @@ class Experiment(Model):
         if duration is not None:
             if not duration > 0:
                 raise ConfigError(f"--duration: must be > 0, got {duration:g}")
+            if duration > MAX_DURATION:
+                raise ConfigError(f"--duration: must be <= {MAX_DURATION:g} s, got {duration:g}")
             try:
                 sampling = Sampling(**{**sampling.model_dump(), "duration": duration})
                 check_control_period(sampling.dt, duration, self.control_period)
@@ -885,8 +888,9 @@ def _flow_depth(text: str) -> int:
     return top
 
 
-def load_experiment(path: Path | str) -> Experiment:
-    """Read and validate an experiment file; every failure is a one-line ConfigError."""
+def load_experiment(path: Path | str, settings: Sequence[str] = ()) -> Experiment:
+    """Read and validate an experiment file, `--set PATH=VALUE` settings applied; every
+    failure is a one-line ConfigError (config/plausibility.py: hints and warnings)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -906,7 +910,10 @@ def load_experiment(path: Path | str) -> Experiment:
         raise ConfigError(f"{where}: YAML syntax error: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: YAML error: {exc}") from None
-    return parse_experiment(data, str(path))
+    check_expanded_size(data, str(path))  # before anything walks the data
+    from .plausibility import checked_experiment
+
+    return checked_experiment(data, str(path), settings)
 
 
 def default_experiment_path() -> Path:

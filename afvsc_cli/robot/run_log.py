@@ -22,7 +22,8 @@ import yaml
 from ..config import Experiment, dump_experiment
 from ..errors import ConfigError, OutputError, ProtocolError
 from ..model.identification import Log
-from ..sim.run_folders import CSV_FORMAT, check_writable, write_text_atomic
+from ..protocol_units import ACCELERATION_KEYS, as_sent
+from ..sim.run_folders import CSV_FORMAT, check_writable, rounded_times, write_text_atomic
 from .protocol.sip import model_factors
 
 
@@ -83,7 +84,7 @@ class RunLog:
         """Close the time series and write summary.json (non-finite numbers as null);
         OutputError naming the file when it cannot be written."""
         self.close()
-        text = json.dumps(_finite(summary), indent=2, allow_nan=False) + "\n"
+        text = json.dumps(_finite(rounded_times(summary)), indent=2, allow_nan=False) + "\n"
         try:
             write_text_atomic(self.path / "summary.json", text)
         except OutputError:
@@ -112,8 +113,6 @@ def _finite(value: Any) -> Any:
 
 # --- reading a run back for `afvsc identify` ----------------------------------------------
 
-ACCELERATION_KEYS = ("trans_accel", "trans_decel", "rot_accel", "rot_decel")
-
 
 def _read_yaml(path: Path) -> dict[str, Any]:
     try:
@@ -137,11 +136,7 @@ def _sent_accelerations(config: dict[str, Any]) -> dict[str, float]:
     for key in ACCELERATION_KEYS:
         value = section.get(key)
         if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
-            out[key] = (
-                round(1000.0 * value) / 1000.0
-                if key.startswith("trans")
-                else math.radians(round(math.degrees(value)))
-            )
+            out[key] = as_sent(key, float(value))
     return out
 
 
