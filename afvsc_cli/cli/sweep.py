@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from pathlib import Path
@@ -156,6 +155,8 @@ def summary_table(
     from rich.markup import escape
     from rich.table import Table
 
+    from ..studies.sweep_results import lost_cell
+
     axes = [a.path for a in spec.axes if len(a.values) > 1]  # one value: in the caption
     table = Table(title=title)
     table.add_column("controller", no_wrap=True, min_width=10)  # names never broken or cut
@@ -166,9 +167,8 @@ def summary_table(
     for _, header in SHOWN:
         table.add_column(escape(header), justify="right", no_wrap=True)
     if spec.seeds:
-        table.add_column(
-            "lost", justify="right", no_wrap=True
-        )  # xy_e above 0.5 m for > 10 s (summary.py)
+        # ended at a run_robot bound, or xy_e above 0.5 m for > 10 s (sim/summary.py)
+        table.add_column("lost [95%]", justify="right", no_wrap=True)
         groups: dict[tuple[Any, ...], dict[str, dict[str, Any]]] = {}
         for r in agg:
             groups.setdefault(tuple(r[k] for k in ("controller", *axes)), {})[r["metric"]] = r
@@ -176,8 +176,7 @@ def summary_table(
         for key, metrics in groups.items():
             first = metrics[SHOWN[0][0]]
             n = f"{first['n']}" + (f"\n({first['failed']} failed)" if first["failed"] else "")
-            lost = first["lost_share"]
-            share = "-" if math.isnan(lost) else f"{100 * lost:.0f}%"
+            share = lost_cell(first, sep="\n")
             shown.append([*map(_text, key), n, *(_cell(metrics[m]) for m, _ in SHOWN), share])
     else:
         shown = []

@@ -24,6 +24,7 @@ from ..sim.run_folders import (
     summary_document,
     write_run,
 )
+from ..statistics import wilson_interval
 from .executors import RUN_METRICS, Outcome
 from .sweep import SweepSpec, Variant
 
@@ -35,6 +36,9 @@ STATS: tuple[str, ...] = (
     "p10",
     "p90",
     "lost_share",
+    "lost",
+    "lost_ci95_low",
+    "lost_ci95_high",
     "std",
     "ci95_low",
     "ci95_high",
@@ -117,23 +121,44 @@ def describe(values: np.ndarray, failed: int) -> dict[str, Any]:
 
 def aggregate(spec: SweepSpec, table: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per group and metric; failed runs are counted, never averaged. lost_share is
-    the share of the group's completed runs that lost the trajectory (sim/summary.py: xy_e
-    above 0.5 m for more than 10 s), on every metric's row; NaN where not measured."""
+    the share of the group's completed runs that lost the trajectory (sim/summary.py: ended
+    at a run_robot bound, or xy_e above 0.5 m for more than 10 s), `lost` their number and
+    lost_ci95_low/high its 95% Wilson interval, on every metric's row; NaN where not
+    measured."""
     keys = group_columns(spec)
     groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
     for r in table:
         groups.setdefault(tuple(_fmt(r[k]) for k in keys), []).append(r)
     out = []
     for gkey, members in groups.items():
-        ok = [r for r in members if r["status"] == "completed"]
-        lost = np.array([r.get("lost", math.nan) for r in ok], dtype=float)
-        share = float(np.mean(lost)) if lost.size and np.all(np.isfinite(lost)) else math.nan
+        ok = [r for r in members if r["status"] in FINISHED]
         for m in METRICS:
             vals = np.array([r[m] for r in ok], dtype=float)
             row = {**dict(zip(keys, gkey)), "metric": m, **describe(vals, len(members) - len(ok))}
-            row["lost_share"] = share
+            row.update(lost_share_of(ok))
             out.append(row)
     return out
+
+
+FINISHED = ("completed", "aborted")  # runs with metrics: to the end, or to a run_robot bound
+
+
+def lost_share_of(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """lost_share, the number lost and the share's 95% Wilson interval (NaN: not measured)."""
+    lost = np.array([r.get("lost", math.nan) for r in runs], dtype=float)
+    if not lost.size or not np.all(np.isfinite(lost)):
+        return dict.fromkeys(("lost_share", "lost", "lost_ci95_low", "lost_ci95_high"), math.nan)
+    k = int(np.count_nonzero(lost))
+    low, high = wilson_interval(k, lost.size)
+    return {"lost_share": k / lost.size, "lost": k, "lost_ci95_low": low, "lost_ci95_high": high}
+
+
+def lost_cell(r: dict[str, Any], sep: str = " ") -> str:
+    """'44% [23, 67]': a group's lost share and its 95% Wilson interval, in percent."""
+    if math.isnan(r["lost_share"]):
+        return "-"
+    lo, hi = (100 * r[k] for k in ("lost_ci95_low", "lost_ci95_high"))
+    return f"{100 * r['lost_share']:.0f}%{sep}[{lo:.0f}, {hi:.0f}]"
 
 
 # fields whose change the run cannot see, and the fields that carry what was likely meant
@@ -160,7 +185,7 @@ def no_effect(spec: SweepSpec, table: Sequence[dict[str, Any]]) -> list[dict[str
             fixed.append("seed")
         groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
         for r in table:
-            if r["status"] == "completed" and r[path] is not None:
+            if r["status"] in FINISHED and r[path] is not None:
                 groups.setdefault(tuple(_fmt(r[k]) for k in fixed), []).append(r)
         varied = [g for g in groups.values() if len({_fmt(r[path]) for r in g}) > 1]
         if varied and not any(_moves(g) for g in varied):
@@ -191,7 +216,7 @@ def to_markdown(
     over the seeds. Without: per controller, the range over the grid (statistics across grid
     values would mean nothing; sweep.csv has each grid point)."""
     keys = group_columns(spec)
-    spread = ["median", "10-90%", "lost", "mean", "std", "95% CI of the mean", "2.5-97.5%"]
+    spread = ["median", "10-90%", "lost [95%]", "mean", "std", "95% CI of the mean", "2.5-97.5%"]
     head = [*keys, "metric", "n", "failed", *(spread if spec.seeds else ["min", "max"])]
     lines = [f"# {title}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in agg:
@@ -202,7 +227,7 @@ def to_markdown(
             continue
         cells.append("-" if math.isnan(r["median"]) else f"{r['median']:.4g}")
         cells.append("-" if math.isnan(r["p10"]) else f"[{r['p10']:.4g}, {r['p90']:.4g}]")
-        cells.append("-" if math.isnan(r["lost_share"]) else f"{100 * r['lost_share']:.0f}%")
+        cells.append(lost_cell(r))
         cells += [f"{r[s]:.4g}" if not math.isnan(r[s]) else "-" for s in ("mean", "std")]
         cells.append(
             "-" if math.isnan(r["ci95_low"]) else f"[{r['ci95_low']:.4g}, {r['ci95_high']:.4g}]"

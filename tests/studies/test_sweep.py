@@ -321,3 +321,29 @@ def test_with_seeds_the_terminal_shows_each_median_and_its_10_90_range(tmp_path)
     assert "median and 10-90% range over 20 seed(s)" in text
     *shown, last = r.stdout.splitlines()  # the table in 80 columns, the folder whole
     assert all(len(line) <= 80 for line in shown) and last.endswith(f": {folder}"), r.stdout
+
+
+def test_aggregate_gives_the_lost_share_with_its_wilson_interval():
+    """7 lost of 16 (an aborted run counts as finished and lost; a failed one is left out):
+    the share, the count and the Wilson interval, on every metric's row and in the page."""
+    from afvsc_cli.statistics import wilson_interval
+    from afvsc_cli.studies.sweep_results import METRICS, aggregate, to_markdown
+
+    spec = build_spec("x", None, seeds=17)
+    base = {m: 0.1 for m in METRICS}
+    table = [
+        {"controller": "afvsc", "seed": s, "status": "aborted" if s < 7 else "completed",
+         **base, "lost": float(s < 7)}
+        for s in range(16)
+    ] + [{"controller": "afvsc", "seed": 16, "status": "failed", **base, "lost": math.nan}]  # fmt: skip
+    agg = aggregate(spec, table)
+    assert len(agg) == len(METRICS)
+    low, high = wilson_interval(7, 16)
+    assert 0.23 < low < 0.24 and 0.66 < high < 0.67  # the laps' 7 of 16
+    for row in agg:
+        assert (row["n"], row["failed"], row["lost"]) == (16, 1, 7)
+        assert row["lost_share"] == 7 / 16
+        assert (row["lost_ci95_low"], row["lost_ci95_high"]) == (low, high)
+    assert "| 44% [23, 67] |" in to_markdown(spec, agg, "t")
+    table[0]["lost"] = math.nan  # one run without the measure: no share at all
+    assert math.isnan(aggregate(spec, table)[0]["lost_ci95_low"])
