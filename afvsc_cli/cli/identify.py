@@ -17,6 +17,7 @@ from ..config import (
     Firmware,
     FirmwareTiming,
     dump_experiment,
+    load_experiment,
     parse_experiment,
 )
 from ..errors import ConfigError, OutputError
@@ -119,6 +120,14 @@ def identify_command(
             help="fit the timing alone, under the starting velocity handling (--preset)",
         ),
     ] = False,
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            "--config",
+            help="with --out: the experiment the fit is written into, e.g. one with other "
+            "controllers than the runs' (default: the first run's config.yaml)",
+        ),
+    ] = None,
 ) -> None:
     """Fit caps, accelerations, decelerations, the reversal rule, the snap, the delay and its
     late cycles (start_late, late_window; over several runs each run's late share and late
@@ -130,6 +139,9 @@ def identify_command(
         raise ConfigError(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
     if out is not None and out.exists() and not force:
         raise OutputError(f"--out {out}: exists already (use --force to replace it)")
+    if config is not None and out is None:
+        raise ConfigError("--config: only with --out (the experiment the fit is written into)")
+    into = None if config is None else load_experiment(config).as_dict()
     if replay_timing and len(runs) != 1:
         raise ConfigError(f"--replay-timing: takes exactly one run ({len(runs)} given)")
     logs, configs = [], []
@@ -158,7 +170,9 @@ def identify_command(
     if out is None:
         print(yaml.safe_dump(fragment, sort_keys=False), end="")
         return
-    whole = _merge(base or {"name": "identified", "controllers": PAPER_CONTROLLERS}, fragment)
+    whole = _merge(
+        into or base or {"name": "identified", "controllers": PAPER_CONTROLLERS}, fragment
+    )
     whole = {k: v for k, v in whole.items() if k not in ("sweep", "tune")}
     whole["scenario"] = "realistic"
     experiment = parse_experiment(whole, f"--out {out}")

@@ -305,3 +305,22 @@ def test_a_late_first_step_is_not_read_as_a_longer_delay(tmp_path):
     assert r.returncode == 0, r.stderr
     fragment = yaml.safe_load(r.stdout[r.stdout.index("sampling:") :])
     assert fragment["sampling"]["command_delay"] == 1
+
+
+def test_config_takes_the_fit_into_another_experiment(tmp_path):
+    """Calibrate on a VSC lap, write the fit into an experiment with both controllers (to
+    predict the other one); --config is refused without --out, a bad one named."""
+    lap = LAPS / "vsc-ramps-03"
+    out = tmp_path / "calibrated.yaml"
+    config = ROOT / "configs" / "eight-amrisim.yaml"
+    r = _identify(lap, "--timing-only", "--config", config, "--out", out)
+    assert r.returncode == 0, r.stderr
+    e = load_experiment(out)
+    assert [c.name for c in e.controllers] == ["vsc", "afvsc"]
+    recorded = load_experiment(lap / "config.yaml")
+    assert [c.name for c in recorded.controllers] == ["vsc"]  # the run's own: VSC alone
+    assert e.realistic.firmware.timing.start_late == 1.0  # this lap's first command was late
+    r = _identify(lap, "--timing-only", "--config", config)
+    assert r.returncode == 2 and "--config" in r.stderr and "Traceback" not in r.stderr
+    r = _identify(lap, "--config", tmp_path / "none.yaml", "--out", tmp_path / "x.yaml")
+    assert r.returncode == 2 and "none.yaml" in r.stderr and not (tmp_path / "x.yaml").exists()
