@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import RunFolderError
 from ..sim.metrics import rms, total_variation_rate
-from ..sim.simulator import COLUMNS
+from ..sim.rows import COLUMNS
 
 CSV_NAME = "timeseries.csv"
 SUMMARY_NAME = "summary.json"

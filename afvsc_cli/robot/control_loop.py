@@ -24,9 +24,10 @@ from ..config import Experiment, RunRobot
 from ..control.controllers import build_controller
 from ..errors import ProtocolError, RobotLinkError, SimulationError
 from ..model.command_link import CommandLink
-from ..model.posture import posture_error, wrap_angle
+from ..model.posture import wrap_angle
 from ..model.trajectory import reference
-from ..sim.simulator import COLUMNS
+from ..sim.loop import Bounds, control_step
+from ..sim.rows import tracking_columns, tracking_row
 from ..sim.summary import signal_metrics
 from .client import prepare_motion
 from .port import READ_CHUNK, Link
@@ -236,6 +237,7 @@ def control_loop(
     """Track the reference until its duration has elapsed or something aborts the run;
     `live` is told each row's status (a display: it must not raise)."""
     rr, res, caps = experiment.run_robot, LoopResult(), wire.caps
+    bounds = Bounds.of(rr)
     ctrl = build_controller(experiment.controllers[0], caps)  # caps: conditional integration
     cs: Any = ctrl.initial_state()
     odo = Odometry(factors)
@@ -256,18 +258,19 @@ def control_loop(
                 res.periods.append(t_rx - t_prev)
             t_prev = t_rx
             xr, yr, thr, vr, wr = ref.at(t)
-            xe, ye, te = posture_error(odo.x, odo.y, odo.theta, xr, yr, thr)  # (7)
-            xy = math.hypot(xe, ye)
-            v, w = velocities(sip, factors)
             try:
-                cmd, cs = ctrl.step(cs, xe, ye, te, vr, wr, n_cycles * cycle)
+                xe, ye, te, cmd, cs = control_step(
+                    ctrl, cs, odo.x, odo.y, odo.theta, xr, yr, thr, vr, wr, n_cycles * cycle
+                )
             except SimulationError as exc:
-                res.abort(f"t={t:.2f} s, x_e={xe:.4g}: {exc}")
+                res.abort(f"t={t:.2f} s, {exc}")
                 return res
             if not math.isfinite(cmd.v_c + cmd.omega_c):
                 res.abort(f"t={t:.2f} s: the controller's command is not finite")
                 return res
-            too_far = not dry_run and xy > rr.max_position_error
+            xy = math.hypot(xe, ye)
+            v, w = velocities(sip, factors)
+            too_far = not dry_run and bounds.exceeded(xy)
             v_mm = w_deg = 0
             latency = math.nan
             if not (dry_run or too_far):
@@ -276,13 +279,12 @@ def control_loop(
                 link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
                 latency = time.monotonic() - t_rx
                 res.latencies.append(latency)
-            log.append((
-                t, odo.x, odo.y, odo.theta, xr, yr, thr, vr, wr, xe, ye, te, xy,
-                cmd.v_c, cmd.omega_c, v, w, cmd.v_c - v, cmd.omega_c - w,
-                cmd.sigma1, cmd.sigma2, cmd.sigma1_star, cmd.sigma2_star, cmd.comp1, cmd.comp2,
-                *cmd.extra, v_mm / 1000.0, math.radians(w_deg), latency, sip.battery / 10.0,
-                sip.stall,
-            ))  # fmt: skip
+            row = tracking_row(
+                t, odo.x, odo.y, odo.theta, xr, yr, thr, vr, wr, xe, ye, te, xy, cmd, v, w
+            )
+            log.append(
+                row + (v_mm / 1000.0, math.radians(w_deg), latency, sip.battery / 10.0, sip.stall)
+            )
             res.rows += 1
             if live is not None:
                 span = sum(res.periods[-10:])  # zero when a flood brings SIPs at once
@@ -291,10 +293,7 @@ def control_loop(
             for key, value in zip(SUMMARY_SERIES, (xy, te, cmd.v_c, cmd.omega_c, v, w)):
                 res.series[key].append(value)
             if too_far:
-                res.abort(
-                    f"t={t:.2f} s: tracking error xy_e = {xy:.3f} m is above "
-                    f"run_robot.max_position_error = {rr.max_position_error:g} m"
-                )
+                res.abort(bounds.reason(t, xy))
                 return res
         return res  # interrupted or the link lost (settled_sips said which)
     except RobotLinkError as exc:
@@ -344,4 +343,4 @@ def loop_timing(res: LoopResult, cycle: float) -> dict[str, Any]:
 def columns_for(experiment: Experiment) -> tuple[str, ...]:
     """simulate's columns, the controller's own (AFVSC betas), then the robot's."""
     ctrl = build_controller(experiment.controllers[0], experiment.command_caps())
-    return COLUMNS + ctrl.extra_columns + ROBOT_COLUMNS
+    return tracking_columns(ctrl) + ROBOT_COLUMNS

@@ -1,13 +1,13 @@
 """The batch engine: N runs of one experiment advanced in lockstep on numpy arrays.
 
 Every scenario, plant, controller and disturbance the single-run simulator
-(`afvsc_cli/sim/simulator.py`) runs. The runs of one batch share their structure: the
-trajectory, the sampling grid, the control period and command delay, the scenario, and the
-shape of every model (controller, plant or firmware, command link: which fields are set,
-the fuzzy partitions); every number of those models may differ per run. The engine builds
-each run's models with the simulator's own builders, stacks their numbers into arrays of
-runs (`stack`) and calls the same controller and model code with `ops=ARRAY`, in the
-simulator's step order. Each run draws its own per-step disturbances from its own seed
+(`afvsc_cli/sim/simulator.py`) runs: both run the one loop of `sim/loop.py`. The runs of
+one batch share their structure: the trajectory, the loop's `Grid` (sampling, control
+period and command delay, scenario, feedback), and the shape of every model (controller,
+plant or firmware, command link: which fields are set, the fuzzy partitions); every number
+of those models may differ per run. The engine builds each run's models with the
+simulator's own builders, stacks their numbers into arrays of runs (`stack`) and runs the
+loop with `ops=ARRAY`. Each run draws its own per-step disturbances from its own seed
 with the simulator's function (`disturbance_table`). Summaries are streamed; the full time
 series is kept only when asked. A run that reaches the singular region of (18) or a
 non-finite value is marked failed from that step on, never averaged.
@@ -17,10 +17,8 @@ from __future__ import annotations
 
 import json
 import time
-from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields, is_dataclass, replace
-from math import isfinite
+from dataclasses import asdict, dataclass, fields, is_dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -29,31 +27,18 @@ from pydantic import BaseModel
 from ..config import Experiment
 from ..control.controllers import build_controller
 from ..control.membership import Partition
-from ..control.sliding_surfaces import SINGULAR_FRACTION, singular_margin
 from ..errors import ConfigError, SimulationError
 from ..model.command_link import CommandLink
 from ..model.command_timing import draw_timing
 from ..model.disturbances import active_sources, disturbance_table
 from ..model.firmware import Firmware
-from ..model.plant import PlantOutput, StepDisturbance, build_plant
-from ..model.posture import pose_from_error, posture_error
-from ..model.trajectory import reference
+from ..model.plant import StepDisturbance, build_plant
+from ..model.posture import pose_from_error
 from ..ops import ARRAY
-from .simulator import COLUMNS, REALISTIC_COLUMNS, SimulationResult, realistic_plant_columns
+from .loop import Grid, IdealDrive, MarkFailed, RealisticDrive, SampledReference, run_loop
+from .rows import row_period, tracking_columns
+from .simulator import SimulationResult
 from .summary import LOST_BOUND, LOST_TIME
-
-# The keys whose effect the simulator's loops implement themselves (everything else acts
-# through the models the engine shares). A key added later is not covered until the
-# engine's loop implements it too.
-_LOOP_KEYS: dict[str, frozenset[str]] = {
-    where: frozenset(keys.split())
-    for where, keys in {
-        "": "name trajectory sampling robot plant scenario realistic disturbances controllers "
-        "run_robot robot_settings",
-        "sampling": "dt duration control_period command_delay",
-        "realistic": "firmware quantise_commands feedback",
-    }.items()
-}
 
 METRICS: tuple[str, ...] = (
     "rms_xy_e",
@@ -105,13 +90,6 @@ def runs_per_batch(experiment: Experiment) -> int | None:
 def _check(experiment: Experiment) -> None:
     if len(experiment.controllers) != 1:
         raise ConfigError("the batch engine runs one controller per run")
-    data = experiment.as_dict()
-    for where, known in _LOOP_KEYS.items():
-        section = data if not where else data[where]
-        for key in section:
-            if key not in known:
-                path = f"{where}.{key}" if where else key
-                raise ConfigError(f"the batch engine does not cover {path}")
 
 
 def _odometry(e: Experiment) -> Any:
@@ -139,10 +117,7 @@ def _structure(
     traj.pop("initial_error")
     return {
         "trajectory": traj,
-        "grid": [e.sampling.dt, e.sampling.steps, e.substeps, e.control_period],
-        "delay": e.command_delay,
-        "scenario": e.scenario,
-        "feedback": e.realistic.feedback if e.scenario == "realistic" else None,
+        "grid": asdict(Grid.of(e)),
         "sources": active_sources(e.disturbances, _odometry(e)),
         "models": shape(_models(e) if models is None else models, {} if memo is None else memo),
     }
@@ -232,7 +207,7 @@ class BatchResult:
     def summary(self, i: int) -> dict[str, Any]:
         """Run i's metrics with the keys of SimulationResult.summary() (NaN if it failed)."""
         e = self.experiments[i]
-        period = e.control_period if e.substeps > 1 else e.sampling.dt
+        period = row_period(e)
         rows = e.control_steps
         out: dict[str, Any] = {m: float(self.metrics[m][i]) for m in RUN_METRICS}
         out.update(steps=rows, dt=e.sampling.dt, control_period=period, duration=period * rows)
@@ -251,7 +226,7 @@ class BatchResult:
         )
 
 
-def _disturbances(exps: Sequence[Experiment], n: int, dt: float) -> list[Any] | None:
+def _disturbances(exps: Sequence[Experiment], n: int, dt: float) -> _Steps | None:
     """Each run's per-step disturbances (its own streams), the active columns as arrays of
     (steps, runs); None when nothing acts per step."""
     first = exps[0]
@@ -267,7 +242,7 @@ def _disturbances(exps: Sequence[Experiment], n: int, dt: float) -> list[Any] | 
     out: list[Any] = [_Zero()] * 5
     for j, c in enumerate(cols):
         out[c] = table[j]
-    return out
+    return _Steps(out)
 
 
 def simulate_batch(
@@ -306,184 +281,115 @@ def _lockstep(
     progress: Callable[[int], None] | None,
     started: float,
 ) -> BatchResult:
-    """The simulator's loops (simulator._run_ideal, simulator._run_realistic) on arrays."""
+    """The run loop (sim/loop.py) on arrays of runs, its rows streamed into the metrics."""
     first, runs = exps[0], len(exps)
-    dt, n_sub, n = first.sampling.dt, first.substeps, first.control_steps
-    period = dt if n_sub == 1 else first.control_period
-    t = np.arange(n) * (n_sub * dt)
-    ref = reference(first.trajectory, t)
-    ts, xr, yr, thr, vr, wr = (a.tolist() for a in (t, ref.x, ref.y, ref.theta, ref.v, ref.omega))
-    realistic = first.scenario == "realistic"
+    grid = Grid.of(first)
+    ref = SampledReference.of(first, grid)
     ctrl = m["controller"]
     err = np.array([e.trajectory.initial_error for e in exps], dtype=float).T
-    start = pose_from_error(xr[0], yr[0], thr[0], err[0], err[1], err[2], ARRAY)
-    robot: _Realistic | _Ideal = (_Realistic if realistic else _Ideal)(exps, m, start)
-    columns = COLUMNS + ctrl.extra_columns + robot.columns
-    cs: Any = ctrl.initial_state(ARRAY, np.zeros(runs))
-    series = np.empty((n, len(columns), runs)) if keep_series else None
-    zero = np.zeros(runs)
-    sq_xy, sq_th, tv_v, tv_w, mx_v, mx_w, off = (zero.copy() for _ in range(7))
-    failed_step = np.full(runs, -1)
-    messages = [""] * runs
-    prev_v = prev_w = zero
-    maximum, absolute = np.maximum, np.abs
+    start = pose_from_error(ref.x[0], ref.y[0], ref.theta[0], err[0], err[1], err[2], ARRAY)
+    drive = _realistic(exps, m, start, grid) if grid.realistic else _ideal(exps, m, start, grid)
+    columns = tracking_columns(ctrl) + drive.columns
+    watch = MarkFailed(ref.t, runs, ctrl.lam)
+    sink = _Streamed(columns, grid, runs, keep_series, progress)
     with np.errstate(all="ignore"):
-        for j in range(n):
-            (x, y, th), p = robot.measured(), robot.true_state()
-            xt, yt, tht = p.x, p.y, p.theta
-            xe, ye, te = posture_error(x, y, th, xr[j], yr[j], thr[j], ARRAY)  # (7)
-            cmd, cs = ctrl.step(cs, xe, ye, te, vr[j], wr[j], period, ARRAY)
-            v_c, w_c = cmd.v_c, cmd.omega_c
-            out, wire = robot.advance(j, v_c, w_c)
-            if realistic:
-                xet, yet, tet = posture_error(xt, yt, tht, xr[j], yr[j], thr[j], ARRAY)
-            else:
-                xet, yet, tet = xe, ye, te
-            # A non-finite pose makes v_c or omega_c non-finite; one sum checks all runs.
-            health = v_c + w_c + out.v + out.omega + xt + yt + tht
-            if not isfinite(float(health.sum())):
-                new = ~np.isfinite(health) & (failed_step < 0)
-                if new.any():
-                    _record_failures(failed_step, messages, new, j, ts[j], xe, p, ctrl.lam)
-                    if (failed_step >= 0).all():
-                        break
-            sq_xy += xet * xet + yet * yet
-            off += np.hypot(xet, yet) > LOST_BOUND  # rows off the track (sim/summary.py)
-            sq_th += tet * tet
-            maximum(mx_v, absolute(v_c), out=mx_v)
-            maximum(mx_w, absolute(w_c), out=mx_w)
-            if j:
-                tv_v += absolute(v_c - prev_v)
-                tv_w += absolute(w_c - prev_w)
-            prev_v, prev_w = v_c, w_c
-            if series is not None:
-                row = (
-                    ts[j], x, y, th, xr[j], yr[j], thr[j], vr[j], wr[j], xe, ye, te,
-                    np.hypot(xe, ye), v_c, w_c, out.v, out.omega, v_c - out.v, w_c - out.omega,
-                    cmd.sigma1, cmd.sigma2, cmd.sigma1_star, cmd.sigma2_star, cmd.comp1,
-                    cmd.comp2, *cmd.extra, *out.extra,
-                )  # fmt: skip
-                if realistic:
-                    row += (xt, yt, tht, xet, yet, tet, np.hypot(xet, yet), *wire)
-                for c, value in enumerate(row):
-                    series[j, c] = value
-            if progress is not None and ((j + 1) * n_sub) % 500 < n_sub:
-                progress((j + 1) * n_sub)
-    duration = period * n
-    metrics = {
-        "rms_xy_e": np.sqrt(sq_xy / n),
-        "rms_theta_e": np.sqrt(sq_th / n),
-        "chattering_v_c": tv_v / duration,
-        "chattering_omega_c": tv_w / duration,
-        "max_abs_v_c": mx_v,
-        "max_abs_omega_c": mx_w,
-        "off_track_time": period * off,
-    }
-    metrics["lost"] = (metrics["off_track_time"] > LOST_TIME).astype(float)
-    bad = failed_step >= 0
+        cs = ctrl.initial_state(ARRAY, np.zeros(runs))
+        run_loop(ctrl, cs, drive, ref, grid.period, watch, sink.keep, ARRAY)
+    metrics = sink.metrics()
+    bad = watch.failed_step >= 0
     for a in metrics.values():
         a[bad] = np.nan
     if progress is not None:
-        progress(n * n_sub)
+        progress(grid.cycles * grid.substeps)
     wall = time.perf_counter() - started
-    return BatchResult(exps, columns, metrics, failed_step, messages, wall, series)
+    return BatchResult(exps, columns, metrics, watch.failed_step, watch.messages, wall, sink.series)
 
 
-class _Ideal:
-    """simulator._run_ideal's plant side on arrays: command delay, then the plant at dt."""
+class _Streamed:
+    """A batch's sink: each row into the running sums of the metrics (over the true errors)
+    and, when kept, into the series."""
 
-    def __init__(self, exps: list[Experiment], m: dict[str, Any], start: Any) -> None:
-        first = exps[0]
-        self.plant, self.n_sub, self.dt = m["plant"], first.substeps, first.sampling.dt
-        self.state: Any = self.plant.initial_state(*start)
-        self.dist = _disturbances(exps, first.control_steps * self.n_sub, self.dt)
-        self.pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * first.command_delay)
-        self.columns: tuple[str, ...] = self.plant.extra_columns
-
-    def true_state(self) -> Any:
-        return self.state
-
-    def measured(self) -> tuple[Any, Any, Any]:
-        return self.state.x, self.state.y, self.state.theta
-
-    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, tuple[Any, ...]]:
-        """Apply the command of control step j: the output over its first integration step,
-        and what the realistic scenario logs of the command sent (nothing here)."""
-        applied = (v_c, w_c)
-        if self.pending:  # the robot starts at rest and executes zero until the first arrives
-            self.pending.append(applied)
-            applied = self.pending.popleft()
-        return _integrate(self, self.plant.step, j, *applied), ()
-
-
-class _Realistic:
-    """simulator._run_realistic's robot side on arrays: VEL/RVEL in protocol units, each
-    run's own timing (delay, phase, late cycles), then the firmware (per cycle on the
-    kinematic drive, at dt on the dynamic); the controller sees odometry or the truth."""
-
-    def __init__(self, exps: list[Experiment], m: dict[str, Any], start: Any) -> None:
-        first, runs = exps[0], len(exps)
-        self.fw, self.loop, self.link = m["firmware"], m["loop"], m["link"]
-        n = first.control_steps
-        self.n_sub, self.dt = self.fw.steps_per_cycle(
-            first.substeps, first.sampling.dt, first.control_period
+    def __init__(
+        self,
+        columns: tuple[str, ...],
+        grid: Grid,
+        runs: int,
+        keep_series: bool,
+        progress: Callable[[int], None] | None,
+    ) -> None:
+        truth = "_true" if grid.realistic else ""
+        self.i_xe, self.i_ye, self.i_te, self.i_xy = (
+            columns.index(c + truth) for c in ("x_e", "y_e", "theta_e", "xy_e")
         )
-        self.odometric = first.realistic.feedback == "odometry"
-        self.state: Any = self.fw.initial_state(*start)
-        self.dist = _disturbances(exps, n * self.n_sub, self.dt)
-        timings = [
-            draw_timing(
-                e.realistic.firmware.timing, e.disturbances.seed, n, self.n_sub, e.command_delay
-            )
-            for e in exps
-        ]  # each run's own draws, as the single-run simulator makes them
-        self.late = np.array([t.late for t in timings], dtype=int).T  # (cycles, runs)
-        self.switch = np.array([t.switch for t in timings]).T
-        self.delay, self.runs = first.command_delay, np.arange(runs)
-        self.sent = np.zeros((n, 2, runs))
-        self.in_force: tuple[Any, Any] = (np.zeros(runs), np.zeros(runs))  # at rest
-        self.columns = realistic_plant_columns(first) + REALISTIC_COLUMNS
+        self.i_vc, self.i_wc = columns.index("v_c"), columns.index("omega_c")
+        self.grid, self.progress, self.rows = grid, progress, 0
+        zero = np.zeros(runs)
+        self.sq_xy, self.sq_th, self.tv_v, self.tv_w = (zero.copy() for _ in range(4))
+        self.mx_v, self.mx_w, self.off = (zero.copy() for _ in range(3))
+        self.prev: tuple[Any, Any] | None = None
+        self.series = np.empty((grid.cycles, len(columns), runs)) if keep_series else None
 
-    def true_state(self) -> Any:
-        return self.state.plant
+    def keep(self, row: tuple[Any, ...]) -> None:
+        j = self.rows
+        xet, yet, tet = row[self.i_xe], row[self.i_ye], row[self.i_te]
+        v_c, w_c = row[self.i_vc], row[self.i_wc]
+        self.sq_xy += xet * xet + yet * yet
+        self.off += row[self.i_xy] > LOST_BOUND  # rows off the track (sim/summary.py)
+        self.sq_th += tet * tet
+        np.maximum(self.mx_v, np.abs(v_c), out=self.mx_v)
+        np.maximum(self.mx_w, np.abs(w_c), out=self.mx_w)
+        if self.prev is not None:
+            self.tv_v += np.abs(v_c - self.prev[0])
+            self.tv_w += np.abs(w_c - self.prev[1])
+        self.prev = (v_c, w_c)
+        if self.series is not None:
+            series = self.series
+            for c, value in enumerate(row):
+                series[j, c] = value
+        self.rows = j + 1
+        n_sub = self.grid.substeps
+        if self.progress is not None and (self.rows * n_sub) % 500 < n_sub:
+            self.progress(self.rows * n_sub)
 
-    def measured(self) -> tuple[Any, Any, Any]:
-        if self.odometric:
-            return self.fw.odometry_pose(self.state, ARRAY)
-        p = self.state.plant
-        return p.x, p.y, p.theta
-
-    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, tuple[Any, ...]]:
-        """As _Ideal.advance, with the velocities the SIP of t_j reports; logs the command
-        in force after the cycle's switch (VEL, RVEL)."""
-        reported = self.fw.reported_velocities(self.state)
-        self.sent[j, 0], self.sent[j, 1] = self.link.to_wire(v_c, w_c, ARRAY)
-        k = j - self.delay - self.late[j]  # the cycle whose command takes over (< 0: none)
-        fresh = self.sent[np.maximum(k, 0), :, self.runs]  # (runs, 2)
-        new = tuple(np.where(k >= 0, fresh[:, c], self.in_force[c]) for c in range(2))
-        switch, extra = self.switch[j], ()
-        for i in range(self.n_sub):
-            before = i < switch
-            va, wa = self.link.to_si(
-                *(np.where(before, old, now) for old, now in zip(self.in_force, new))
-            )
-            k0 = j * self.n_sub + i
-            d = None if self.dist is None else StepDisturbance(*[c[k0] for c in self.dist])
-            o, self.state = self.fw.step(self.state, va, wa, self.dt, self.loop, ARRAY, d)
-            if i == 0:
-                extra = o.extra
-        self.in_force = (new[0], new[1])
-        return PlantOutput(reported[0], reported[1], extra), new
+    def metrics(self) -> dict[str, np.ndarray]:
+        n, period = self.grid.cycles, self.grid.period
+        duration = period * n
+        out = {
+            "rms_xy_e": np.sqrt(self.sq_xy / n),
+            "rms_theta_e": np.sqrt(self.sq_th / n),
+            "chattering_v_c": self.tv_v / duration,
+            "chattering_omega_c": self.tv_w / duration,
+            "max_abs_v_c": self.mx_v,
+            "max_abs_omega_c": self.mx_w,
+            "off_track_time": period * self.off,
+        }
+        out["lost"] = (out["off_track_time"] > LOST_TIME).astype(float)
+        return out
 
 
-def _integrate(robot: _Ideal | _Realistic, step: Any, j: int, va: Any, wa: Any) -> Any:
-    """The substeps of control step j at dt with (va, wa) held; the first step's output."""
-    out = None
-    for k in range(j * robot.n_sub, (j + 1) * robot.n_sub):
-        d = None if robot.dist is None else StepDisturbance(*[c[k] for c in robot.dist])
-        o, robot.state = step(robot.state, va, wa, robot.dt, ARRAY, d)
-        out = o if out is None else out
-    return out
+def _ideal(exps: list[Experiment], m: dict[str, Any], start: Any, grid: Grid) -> IdealDrive:
+    plant = m["plant"]
+    dist = _disturbances(exps, grid.cycles * grid.substeps, grid.dt)
+    return IdealDrive(plant, plant.initial_state(*start), grid, dist, ARRAY)
+
+
+def _realistic(exps: list[Experiment], m: dict[str, Any], start: Any, grid: Grid) -> RealisticDrive:
+    """Each run's own timing (delay, phase, late cycles) and disturbances."""
+    fw, runs = m["firmware"], len(exps)
+    steps, step_dt = fw.steps_per_cycle(grid.substeps, grid.dt, grid.control_period)
+    timings = [
+        draw_timing(
+            e.realistic.firmware.timing, e.disturbances.seed, grid.cycles, steps, e.command_delay
+        )
+        for e in exps
+    ]  # each run's own draws, as the single-run simulator makes them
+    late = np.array([t.late for t in timings]).T  # (cycles, runs)
+    switch = np.array([t.switch for t in timings]).T
+    dist = _disturbances(exps, grid.cycles * steps, step_dt)
+    return RealisticDrive(
+        fw, m["loop"], m["link"], fw.initial_state(*start), grid, late, switch, dist,
+        (np.zeros(runs), np.zeros(runs)), ARRAY,
+    )  # fmt: skip
 
 
 class _Zero:
@@ -493,25 +399,11 @@ class _Zero:
         return 0.0
 
 
-def _record_failures(
-    failed_step: np.ndarray,
-    messages: list[str],
-    bad: np.ndarray,
-    k: int,
-    t: float,
-    xe: np.ndarray,
-    ps: Any,
-    lam: Any,
-) -> None:
-    """Mark the runs `bad` (newly non-finite at step k) as failed, saying where and why."""
-    margin = np.broadcast_to(singular_margin(xe, lam), bad.shape)
-    tol = np.broadcast_to(SINGULAR_FRACTION * np.asarray(lam[2]), bad.shape)
-    pose = [np.broadcast_to(a, bad.shape) for a in (ps.x, ps.y, ps.theta)]
-    for i in np.flatnonzero(bad):
-        where = f"t={t:.4f} s, pose=({pose[0][i]:.6g}, {pose[1][i]:.6g}, {pose[2][i]:.6g})"
-        if np.isfinite(margin[i]) and abs(margin[i]) < tol[i]:
-            what = f"x_e={xe[i]:.6g}: Lambda2*x_e + Lambda3 in (18) = {margin[i]:.3g} is singular"
-        else:
-            what = "the state is not finite"
-        failed_step[i] = k
-        messages[i] = f"{where}, {what}"
+class _Steps:
+    """The runs' per-step disturbances: step k as one StepDisturbance of arrays of runs."""
+
+    def __init__(self, columns: list[Any]) -> None:
+        self.columns = columns
+
+    def __getitem__(self, k: int) -> StepDisturbance:
+        return StepDisturbance(*[c[k] for c in self.columns])

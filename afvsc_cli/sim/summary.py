@@ -24,6 +24,7 @@ from .metrics import (
     sign_changes_per_second,
     total_variation_rate,
 )
+from .rows import row_period
 
 _USES_18 = ("vsc", "afvsc", "vsc_boundary_layer", "super_twisting")
 
@@ -91,7 +92,7 @@ def run_summary(
         return data[:, columns.index(name)]
 
     e = experiment
-    period = e.control_period if e.substeps > 1 else e.sampling.dt
+    period = row_period(e)
     duration = period * len(data)
     out = signal_metrics(col, columns, period, len(data), e.command_limits)
     out.update(_adaptation(e, columns, data))

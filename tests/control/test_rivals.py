@@ -13,7 +13,8 @@ from afvsc_cli.config.controllers import (
 from afvsc_cli.control.controllers import build_controller
 from afvsc_cli.control.sliding_surfaces import diagonalised, equivalent_control, surfaces
 from afvsc_cli.ops import ARRAY
-from afvsc_cli.sim.simulator import COLUMNS, simulate
+from afvsc_cli.sim.rows import COLUMNS
+from afvsc_cli.sim.simulator import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 RIVALS = [

@@ -17,7 +17,7 @@ from afvsc_cli.report.comparison import (
 )
 from afvsc_cli.report.runs import Run
 from afvsc_cli.report.tables import group_runs
-from afvsc_cli.sim.simulator import COLUMNS
+from afvsc_cli.sim.rows import COLUMNS
 
 
 def run(controller="afvsc", robot=False, scenario="realistic", experiment="e", xy=0.1, th=0.2,

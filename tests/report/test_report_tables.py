@@ -10,7 +10,7 @@ from afvsc_cli.report.figures import MAX_POINTS, _thin
 from afvsc_cli.report.index import findings
 from afvsc_cli.report.runs import Run, find_run_folders
 from afvsc_cli.report.tables import Group, Table, group_runs, rms_table, to_latex, to_markdown
-from afvsc_cli.sim.simulator import COLUMNS
+from afvsc_cli.sim.rows import COLUMNS
 
 
 def run(kind, scenario="ideal", xy=0.04, th=0.05, tv=(1.0, 1.0), status="completed", name=None):

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from afvsc_cli.robot.protocol.parser import PacketParser
-from afvsc_cli.sim.simulator import COLUMNS
+from afvsc_cli.sim.rows import COLUMNS
 
 ROOT = Path(__file__).resolve().parents[2]
 EIGHT = ROOT / "configs" / "eight.yaml"

@@ -11,8 +11,9 @@ import pytest
 
 from afvsc_cli.config import Experiment, KinematicPlant, load_experiment
 from afvsc_cli.errors import ConfigError
+from afvsc_cli.sim.rows import COLUMNS, REALISTIC_COLUMNS
 from afvsc_cli.sim.run_folders import CSV_FORMAT
-from afvsc_cli.sim.simulator import COLUMNS, REALISTIC_COLUMNS, _simulate, simulate
+from afvsc_cli.sim.simulator import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -54,12 +55,10 @@ def _ideal_5s(eight, name, plant):
 def test_ideal_scenario_matches_its_recorded_rows(eight, name, plant):
     ref = IDEAL_5S[f"{name}/{plant}"]
     exp = _ideal_5s(eight, name, plant)
-    fast, general = _simulate(exp, False), _simulate(exp, True)
-    assert list(fast.columns) == ref["columns"]
+    run = simulate(exp)
+    assert list(run.columns) == ref["columns"]
     for k, row in ref["rows"].items():
-        np.testing.assert_allclose(fast.data[int(k)], row, rtol=1e-9, atol=1e-12, err_msg=k)
-    # the ideal fast loop and the general loop are the same arithmetic: equal to the bit
-    np.testing.assert_array_equal(fast.data, general.data)
+        np.testing.assert_allclose(run.data[int(k)], row, rtol=1e-9, atol=1e-12, err_msg=k)
 
 
 def _vsc_by_hand(exp):

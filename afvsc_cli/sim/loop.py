@@ -1,0 +1,359 @@
+"""The run loop: a run's control cycles written once, on floats (one run, `SCALAR`) or on
+numpy arrays with one element per run (a batch, `ARRAY`).
+
+Cycle j, at t_j = j period: the drive gives the true state and the pose the controller
+sees -> `control_step`: the errors (7) and the controller's command -> the drive applies
+the command over [t_j, t_j+1) (zero-order hold, after `command_delay` cycles in flight,
+the plant or firmware stepping underneath) -> one row (`rows.tracking_row` plus the
+drive's columns) -> the watch checks the cycle -> the sink keeps the row. Row j holds the
+state at t_j, its errors, the command computed there and the velocities executed over the
+first integration step (the realistic scenario: those its SIP of t_j reports); then the
+controller's state advances to t_j+1.
+
+What depends on the number of runs stays outside the loop: the watch (one run raises a
+SimulationError at its first fault, a batch marks the faulty runs failed and goes on) and
+the sink (the rows of one run, a batch's streamed metrics). A per-cycle rule that ends a
+run goes in the watches' `cycle`, the one place every loop passes through; run-robot's
+rule is `Bounds`, which its own loop (robot/control_loop.py) checks per SIP.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..config import Experiment, RunRobot
+from ..control.sliding_surfaces import SINGULAR_FRACTION, singular_margin
+from ..errors import SimulationError
+from ..model.command_link import CommandLink
+from ..model.firmware import Firmware
+from ..model.plant import PlantModel, PlantState
+from ..model.posture import posture_error
+from ..model.trajectory import reference
+from ..ops import SCALAR, Ops
+from .rows import COLUMNS, REALISTIC_COLUMNS, row_period, tracking_row
+
+Row = tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class Grid:
+    """What the loop reads of an experiment besides its models: the runs of one batch
+    share it (sim/batch.py's batch_key holds it whole)."""
+
+    dt: float
+    substeps: int  # integration steps per control period
+    cycles: int  # control periods, one row each
+    period: float  # the controller's sample period, one row's span (rows.row_period)
+    control_period: float  # the packet cycle of the realistic scenario's firmware
+    delay: int  # whole cycles between computing a command and applying it
+    realistic: bool
+    odometric: bool  # the realistic scenario's controller sees odometry, not the truth
+
+    @classmethod
+    def of(cls, e: Experiment) -> Grid:
+        realistic = e.scenario == "realistic"
+        odometric = realistic and e.realistic.feedback == "odometry"
+        return cls(
+            e.sampling.dt, e.substeps, e.control_steps, row_period(e), e.control_period,
+            e.command_delay, realistic, odometric,
+        )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SampledReference:
+    """The reference (6) at each control instant t_j, as Python floats."""
+
+    t: list[float]
+    x: list[float]
+    y: list[float]
+    theta: list[float]
+    v: list[float]
+    omega: list[float]
+
+    @classmethod
+    def of(cls, e: Experiment, grid: Grid) -> SampledReference:
+        t = np.arange(grid.cycles) * (grid.substeps * grid.dt)
+        r = reference(e.trajectory, t)
+        return cls(*(a.tolist() for a in (t, r.x, r.y, r.theta, r.v, r.omega)))
+
+
+def control_step(
+    ctrl: Any, cs: Any, x: Any, y: Any, th: Any, x_r: Any, y_r: Any, th_r: Any,
+    v_r: Any, w_r: Any, period: float, ops: Ops = SCALAR,
+) -> tuple[Any, Any, Any, Any, Any]:  # fmt: skip
+    """One cycle's control, shared by every loop: the errors (7) of the pose the controller
+    sees, its command and next state, as (x_e, y_e, theta_e, command, state). A singular law
+    raises SimulationError naming x_e (one run; a batch's runs turn NaN instead)."""
+    xe, ye, te = posture_error(x, y, th, x_r, y_r, th_r, ops)  # (7)
+    try:
+        cmd, cs = ctrl.step(cs, xe, ye, te, v_r, w_r, period, ops)
+    except SimulationError as exc:
+        raise SimulationError(f"x_e={xe:.6g}: {exc}") from None
+    return xe, ye, te, cmd, cs
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """run-robot's per-cycle bounds: a run whose tracking error xy_e exceeds
+    run_robot.max_position_error ends there. Floats or arrays of runs."""
+
+    max_position_error: float
+
+    @classmethod
+    def of(cls, rr: RunRobot) -> Bounds:
+        return cls(rr.max_position_error)
+
+    def exceeded(self, xy_e: Any) -> Any:
+        return xy_e > self.max_position_error
+
+    def reason(self, t: float, xy_e: float) -> str:
+        return (
+            f"t={t:.2f} s: tracking error xy_e = {xy_e:.3f} m is above "
+            f"run_robot.max_position_error = {self.max_position_error:g} m"
+        )
+
+
+class Drive(Protocol):
+    """The robot side of the loop: its state, what the controller sees, one cycle's step."""
+
+    columns: tuple[str, ...]  # the columns `advance` adds after the controller's
+    logs_truth: bool  # rows carry the true pose and errors apart (REALISTIC_COLUMNS)
+
+    def true_state(self) -> PlantState: ...
+
+    def measured(self) -> tuple[Any, Any, Any]: ...
+
+    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...], Any]:
+        """Apply cycle j's command: (v, omega) for the row, the drive's own columns, and
+        the command logged as sent."""
+        ...
+
+
+class Indexed(Protocol):
+    """Values by cycle or integration step: a list (one run) or an array (a batch)."""
+
+    def __getitem__(self, k: int, /) -> Any: ...
+
+
+Disturbances = Indexed | None  # per integration step: a StepDisturbance each
+
+
+class IdealDrive:
+    """The ideal scenario: the command after `delay` cycles in flight (the robot at rest
+    until the first arrives), held over the cycle's substeps of dt on the plant."""
+
+    logs_truth = False
+
+    def __init__(
+        self, plant: PlantModel, state: PlantState, grid: Grid, dist: Disturbances, ops: Ops
+    ) -> None:
+        self.plant, self.state, self.dist, self.ops = plant, state, dist, ops
+        self.n_sub, self.dt = grid.substeps, grid.dt
+        self.pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * grid.delay)
+        self.columns: tuple[str, ...] = plant.extra_columns
+
+    def true_state(self) -> PlantState:
+        return self.state
+
+    def measured(self) -> tuple[Any, Any, Any]:
+        s = self.state
+        return s.x, s.y, s.theta
+
+    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...], Any]:
+        if self.pending:
+            self.pending.append((v_c, w_c))
+            v_c, w_c = self.pending.popleft()
+        step, dt, ops, dist = self.plant.step, self.dt, self.ops, self.dist
+        k0 = j * self.n_sub
+        out, s = step(self.state, v_c, w_c, dt, ops, None if dist is None else dist[k0])
+        for k in range(k0 + 1, k0 + self.n_sub):
+            _, s = step(s, v_c, w_c, dt, ops, None if dist is None else dist[k])
+        self.state = s
+        return out.v, out.omega, out.extra, ()
+
+
+class RealisticDrive:
+    """The realistic scenario: VEL/RVEL in protocol units, the run's timing (delay, late
+    cycles, the switch step within a cycle), then the firmware (per cycle on the kinematic
+    drive, at dt on the dynamic); the controller sees odometry or the truth. `late[j]` and
+    `switch[j]` are floats or arrays of runs, like the state."""
+
+    logs_truth = True
+
+    def __init__(
+        self,
+        firmware: Firmware,
+        loop: Any,
+        link: CommandLink,
+        state: Any,
+        grid: Grid,
+        late: Indexed,
+        switch: Indexed,
+        dist: Disturbances,
+        at_rest: tuple[Any, Any],
+        ops: Ops,
+    ) -> None:
+        self.fw, self.loop, self.link, self.state, self.ops = firmware, loop, link, state, ops
+        self.steps, self.step_dt = firmware.steps_per_cycle(
+            grid.substeps, grid.dt, grid.control_period
+        )
+        self.late, self.switch, self.dist = late, switch, dist
+        self.delay, self.odometric = grid.delay, grid.odometric
+        self.sent: list[tuple[Any, Any]] = []  # (VEL, RVEL) computed in each cycle
+        self.in_force = at_rest  # (VEL, RVEL) the robot executes
+        self.columns: tuple[str, ...] = loop.extra_columns + REALISTIC_COLUMNS
+
+    def true_state(self) -> PlantState:
+        return self.state.plant  # type: ignore[no-any-return]
+
+    def measured(self) -> tuple[Any, Any, Any]:
+        if self.odometric:
+            return self.fw.odometry_pose(self.state, self.ops)
+        p = self.state.plant
+        return p.x, p.y, p.theta
+
+    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...], Any]:
+        """The row's velocities are those the SIP of t_j reports; the command logged is the
+        one in force after the cycle's switch."""
+        ops, link, fw, s = self.ops, self.link, self.fw, self.state
+        v, w = fw.reported_velocities(s)
+        self.sent.append(link.to_wire(v_c, w_c, ops))
+        # the command of cycle j - delay takes over, of one cycle earlier if j is late
+        k, old, late = j - self.delay, self.in_force, self.late[j]
+        on_time = self.sent[k] if k >= 0 else old
+        behind = self.sent[k - 1] if k >= 1 else old
+        new = (ops.where(late, behind[0], on_time[0]), ops.where(late, behind[1], on_time[1]))
+        switch, k0, extra, dist = self.switch[j], j * self.steps, (), self.dist
+        for i in range(self.steps):
+            before = i < switch
+            va, wa = link.to_si(
+                ops.where(before, old[0], new[0]), ops.where(before, old[1], new[1])
+            )
+            d = None if dist is None else dist[k0 + i]
+            out, s = fw.step(s, va, wa, self.step_dt, self.loop, ops, d)
+            if i == 0:
+                extra = out.extra
+        self.state, self.in_force = s, new
+        return v, w, extra, new
+
+
+def where(t: float, p: Any) -> str:
+    """`t=..., pose=(...)` of one run's state, for its messages."""
+    return f"t={t:.4f} s, pose=({p.x:.6g}, {p.y:.6g}, {p.theta:.6g})"
+
+
+class RaiseOnFault:
+    """One run's watch: a non-finite state or a singular law ends the run with a
+    SimulationError saying when and where."""
+
+    def __init__(self, t: list[float]) -> None:
+        self.t = t
+
+    def state(self, j: int, p: PlantState) -> None:
+        if not math.isfinite(p.x + p.y + p.theta + p.v + p.omega):
+            raise SimulationError(where(self.t[j], p) + ": the state is not finite")
+
+    def control_failed(self, j: int, p: PlantState, exc: SimulationError) -> Exception:
+        return SimulationError(f"{where(self.t[j], p)}, {exc}")
+
+    def cycle(self, j: int, row: Row, p: PlantState) -> bool:
+        """Whether the run goes on after cycle j (per-cycle rules go here)."""
+        return True
+
+
+_V_C, _OMEGA_C, _V, _OMEGA, _X_E = (COLUMNS.index(c) for c in ("v_c", "omega_c", "v", "omega", "x_e"))  # fmt: skip
+
+
+class MarkFailed:
+    """A batch's watch: a run whose command, velocities or pose turn non-finite (a singular
+    law gives NaN) is marked failed from that cycle on, saying why; the loop ends when
+    every run has failed."""
+
+    def __init__(self, t: list[float], runs: int, lam: Any) -> None:
+        self.t, self.lam = t, lam
+        self.failed_step = np.full(runs, -1)
+        self.messages = [""] * runs
+
+    def state(self, j: int, p: PlantState) -> None:
+        pass  # a non-finite pose makes the command non-finite: `cycle` sees it
+
+    def control_failed(self, j: int, p: PlantState, exc: SimulationError) -> Exception:
+        return exc
+
+    def cycle(self, j: int, row: Row, p: PlantState) -> bool:
+        """Whether any run goes on after cycle j (per-cycle rules go here)."""
+        health = row[_V_C] + row[_OMEGA_C] + row[_V] + row[_OMEGA] + p.x + p.y + p.theta
+        if math.isfinite(float(health.sum())):  # one sum checks all runs
+            return True
+        new = ~np.isfinite(health) & (self.failed_step < 0)
+        if new.any():
+            self._record(new, j, row[_X_E], p)
+        return not (self.failed_step >= 0).all()
+
+    def _record(self, bad: np.ndarray, j: int, xe: np.ndarray, p: PlantState) -> None:
+        margin = np.broadcast_to(singular_margin(xe, self.lam), bad.shape)
+        tol = np.broadcast_to(SINGULAR_FRACTION * np.asarray(self.lam[2]), bad.shape)
+        pose = [np.broadcast_to(a, bad.shape) for a in (p.x, p.y, p.theta)]
+        for i in np.flatnonzero(bad):
+            at = f"t={self.t[j]:.4f} s, pose=({pose[0][i]:.6g}, {pose[1][i]:.6g}, {pose[2][i]:.6g})"
+            if np.isfinite(margin[i]) and abs(margin[i]) < tol[i]:
+                what = (
+                    f"x_e={xe[i]:.6g}: Lambda2*x_e + Lambda3 in (18) = {margin[i]:.3g} is singular"
+                )
+            else:
+                what = "the state is not finite"
+            self.failed_step[i] = j
+            self.messages[i] = f"{at}, {what}"
+
+
+class Watch(Protocol):
+    def state(self, j: int, p: PlantState) -> None: ...
+
+    def control_failed(self, j: int, p: PlantState, exc: SimulationError) -> Exception: ...
+
+    def cycle(self, j: int, row: Row, p: PlantState) -> bool: ...
+
+
+def run_loop(
+    ctrl: Any,
+    cs: Any,
+    drive: Drive,
+    ref: SampledReference,
+    period: float,
+    watch: Watch,
+    keep: Callable[[Row], Any],
+    ops: Ops,
+) -> None:
+    """Run every cycle of the reference (or until the watch ends the run), giving `keep`
+    each row: `rows.tracking_columns(ctrl) + drive.columns`."""
+    ts, xr, yr, thr, vr, wr = ref.t, ref.x, ref.y, ref.theta, ref.v, ref.omega
+    true_state, measured, advance = drive.true_state, drive.measured, drive.advance
+    hypot, truth = ops.hypot, drive.logs_truth
+    for j in range(len(ts)):
+        p = true_state()
+        watch.state(j, p)
+        x, y, th = measured()
+        try:
+            xe, ye, te, cmd, cs = control_step(
+                ctrl, cs, x, y, th, xr[j], yr[j], thr[j], vr[j], wr[j], period, ops
+            )
+        except SimulationError as exc:
+            raise watch.control_failed(j, p, exc) from None
+        v, w, extra, sent = advance(j, cmd.v_c, cmd.omega_c)
+        row = tracking_row(
+            ts[j], x, y, th, xr[j], yr[j], thr[j], vr[j], wr[j], xe, ye, te, hypot(xe, ye),
+            cmd, v, w,
+        ) + extra  # fmt: skip
+        if truth:
+            xt, yt, tht = p.x, p.y, p.theta
+            xet, yet, tet = posture_error(xt, yt, tht, xr[j], yr[j], thr[j], ops)
+            row += (xt, yt, tht, xet, yet, tet, hypot(xet, yet), *sent)
+        if not watch.cycle(j, row, p):
+            return
+        keep(row)

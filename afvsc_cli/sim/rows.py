@@ -1,0 +1,51 @@
+"""The row schema every run writes, one row per control cycle: `COLUMNS` and its builder.
+
+The simulator, the batch engine and the robot's control loop build each row's required
+columns and the controller's own (AFVSC's betas) with `tracking_row`; each then appends its
+own columns (the plant's torques, the realistic scenario's true pose, the robot's link).
+The values are floats (one run) or numpy arrays of runs (a batch).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..config import Experiment
+from ..control.command import Command
+
+COLUMNS: tuple[str, ...] = (
+    "t", "x", "y", "theta", "x_r", "y_r", "theta_r", "v_r", "omega_r",
+    "x_e", "y_e", "theta_e", "xy_e", "v_c", "omega_c", "v", "omega", "v_e", "omega_e",
+    "sigma1", "sigma2", "sigma1_star", "sigma2_star", "comp1", "comp2",
+)  # fmt: skip
+# The realistic scenario logs what the controller sees (odometry) in the columns above and
+# appends the true pose, the true errors and the commands as sent (VEL mm/s, RVEL deg/s).
+REALISTIC_COLUMNS: tuple[str, ...] = (
+    "x_true", "y_true", "theta_true", "x_e_true", "y_e_true", "theta_e_true", "xy_e_true",
+    "vel_cmd", "rvel_cmd",
+)  # fmt: skip
+
+
+def tracking_columns(controller: Any) -> tuple[str, ...]:
+    """COLUMNS, then the controller's own columns: what `tracking_row` returns."""
+    return COLUMNS + controller.extra_columns
+
+
+def tracking_row(
+    t: Any, x: Any, y: Any, th: Any, x_r: Any, y_r: Any, th_r: Any, v_r: Any, w_r: Any,
+    x_e: Any, y_e: Any, th_e: Any, xy_e: Any, cmd: Command, v: Any, w: Any,
+) -> tuple[Any, ...]:  # fmt: skip
+    """One row of `tracking_columns`: the time, the pose the controller saw, the reference,
+    the errors (7) and |(x_e, y_e)|, the command and the executed (or reported) velocities."""
+    return (
+        t, x, y, th, x_r, y_r, th_r, v_r, w_r, x_e, y_e, th_e, xy_e,
+        cmd.v_c, cmd.omega_c, v, w, cmd.v_c - v, cmd.omega_c - w,
+        cmd.sigma1, cmd.sigma2, cmd.sigma1_star, cmd.sigma2_star, cmd.comp1, cmd.comp2,
+        *cmd.extra,
+    )  # fmt: skip
+
+
+def row_period(experiment: Experiment) -> float:
+    """The time one row spans: the control period, or dt itself where they coincide."""
+    e = experiment
+    return e.control_period if e.substeps > 1 else e.sampling.dt
