@@ -257,10 +257,10 @@ def control_loop(
             if t_prev is not None:
                 res.periods.append(t_rx - t_prev)
             t_prev = t_rx
-            xr, yr, thr, vr, wr = ref.at(t)
+            r = ref.at(t)  # x_r, y_r, theta_r, v_r, omega_r
             try:
                 xe, ye, te, cmd, cs = control_step(
-                    ctrl, cs, odo.x, odo.y, odo.theta, xr, yr, thr, vr, wr, n_cycles * cycle
+                    ctrl, cs, odo.x, odo.y, odo.theta, r, n_cycles * cycle
                 )
             except SimulationError as exc:
                 res.abort(f"t={t:.2f} s, {exc}")
@@ -279,12 +279,10 @@ def control_loop(
                 link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
                 latency = time.monotonic() - t_rx
                 res.latencies.append(latency)
-            row = tracking_row(
-                t, odo.x, odo.y, odo.theta, xr, yr, thr, vr, wr, xe, ye, te, xy, cmd, v, w
-            )
-            log.append(
-                row + (v_mm / 1000.0, math.radians(w_deg), latency, sip.battery / 10.0, sip.stall)
-            )
+            link_values = (v_mm / 1000.0, math.radians(w_deg), latency, sip.battery / 10.0)
+            log.append(tracking_row(
+                t, odo.x, odo.y, odo.theta, r, xe, ye, te, xy, cmd, v, w, (*link_values, sip.stall)
+            ))  # fmt: skip
             res.rows += 1
             if live is not None:
                 span = sum(res.periods[-10:])  # zero when a flood brings SIPs at once

@@ -287,7 +287,7 @@ def _lockstep(
     ref = SampledReference.of(first, grid)
     ctrl = m["controller"]
     err = np.array([e.trajectory.initial_error for e in exps], dtype=float).T
-    start = pose_from_error(ref.x[0], ref.y[0], ref.theta[0], err[0], err[1], err[2], ARRAY)
+    start = pose_from_error(*ref.at[0][:3], err[0], err[1], err[2], ARRAY)
     drive = _realistic(exps, m, start, grid) if grid.realistic else _ideal(exps, m, start, grid)
     columns = tracking_columns(ctrl) + drive.columns
     watch = MarkFailed(ref.t, runs, ctrl.lam)

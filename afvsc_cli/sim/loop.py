@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -67,29 +67,28 @@ class Grid:
 
 @dataclass(frozen=True)
 class SampledReference:
-    """The reference (6) at each control instant t_j, as Python floats."""
+    """The reference (6) at each control instant t_j, as Python floats: `t[j]` and
+    `at[j]` = (x_r, y_r, theta_r, v_r, omega_r)."""
 
     t: list[float]
-    x: list[float]
-    y: list[float]
-    theta: list[float]
-    v: list[float]
-    omega: list[float]
+    at: list[tuple[float, float, float, float, float]]
 
     @classmethod
     def of(cls, e: Experiment, grid: Grid) -> SampledReference:
         t = np.arange(grid.cycles) * (grid.substeps * grid.dt)
         r = reference(e.trajectory, t)
-        return cls(*(a.tolist() for a in (t, r.x, r.y, r.theta, r.v, r.omega)))
+        return cls(t.tolist(), list(zip(*(a.tolist() for a in (r.x, r.y, r.theta, r.v, r.omega)))))
 
 
 def control_step(
-    ctrl: Any, cs: Any, x: Any, y: Any, th: Any, x_r: Any, y_r: Any, th_r: Any,
-    v_r: Any, w_r: Any, period: float, ops: Ops = SCALAR,
+    ctrl: Any, cs: Any, x: Any, y: Any, th: Any, ref: Sequence[Any], period: float,
+    ops: Ops = SCALAR,
 ) -> tuple[Any, Any, Any, Any, Any]:  # fmt: skip
     """One cycle's control, shared by every loop: the errors (7) of the pose the controller
-    sees, its command and next state, as (x_e, y_e, theta_e, command, state). A singular law
-    raises SimulationError naming x_e (one run; a batch's runs turn NaN instead)."""
+    sees against the reference (x_r, y_r, theta_r, v_r, omega_r), its command and next
+    state, as (x_e, y_e, theta_e, command, state). A singular law raises SimulationError
+    naming x_e (one run; a batch's runs turn NaN instead)."""
+    x_r, y_r, th_r, v_r, w_r = ref
     xe, ye, te = posture_error(x, y, th, x_r, y_r, th_r, ops)  # (7)
     try:
         cmd, cs = ctrl.step(cs, xe, ye, te, v_r, w_r, period, ops)
@@ -120,14 +119,20 @@ class Bounds:
 
 
 class Drive(Protocol):
-    """The robot side of the loop: its state, what the controller sees, one cycle's step."""
+    """The robot side of the loop: its true state, what the controller sees, one cycle."""
 
-    columns: tuple[str, ...]  # the columns `advance` adds after the controller's
-    logs_truth: bool  # rows carry the true pose and errors apart (REALISTIC_COLUMNS)
+    truth: PlantState  # the plant's state at t_j
+    columns: tuple[str, ...]  # the columns of `advance`'s values after the controller's
 
-    def true_state(self) -> PlantState: ...
+    @property
+    def logs_truth(self) -> bool:
+        """Whether rows carry the true pose and errors apart (REALISTIC_COLUMNS)."""
+        ...
 
-    def measured(self) -> tuple[Any, Any, Any]: ...
+    @property
+    def measured(self) -> Callable[[], tuple[Any, Any, Any]] | None:
+        """The pose the controller sees at t_j; None where it sees the true pose."""
+        ...
 
     def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...], Any]:
         """Apply cycle j's command: (v, omega) for the row, the drive's own columns, and
@@ -149,32 +154,32 @@ class IdealDrive:
     until the first arrives), held over the cycle's substeps of dt on the plant."""
 
     logs_truth = False
+    measured = None
 
     def __init__(
         self, plant: PlantModel, state: PlantState, grid: Grid, dist: Disturbances, ops: Ops
     ) -> None:
-        self.plant, self.state, self.dist, self.ops = plant, state, dist, ops
-        self.n_sub, self.dt = grid.substeps, grid.dt
+        self.truth = state
+        self._fixed = (plant.step, grid.dt, ops, dist, grid.substeps)
         self.pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * grid.delay)
         self.columns: tuple[str, ...] = plant.extra_columns
-
-    def true_state(self) -> PlantState:
-        return self.state
-
-    def measured(self) -> tuple[Any, Any, Any]:
-        s = self.state
-        return s.x, s.y, s.theta
 
     def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...], Any]:
         if self.pending:
             self.pending.append((v_c, w_c))
             v_c, w_c = self.pending.popleft()
-        step, dt, ops, dist = self.plant.step, self.dt, self.ops, self.dist
-        k0 = j * self.n_sub
-        out, s = step(self.state, v_c, w_c, dt, ops, None if dist is None else dist[k0])
-        for k in range(k0 + 1, k0 + self.n_sub):
-            _, s = step(s, v_c, w_c, dt, ops, None if dist is None else dist[k])
-        self.state = s
+        step, dt, ops, dist, n_sub = self._fixed
+        if dist is None:
+            out, s = step(self.truth, v_c, w_c, dt, ops)
+            if n_sub > 1:
+                for _ in range(1, n_sub):
+                    _, s = step(s, v_c, w_c, dt, ops)
+        else:
+            k0 = j * n_sub
+            out, s = step(self.truth, v_c, w_c, dt, ops, dist[k0])
+            for k in range(k0 + 1, k0 + n_sub):
+                _, s = step(s, v_c, w_c, dt, ops, dist[k])
+        self.truth = s
         return out.v, out.omega, out.extra, ()
 
 
@@ -200,23 +205,19 @@ class RealisticDrive:
         ops: Ops,
     ) -> None:
         self.fw, self.loop, self.link, self.state, self.ops = firmware, loop, link, state, ops
+        self.truth: PlantState = state.plant
+        self.measured = self._odometry_pose if grid.odometric else None
         self.steps, self.step_dt = firmware.steps_per_cycle(
             grid.substeps, grid.dt, grid.control_period
         )
         self.late, self.switch, self.dist = late, switch, dist
-        self.delay, self.odometric = grid.delay, grid.odometric
+        self.delay = grid.delay
         self.sent: list[tuple[Any, Any]] = []  # (VEL, RVEL) computed in each cycle
         self.in_force = at_rest  # (VEL, RVEL) the robot executes
         self.columns: tuple[str, ...] = loop.extra_columns + REALISTIC_COLUMNS
 
-    def true_state(self) -> PlantState:
-        return self.state.plant  # type: ignore[no-any-return]
-
-    def measured(self) -> tuple[Any, Any, Any]:
-        if self.odometric:
-            return self.fw.odometry_pose(self.state, self.ops)
-        p = self.state.plant
-        return p.x, p.y, p.theta
+    def _odometry_pose(self) -> tuple[Any, Any, Any]:
+        return self.fw.odometry_pose(self.state, self.ops)
 
     def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...], Any]:
         """The row's velocities are those the SIP of t_j reports; the command logged is the
@@ -239,7 +240,7 @@ class RealisticDrive:
             out, s = fw.step(s, va, wa, self.step_dt, self.loop, ops, d)
             if i == 0:
                 extra = out.extra
-        self.state, self.in_force = s, new
+        self.state, self.truth, self.in_force = s, s.plant, new
         return v, w, extra, new
 
 
@@ -252,12 +253,13 @@ class RaiseOnFault:
     """One run's watch: a non-finite state or a singular law ends the run with a
     SimulationError saying when and where."""
 
+    finite = staticmethod(math.isfinite)
+
     def __init__(self, t: list[float]) -> None:
         self.t = t
 
-    def state(self, j: int, p: PlantState) -> None:
-        if not math.isfinite(p.x + p.y + p.theta + p.v + p.omega):
-            raise SimulationError(where(self.t[j], p) + ": the state is not finite")
+    def state_not_finite(self, j: int, p: PlantState) -> None:
+        raise SimulationError(where(self.t[j], p) + ": the state is not finite")
 
     def control_failed(self, j: int, p: PlantState, exc: SimulationError) -> Exception:
         return SimulationError(f"{where(self.t[j], p)}, {exc}")
@@ -280,8 +282,12 @@ class MarkFailed:
         self.failed_step = np.full(runs, -1)
         self.messages = [""] * runs
 
-    def state(self, j: int, p: PlantState) -> None:
-        pass  # a non-finite pose makes the command non-finite: `cycle` sees it
+    @staticmethod
+    def finite(a: Any, /) -> bool:
+        return True  # a non-finite state makes the command non-finite: `cycle` sees it
+
+    def state_not_finite(self, j: int, p: PlantState) -> None:
+        pass
 
     def control_failed(self, j: int, p: PlantState, exc: SimulationError) -> Exception:
         return exc
@@ -313,7 +319,15 @@ class MarkFailed:
 
 
 class Watch(Protocol):
-    def state(self, j: int, p: PlantState) -> None: ...
+    """What the loop asks at each cycle: is the state finite (else `state_not_finite`), did
+    the law fail (`control_failed` gives the error to raise), may the run go on (`cycle`)."""
+
+    @property
+    def finite(self) -> Callable[[Any], bool]:
+        """A test of a sum of the state's values (False: `state_not_finite` is called)."""
+        ...
+
+    def state_not_finite(self, j: int, p: PlantState) -> None: ...
 
     def control_failed(self, j: int, p: PlantState, exc: SimulationError) -> Exception: ...
 
@@ -332,28 +346,24 @@ def run_loop(
 ) -> None:
     """Run every cycle of the reference (or until the watch ends the run), giving `keep`
     each row: `rows.tracking_columns(ctrl) + drive.columns`."""
-    ts, xr, yr, thr, vr, wr = ref.t, ref.x, ref.y, ref.theta, ref.v, ref.omega
-    true_state, measured, advance = drive.true_state, drive.measured, drive.advance
-    hypot, truth = ops.hypot, drive.logs_truth
+    ts, at = ref.t, ref.at
+    measured, advance, truth = drive.measured, drive.advance, drive.logs_truth
+    finite, hypot, cycle = watch.finite, ops.hypot, watch.cycle
     for j in range(len(ts)):
-        p = true_state()
-        watch.state(j, p)
-        x, y, th = measured()
+        p, r = drive.truth, at[j]
+        if not finite(p.x + p.y + p.theta + p.v + p.omega):
+            watch.state_not_finite(j, p)
+        x, y, th = (p.x, p.y, p.theta) if measured is None else measured()
         try:
-            xe, ye, te, cmd, cs = control_step(
-                ctrl, cs, x, y, th, xr[j], yr[j], thr[j], vr[j], wr[j], period, ops
-            )
+            xe, ye, te, cmd, cs = control_step(ctrl, cs, x, y, th, r, period, ops)
         except SimulationError as exc:
             raise watch.control_failed(j, p, exc) from None
-        v, w, extra, sent = advance(j, cmd.v_c, cmd.omega_c)
-        row = tracking_row(
-            ts[j], x, y, th, xr[j], yr[j], thr[j], vr[j], wr[j], xe, ye, te, hypot(xe, ye),
-            cmd, v, w,
-        ) + extra  # fmt: skip
+        v, w, tail, sent = advance(j, cmd.v_c, cmd.omega_c)
         if truth:
             xt, yt, tht = p.x, p.y, p.theta
-            xet, yet, tet = posture_error(xt, yt, tht, xr[j], yr[j], thr[j], ops)
-            row += (xt, yt, tht, xet, yet, tet, hypot(xet, yet), *sent)
-        if not watch.cycle(j, row, p):
+            xet, yet, tet = posture_error(xt, yt, tht, r[0], r[1], r[2], ops)
+            tail = (*tail, xt, yt, tht, xet, yet, tet, hypot(xet, yet), *sent)
+        row = tracking_row(ts[j], x, y, th, r, xe, ye, te, hypot(xe, ye), cmd, v, w, tail)
+        if not cycle(j, row, p):
             return
         keep(row)

@@ -8,6 +8,7 @@ The values are floats (one run) or numpy arrays of runs (a batch).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from ..config import Experiment
@@ -32,16 +33,18 @@ def tracking_columns(controller: Any) -> tuple[str, ...]:
 
 
 def tracking_row(
-    t: Any, x: Any, y: Any, th: Any, x_r: Any, y_r: Any, th_r: Any, v_r: Any, w_r: Any,
-    x_e: Any, y_e: Any, th_e: Any, xy_e: Any, cmd: Command, v: Any, w: Any,
+    t: Any, x: Any, y: Any, th: Any, ref: Sequence[Any], x_e: Any, y_e: Any, th_e: Any,
+    xy_e: Any, cmd: Command, v: Any, w: Any, tail: tuple[Any, ...] = (),
 ) -> tuple[Any, ...]:  # fmt: skip
-    """One row of `tracking_columns`: the time, the pose the controller saw, the reference,
-    the errors (7) and |(x_e, y_e)|, the command and the executed (or reported) velocities."""
+    """One row of `tracking_columns` and then `tail`: the time, the pose the controller
+    saw, the reference (x_r, y_r, theta_r, v_r, omega_r), the errors (7) and |(x_e, y_e)|,
+    the command and the executed (or reported) velocities, the controller's own values;
+    then the caller's columns."""
     return (
-        t, x, y, th, x_r, y_r, th_r, v_r, w_r, x_e, y_e, th_e, xy_e,
+        t, x, y, th, *ref, x_e, y_e, th_e, xy_e,
         cmd.v_c, cmd.omega_c, v, w, cmd.v_c - v, cmd.omega_c - w,
         cmd.sigma1, cmd.sigma2, cmd.sigma1_star, cmd.sigma2_star, cmd.comp1, cmd.comp2,
-        *cmd.extra,
+        *cmd.extra, *tail,
     )  # fmt: skip
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -97,13 +98,22 @@ def _simulate(
     rows: list[Row] = []
     keep = rows.append if progress is None else _reporting(rows, progress)
     run_loop(ctrl, ctrl.initial_state(), drive, ref, grid.period, RaiseOnFault(ref.t), keep, SCALAR)
-    data = np.array(rows, dtype=float)
+    data = _as_array(rows)
     if not np.all(np.isfinite(data)):
         k = int(np.argmax(~np.all(np.isfinite(data), axis=1)))
         raise SimulationError(f"t={ref.t[k]:.4f} s: a logged value is not finite")
     columns = tracking_columns(ctrl) + drive.columns
     wall = time.perf_counter() - started
     return SimulationResult(e, columns, data, wall, extra_summary=extra_summary)
+
+
+def _as_array(rows: list[Row]) -> np.ndarray:
+    """The rows as one float array (np.fromiter: faster than np.array on tuples)."""
+    if not rows:
+        return np.array(rows, dtype=float)
+    width = len(rows[0])
+    flat = np.fromiter(chain.from_iterable(rows), dtype=float, count=len(rows) * width)
+    return flat.reshape(len(rows), width)
 
 
 def _reporting(rows: list[Row], progress: Callable[[int], None]) -> Callable[[Row], None]:
@@ -120,7 +130,7 @@ def _reporting(rows: list[Row], progress: Callable[[int], None]) -> Callable[[Ro
 def _drive(e: Experiment, grid: Grid, ref: SampledReference) -> tuple[Drive, dict[str, Any]]:
     """The run's drive, and what summary.json records of its draws (the realistic
     scenario's timing: the phase at the start, the share of late cycles)."""
-    start = pose_from_error(ref.x[0], ref.y[0], ref.theta[0], *e.trajectory.initial_error)
+    start = pose_from_error(*ref.at[0][:3], *e.trajectory.initial_error)
     if not grid.realistic:
         plant = build_plant(e.plant, e.robot, e.disturbances)
         dist = step_disturbances(e.disturbances, grid.cycles * grid.substeps, grid.dt)
