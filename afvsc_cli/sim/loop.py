@@ -39,6 +39,7 @@ from ..ops import SCALAR, Ops
 from .rows import COLUMNS, REALISTIC_COLUMNS, row_period, tracking_row
 
 Row = tuple[Any, ...]
+Ref = tuple[float, float, float, float, float]  # x_r, y_r, theta_r, v_r, omega_r at t_j
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,7 @@ class SampledReference:
     `at[j]` = (x_r, y_r, theta_r, v_r, omega_r)."""
 
     t: list[float]
-    at: list[tuple[float, float, float, float, float]]
+    at: list[Ref]
 
     @classmethod
     def of(cls, e: Experiment, grid: Grid) -> SampledReference:
@@ -125,18 +126,13 @@ class Drive(Protocol):
     columns: tuple[str, ...]  # the columns of `advance`'s values after the controller's
 
     @property
-    def logs_truth(self) -> bool:
-        """Whether rows carry the true pose and errors apart (REALISTIC_COLUMNS)."""
-        ...
-
-    @property
     def measured(self) -> Callable[[], tuple[Any, Any, Any]] | None:
         """The pose the controller sees at t_j; None where it sees the true pose."""
         ...
 
-    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...], Any]:
-        """Apply cycle j's command: (v, omega) for the row, the drive's own columns, and
-        the command logged as sent."""
+    def advance(self, j: int, ref: Ref, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...]]:
+        """Apply cycle j's command (its reference `ref`): (v, omega) for the row and the
+        values of the drive's own columns."""
         ...
 
 
@@ -153,7 +149,6 @@ class IdealDrive:
     """The ideal scenario: the command after `delay` cycles in flight (the robot at rest
     until the first arrives), held over the cycle's substeps of dt on the plant."""
 
-    logs_truth = False
     measured = None
 
     def __init__(
@@ -164,7 +159,7 @@ class IdealDrive:
         self.pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * grid.delay)
         self.columns: tuple[str, ...] = plant.extra_columns
 
-    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...], Any]:
+    def advance(self, j: int, ref: Ref, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...]]:
         if self.pending:
             self.pending.append((v_c, w_c))
             v_c, w_c = self.pending.popleft()
@@ -180,7 +175,7 @@ class IdealDrive:
             for k in range(k0 + 1, k0 + n_sub):
                 _, s = step(s, v_c, w_c, dt, ops, dist[k])
         self.truth = s
-        return out.v, out.omega, out.extra, ()
+        return out.v, out.omega, out.extra
 
 
 class RealisticDrive:
@@ -188,8 +183,6 @@ class RealisticDrive:
     cycles, the switch step within a cycle), then the firmware (per cycle on the kinematic
     drive, at dt on the dynamic); the controller sees odometry or the truth. `late[j]` and
     `switch[j]` are floats or arrays of runs, like the state."""
-
-    logs_truth = True
 
     def __init__(
         self,
@@ -219,10 +212,11 @@ class RealisticDrive:
     def _odometry_pose(self) -> tuple[Any, Any, Any]:
         return self.fw.odometry_pose(self.state, self.ops)
 
-    def advance(self, j: int, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...], Any]:
-        """The row's velocities are those the SIP of t_j reports; the command logged is the
-        one in force after the cycle's switch."""
-        ops, link, fw, s = self.ops, self.link, self.fw, self.state
+    def advance(self, j: int, ref: Ref, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...]]:
+        """The row's velocities are those the SIP of t_j reports; its own columns (after
+        the drive's torques, if any) are the true pose and errors at t_j and the command in
+        force after the cycle's switch."""
+        ops, link, fw, s, p = self.ops, self.link, self.fw, self.state, self.truth
         v, w = fw.reported_velocities(s)
         self.sent.append(link.to_wire(v_c, w_c, ops))
         # the command of cycle j - delay takes over, of one cycle earlier if j is late
@@ -241,7 +235,8 @@ class RealisticDrive:
             if i == 0:
                 extra = out.extra
         self.state, self.truth, self.in_force = s, s.plant, new
-        return v, w, extra, new
+        xet, yet, tet = posture_error(p.x, p.y, p.theta, ref[0], ref[1], ref[2], ops)
+        return v, w, (*extra, p.x, p.y, p.theta, xet, yet, tet, ops.hypot(xet, yet), *new)
 
 
 def where(t: float, p: Any) -> str:
@@ -264,9 +259,9 @@ class RaiseOnFault:
     def control_failed(self, j: int, p: PlantState, exc: SimulationError) -> Exception:
         return SimulationError(f"{where(self.t[j], p)}, {exc}")
 
-    def cycle(self, j: int, row: Row, p: PlantState) -> bool:
-        """Whether the run goes on after cycle j (per-cycle rules go here)."""
-        return True
+    # A per-cycle rule for one run goes here, as a method `cycle(j, row, p) -> bool` (may
+    # the run go on after cycle j?) like MarkFailed's; None: the loop asks nothing.
+    cycle = None
 
 
 _V_C, _OMEGA_C, _V, _OMEGA, _X_E = (COLUMNS.index(c) for c in ("v_c", "omega_c", "v", "omega", "x_e"))  # fmt: skip
@@ -331,7 +326,10 @@ class Watch(Protocol):
 
     def control_failed(self, j: int, p: PlantState, exc: SimulationError) -> Exception: ...
 
-    def cycle(self, j: int, row: Row, p: PlantState) -> bool: ...
+    @property
+    def cycle(self) -> Callable[[int, Row, PlantState], bool] | None:
+        """After each row: may the run go on? (the place for per-cycle rules)"""
+        ...
 
 
 def run_loop(
@@ -347,7 +345,7 @@ def run_loop(
     """Run every cycle of the reference (or until the watch ends the run), giving `keep`
     each row: `rows.tracking_columns(ctrl) + drive.columns`."""
     ts, at = ref.t, ref.at
-    measured, advance, truth = drive.measured, drive.advance, drive.logs_truth
+    measured, advance = drive.measured, drive.advance
     finite, hypot, cycle = watch.finite, ops.hypot, watch.cycle
     for j in range(len(ts)):
         p, r = drive.truth, at[j]
@@ -358,12 +356,8 @@ def run_loop(
             xe, ye, te, cmd, cs = control_step(ctrl, cs, x, y, th, r, period, ops)
         except SimulationError as exc:
             raise watch.control_failed(j, p, exc) from None
-        v, w, tail, sent = advance(j, cmd.v_c, cmd.omega_c)
-        if truth:
-            xt, yt, tht = p.x, p.y, p.theta
-            xet, yet, tet = posture_error(xt, yt, tht, r[0], r[1], r[2], ops)
-            tail = (*tail, xt, yt, tht, xet, yet, tet, hypot(xet, yet), *sent)
+        v, w, tail = advance(j, r, cmd.v_c, cmd.omega_c)
         row = tracking_row(ts[j], x, y, th, r, xe, ye, te, hypot(xe, ye), cmd, v, w, tail)
-        if not cycle(j, row, p):
+        if cycle is not None and not cycle(j, row, p):
             return
         keep(row)

@@ -9,6 +9,7 @@ original loop.
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -97,7 +98,15 @@ def _simulate(
     drive, extra_summary = _drive(e, grid, ref)
     rows: list[Row] = []
     keep = rows.append if progress is None else _reporting(rows, progress)
-    run_loop(ctrl, ctrl.initial_state(), drive, ref, grid.period, RaiseOnFault(ref.t), keep, SCALAR)
+    collecting = gc.isenabled()
+    gc.disable()  # the loop makes no reference cycles: the collector would only re-scan rows
+    try:
+        run_loop(
+            ctrl, ctrl.initial_state(), drive, ref, grid.period, RaiseOnFault(ref.t), keep, SCALAR
+        )
+    finally:
+        if collecting:
+            gc.enable()
     data = _as_array(rows)
     if not np.all(np.isfinite(data)):
         k = int(np.argmax(~np.all(np.isfinite(data), axis=1)))
