@@ -23,7 +23,7 @@ MAX_STUDY_RUNS = 200_000  # runs of one sweep or tune: each keeps its experiment
 BYTES_PER_VALUE = 48
 BYTES_PER_ROW = 300
 BYTES_PER_STEP_DISTURBANCE = 320
-# the columns every run has (simulator.COLUMNS) plus at most the plant's and the
+# the columns every run has (rows.COLUMNS) plus at most the plant's and the
 # realistic scenario's; the controller's own are counted from the controller
 BASE_COLUMNS = 25 + 2 + 9
 
