@@ -120,7 +120,7 @@ def identify_command(
             help="fit the timing alone, under the starting velocity handling (--preset)",
         ),
     ] = False,
-    config: Annotated[
+    config_file: Annotated[
         Path | None,
         typer.Option(
             "--config",
@@ -139,9 +139,9 @@ def identify_command(
         raise ConfigError(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
     if out is not None and out.exists() and not force:
         raise OutputError(f"--out {out}: exists already (use --force to replace it)")
-    if config is not None and out is None:
+    if config_file is not None and out is None:
         raise ConfigError("--config: only with --out (the experiment the fit is written into)")
-    into = None if config is None else load_experiment(config).as_dict()
+    into = None if config_file is None else load_experiment(config_file).as_dict()
     if replay_timing and len(runs) != 1:
         raise ConfigError(f"--replay-timing: takes exactly one run ({len(runs)} given)")
     logs, configs = [], []

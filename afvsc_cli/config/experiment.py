@@ -505,6 +505,23 @@ class RunRobot(Model):
     alarm_sips: int = Field(
         2, ge=1, le=50, description="SIPs in a row that must show an alarm before the run ends"
     )
+    # simulate and sweep end a run where run-robot would (sim/loop.py's Bounds): an ended
+    # run is 'aborted' and lost, as an aborted robot lap; the link and the alarms watch the
+    # robot's hardware, which the model does not have
+    in_simulation: bool | None = Field(
+        None,
+        description="simulate and sweep end a run at max_position_error as run-robot does; "
+        "null: in the realistic scenario, not in the ideal one",
+    )
+
+    @model_serializer(mode="wrap")
+    def _without_unset_in_simulation(self, handler: Any) -> Any:
+        """in_simulation written only when set: a file without it dumps (and hashes) as it
+        did before it existed."""
+        out = handler(self)
+        if out.get("in_simulation", 0) is None:
+            del out["in_simulation"]
+        return out
 
 
 _LEGACY_RUN_ROBOT_KEYS = ("max_v", "max_omega", *ACCELERATION_KEYS)
@@ -632,6 +649,14 @@ class Experiment(Model):
         if self.sampling.command_delay is not None:
             return self.sampling.command_delay
         return TRANSPORT_DELAY if self.scenario == "realistic" else 0
+
+    @property
+    def robot_bounds(self) -> bool:
+        """Whether simulate and sweep end a run at run-robot's bounds (run_robot.in_simulation,
+        by default in the realistic scenario)."""
+        if self.run_robot.in_simulation is not None:
+            return self.run_robot.in_simulation
+        return self.scenario == "realistic"
 
     @property
     def substeps(self) -> int:

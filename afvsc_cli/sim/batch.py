@@ -35,10 +35,18 @@ from ..model.firmware import Firmware
 from ..model.plant import StepDisturbance, build_plant
 from ..model.posture import pose_from_error
 from ..ops import ARRAY
-from .loop import Grid, IdealDrive, MarkFailed, RealisticDrive, SampledReference, run_loop
+from .loop import (
+    Bounds,
+    Grid,
+    IdealDrive,
+    MarkFailed,
+    RealisticDrive,
+    SampledReference,
+    run_loop,
+)
 from .rows import row_period, tracking_columns
 from .simulator import SimulationResult
-from .summary import LOST_BOUND, LOST_TIME
+from .summary import LOST_BOUND, LOST_TIME, ended_summary
 
 METRICS: tuple[str, ...] = (
     "rms_xy_e",
@@ -48,8 +56,9 @@ METRICS: tuple[str, ...] = (
     "max_abs_v_c",
     "max_abs_omega_c",
 )
-# also in every run's summary (sim/summary.py): whether it lost the trajectory
-RUN_METRICS: tuple[str, ...] = (*METRICS, "off_track_time", "lost")
+# also in every run's summary (sim/summary.py): whether it lost the trajectory, and when a
+# run ended at run-robot's bounds (NaN: it ran to the end)
+RUN_METRICS: tuple[str, ...] = (*METRICS, "off_track_time", "lost", "ended_at")
 
 # Per-step disturbance tables are held whole for a batch: at most this many bytes.
 DISTURBANCE_BYTES = 64 * 2**20
@@ -190,7 +199,10 @@ def stack(values: Sequence[Any]) -> Any:
 
 @dataclass
 class BatchResult:
-    """Per-run summaries (arrays of N) and, when kept, the series (steps x columns x N)."""
+    """Per-run summaries (arrays of N) and, when kept, the series (steps x columns x N). A
+    run that ended at run-robot's bounds (`ended_step`, its row there the last) has the
+    metrics of its rows up to there, as one run of the simulator has; its kept series is
+    NaN after that row."""
 
     experiments: list[Experiment]
     columns: tuple[str, ...]
@@ -199,19 +211,34 @@ class BatchResult:
     messages: list[str]
     wall_time: float
     series: np.ndarray | None = None
+    ended_step: np.ndarray | None = None  # -1: not ended; None: no run was bounded
+    end_messages: list[str] | None = None
 
     @property
     def failed(self) -> np.ndarray:
         return self.failed_step >= 0
 
+    def ended(self, i: int) -> bool:
+        """Whether run i ended at a bound (status 'aborted')."""
+        return self.ended_step is not None and self.ended_step[i] >= 0 and not self.failed[i]
+
+    def rows(self, i: int) -> int:
+        """Run i's rows: to the end of the run, or to the row that ended it."""
+        return int(self.ended_step[i]) + 1 if self.ended(i) else self.experiments[i].control_steps  # type: ignore[index]
+
     def summary(self, i: int) -> dict[str, Any]:
         """Run i's metrics with the keys of SimulationResult.summary() (NaN if it failed)."""
         e = self.experiments[i]
         period = row_period(e)
-        rows = e.control_steps
+        rows = self.rows(i)
         out: dict[str, Any] = {m: float(self.metrics[m][i]) for m in RUN_METRICS}
         out.update(steps=rows, dt=e.sampling.dt, control_period=period, duration=period * rows)
         out["wall_time_s"] = self.wall_time / len(self.experiments)
+        if self.ended(i):
+            assert self.end_messages is not None
+            out.update(ended_summary(Bounds.name, out["ended_at"], self.end_messages[i]))
+        else:
+            del out["ended_at"]  # as the simulator's summary: only for a run that ended
         return out
 
     def result(self, i: int) -> SimulationResult:
@@ -220,10 +247,16 @@ class BatchResult:
             raise SimulationError(self.messages[i])
         if self.series is None:
             raise ValueError("the series were not kept (keep_series=False)")
-        data = np.ascontiguousarray(self.series[:, :, i])
-        return SimulationResult(
+        data = np.ascontiguousarray(self.series[: self.rows(i), :, i])
+        res = SimulationResult(
             self.experiments[i], self.columns, data, self.wall_time / len(self.experiments)
         )
+        if self.ended(i):
+            assert self.end_messages is not None
+            t_end = float(self.metrics["ended_at"][i])
+            res.status = "aborted"
+            res.extra_summary.update(ended_summary(Bounds.name, t_end, self.end_messages[i]))
+        return res
 
 
 def _disturbances(exps: Sequence[Experiment], n: int, dt: float) -> _Steps | None:
@@ -290,24 +323,30 @@ def _lockstep(
     start = pose_from_error(*ref.at[0][:3], err[0], err[1], err[2], ARRAY)
     drive = _realistic(exps, m, start, grid) if grid.realistic else _ideal(exps, m, start, grid)
     columns = tracking_columns(ctrl) + drive.columns
-    watch = MarkFailed(ref.t, runs, ctrl.lam)
-    sink = _Streamed(columns, grid, runs, keep_series, progress)
+    bounds = Bounds.of_runs(exps)
+    watch = MarkFailed(ref.t, runs, ctrl.lam, bounds)
+    sink = _Streamed(columns, grid, runs, keep_series, progress, watch)
     with np.errstate(all="ignore"):
         cs = ctrl.initial_state(ARRAY, np.zeros(runs))
         run_loop(ctrl, cs, drive, ref, grid.period, watch, sink.keep, ARRAY)
-    metrics = sink.metrics()
+    metrics = sink.metrics(np.array(ref.t))
     bad = watch.failed_step >= 0
     for a in metrics.values():
         a[bad] = np.nan
     if progress is not None:
         progress(grid.cycles * grid.substeps)
     wall = time.perf_counter() - started
-    return BatchResult(exps, columns, metrics, watch.failed_step, watch.messages, wall, sink.series)
+    ended = None if bounds is None else (watch.ended_step, watch.end_messages)
+    return BatchResult(
+        exps, columns, metrics, watch.failed_step, watch.messages, wall, sink.series,
+        *(ended or (None, None)),
+    )  # fmt: skip
 
 
 class _Streamed:
     """A batch's sink: each row into the running sums of the metrics (over the true errors)
-    and, when kept, into the series."""
+    and, when kept, into the series; a run the watch has ended (`live` False) adds no more
+    rows."""
 
     def __init__(
         self,
@@ -316,43 +355,58 @@ class _Streamed:
         runs: int,
         keep_series: bool,
         progress: Callable[[int], None] | None,
+        watch: MarkFailed,
     ) -> None:
         truth = "_true" if grid.realistic else ""
         self.i_xe, self.i_ye, self.i_te, self.i_xy = (
             columns.index(c + truth) for c in ("x_e", "y_e", "theta_e", "xy_e")
         )
         self.i_vc, self.i_wc = columns.index("v_c"), columns.index("omega_c")
-        self.grid, self.progress, self.rows = grid, progress, 0
+        self.grid, self.progress, self.rows, self.watch = grid, progress, 0, watch
         zero = np.zeros(runs)
         self.sq_xy, self.sq_th, self.tv_v, self.tv_w = (zero.copy() for _ in range(4))
         self.mx_v, self.mx_w, self.off = (zero.copy() for _ in range(3))
         self.prev: tuple[Any, Any] | None = None
-        self.series = np.empty((grid.cycles, len(columns), runs)) if keep_series else None
+        self.series = np.full((grid.cycles, len(columns), runs), np.nan) if keep_series else None
 
     def keep(self, row: tuple[Any, ...]) -> None:
         j = self.rows
         xet, yet, tet = row[self.i_xe], row[self.i_ye], row[self.i_te]
         v_c, w_c = row[self.i_vc], row[self.i_wc]
-        self.sq_xy += xet * xet + yet * yet
-        self.off += row[self.i_xy] > LOST_BOUND  # rows off the track (sim/summary.py)
-        self.sq_th += tet * tet
-        np.maximum(self.mx_v, np.abs(v_c), out=self.mx_v)
-        np.maximum(self.mx_w, np.abs(w_c), out=self.mx_w)
-        if self.prev is not None:
-            self.tv_v += np.abs(v_c - self.prev[0])
-            self.tv_w += np.abs(w_c - self.prev[1])
+        sq_xy, off, sq_th = xet * xet + yet * yet, row[self.i_xy] > LOST_BOUND, tet * tet
+        abs_v, abs_w = np.abs(v_c), np.abs(w_c)
+        tv = None if self.prev is None else (np.abs(v_c - self.prev[0]), np.abs(w_c - self.prev[1]))
+        ended = ~self.watch.live if self.watch.any_ended else None
+        if ended is not None:  # the ended runs' rows add nothing
+            sq_xy, off, sq_th, abs_v, abs_w = (
+                np.where(ended, 0.0, a) for a in (sq_xy, off, sq_th, abs_v, abs_w)
+            )
+            tv = None if tv is None else (np.where(ended, 0.0, tv[0]), np.where(ended, 0.0, tv[1]))
+        self.sq_xy += sq_xy
+        self.off += off  # rows off the track (sim/summary.py)
+        self.sq_th += sq_th
+        np.maximum(self.mx_v, abs_v, out=self.mx_v)
+        np.maximum(self.mx_w, abs_w, out=self.mx_w)
+        if tv is not None:
+            self.tv_v += tv[0]
+            self.tv_w += tv[1]
         self.prev = (v_c, w_c)
         if self.series is not None:
             series = self.series
             for c, value in enumerate(row):
                 series[j, c] = value
+            if ended is not None:
+                series[j][:, ended] = np.nan
         self.rows = j + 1
         n_sub = self.grid.substeps
         if self.progress is not None and (self.rows * n_sub) % 500 < n_sub:
             self.progress(self.rows * n_sub)
 
-    def metrics(self) -> dict[str, np.ndarray]:
-        n, period = self.grid.cycles, self.grid.period
+    def metrics(self, t: np.ndarray) -> dict[str, np.ndarray]:
+        """Each run's metrics over its own rows (`t`: each cycle's time)."""
+        period, ended_step = self.grid.period, self.watch.ended_step
+        ended = ended_step >= 0
+        n = np.where(ended, ended_step + 1, self.grid.cycles)
         duration = period * n
         out = {
             "rms_xy_e": np.sqrt(self.sq_xy / n),
@@ -363,7 +417,8 @@ class _Streamed:
             "max_abs_omega_c": self.mx_w,
             "off_track_time": period * self.off,
         }
-        out["lost"] = (out["off_track_time"] > LOST_TIME).astype(float)
+        out["lost"] = ((out["off_track_time"] > LOST_TIME) | ended).astype(float)
+        out["ended_at"] = np.where(ended, t[np.maximum(ended_step, 0)], np.nan)
         return out
 
 

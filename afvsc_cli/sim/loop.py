@@ -13,8 +13,12 @@ controller's state advances to t_j+1.
 What depends on the number of runs stays outside the loop: the watch (one run raises a
 SimulationError at its first fault, a batch marks the faulty runs failed and goes on) and
 the sink (the rows of one run, a batch's streamed metrics). A per-cycle rule that ends a
-run goes in the watches' `cycle`, the one place every loop passes through; run-robot's
-rule is `Bounds`, which its own loop (robot/control_loop.py) checks per SIP.
+run goes in the watches' `cycle`, the one place every loop passes through, after the row
+is kept: run-robot's rule is `Bounds`, which its own loop (robot/control_loop.py) checks
+per SIP and both watches check per cycle where the experiment asks (`robot_bounds`). A run
+that ends there is 'aborted': one run's rows stop at the row beyond the bound, as a robot
+run's folder does; a batch's runs go on in lockstep, but an ended run's later rows are
+left out of its metrics (and NaN in its kept series).
 """
 
 from __future__ import annotations
@@ -100,14 +104,35 @@ def control_step(
 
 @dataclass(frozen=True)
 class Bounds:
-    """run-robot's per-cycle bounds: a run whose tracking error xy_e exceeds
-    run_robot.max_position_error ends there. Floats or arrays of runs."""
+    """run-robot's per-cycle bounds: a run whose tracking error xy_e (the one the controller
+    sees) exceeds run_robot.max_position_error ends there, that cycle's row its last.
+    run-robot checks it per SIP; simulate and sweep where the experiment's `robot_bounds`
+    says (by default in the realistic scenario). Floats or arrays of runs."""
 
-    max_position_error: float
+    max_position_error: Any  # m: a float, or an array of runs (inf: not checked)
+    name = "max_position_error"  # summary.json's `bound`
 
     @classmethod
     def of(cls, rr: RunRobot) -> Bounds:
         return cls(rr.max_position_error)
+
+    @classmethod
+    def of_experiment(cls, e: Experiment) -> Bounds | None:
+        """The bounds a simulated run of `e` ends at, None where it runs to the end."""
+        return cls.of(e.run_robot) if e.robot_bounds else None
+
+    @classmethod
+    def of_runs(cls, exps: Sequence[Experiment]) -> Bounds | None:
+        """A batch's bounds, one per run (inf where a run is not bounded); None: no run is."""
+        limits = [e.run_robot.max_position_error if e.robot_bounds else math.inf for e in exps]
+        if all(math.isinf(x) for x in limits):
+            return None
+        return cls(np.array(limits))
+
+    def of_run(self, i: int) -> Bounds:
+        """Run i's bounds (a batch's)."""
+        limit = np.asarray(self.max_position_error)
+        return Bounds(float(limit if limit.ndim == 0 else limit[i]))
 
     def exceeded(self, xy_e: Any) -> Any:
         return xy_e > self.max_position_error
@@ -246,12 +271,17 @@ def where(t: float, p: Any) -> str:
 
 class RaiseOnFault:
     """One run's watch: a non-finite state or a singular law ends the run with a
-    SimulationError saying when and where."""
+    SimulationError saying when and where; with `bounds`, a row beyond them ends the run
+    (`ended`: its cycle, time and reason)."""
 
     finite = staticmethod(math.isfinite)
 
-    def __init__(self, t: list[float]) -> None:
-        self.t = t
+    def __init__(self, t: list[float], bounds: Bounds | None = None) -> None:
+        self.t, self.bounds = t, bounds
+        self.ended: tuple[int, float, str] | None = None
+        # a per-cycle rule for one run is a method `cycle(j, row, p) -> bool` (may the run
+        # go on after cycle j?) like MarkFailed's; None: the loop asks nothing
+        self.cycle = None if bounds is None else self._within_bounds
 
     def state_not_finite(self, j: int, p: PlantState) -> None:
         raise SimulationError(where(self.t[j], p) + ": the state is not finite")
@@ -259,23 +289,32 @@ class RaiseOnFault:
     def control_failed(self, j: int, p: PlantState, exc: SimulationError) -> Exception:
         return SimulationError(f"{where(self.t[j], p)}, {exc}")
 
-    # A per-cycle rule for one run goes here, as a method `cycle(j, row, p) -> bool` (may
-    # the run go on after cycle j?) like MarkFailed's; None: the loop asks nothing.
-    cycle = None
+    def _within_bounds(self, j: int, row: Row, p: PlantState) -> bool:
+        assert self.bounds is not None
+        xy = row[_XY_E]
+        if self.bounds.exceeded(xy):
+            self.ended = (j, self.t[j], self.bounds.reason(self.t[j], xy))
+            return False
+        return True
 
 
-_V_C, _OMEGA_C, _V, _OMEGA, _X_E = (COLUMNS.index(c) for c in ("v_c", "omega_c", "v", "omega", "x_e"))  # fmt: skip
+_V_C, _OMEGA_C, _V, _OMEGA, _X_E, _XY_E = (COLUMNS.index(c) for c in ("v_c", "omega_c", "v", "omega", "x_e", "xy_e"))  # fmt: skip
 
 
 class MarkFailed:
     """A batch's watch: a run whose command, velocities or pose turn non-finite (a singular
-    law gives NaN) is marked failed from that cycle on, saying why; the loop ends when
-    every run has failed."""
+    law gives NaN) is marked failed from that cycle on, saying why; with `bounds`, a run
+    whose row is beyond them ends there (`ended_step`, `end_messages`; `live` is False from
+    the next row on, for the sink). The loop ends when no run goes on."""
 
-    def __init__(self, t: list[float], runs: int, lam: Any) -> None:
-        self.t, self.lam = t, lam
+    def __init__(self, t: list[float], runs: int, lam: Any, bounds: Bounds | None = None) -> None:
+        self.t, self.lam, self.bounds = t, lam, bounds
         self.failed_step = np.full(runs, -1)
         self.messages = [""] * runs
+        self.ended_step = np.full(runs, -1)
+        self.end_messages = [""] * runs
+        self.live = np.ones(runs, dtype=bool)  # neither failed nor ended
+        self.any_ended = False
 
     @staticmethod
     def finite(a: Any, /) -> bool:
@@ -289,13 +328,25 @@ class MarkFailed:
 
     def cycle(self, j: int, row: Row, p: PlantState) -> bool:
         """Whether any run goes on after cycle j (per-cycle rules go here)."""
+        if self.bounds is not None:
+            xy = row[_XY_E]
+            out = self.live & self.bounds.exceeded(xy)  # NaN is never beyond: failed below
+            if out.any():
+                for i in np.flatnonzero(out):
+                    self.ended_step[i] = j
+                    self.end_messages[i] = self.bounds.of_run(int(i)).reason(
+                        self.t[j], float(xy[i])
+                    )
+                self.live &= ~out
+                self.any_ended = True
         health = row[_V_C] + row[_OMEGA_C] + row[_V] + row[_OMEGA] + p.x + p.y + p.theta
         if math.isfinite(float(health.sum())):  # one sum checks all runs
-            return True
-        new = ~np.isfinite(health) & (self.failed_step < 0)
+            return bool(self.live.any())
+        new = ~np.isfinite(health) & self.live
         if new.any():
             self._record(new, j, row[_X_E], p)
-        return not (self.failed_step >= 0).all()
+            self.live &= ~new
+        return bool(self.live.any())
 
     def _record(self, bad: np.ndarray, j: int, xe: np.ndarray, p: PlantState) -> None:
         margin = np.broadcast_to(singular_margin(xe, self.lam), bad.shape)
@@ -342,8 +393,8 @@ def run_loop(
     keep: Callable[[Row], Any],
     ops: Ops,
 ) -> None:
-    """Run every cycle of the reference (or until the watch ends the run), giving `keep`
-    each row: `rows.tracking_columns(ctrl) + drive.columns`."""
+    """Run every cycle of the reference (or until the watch ends the run after a row),
+    giving `keep` each row: `rows.tracking_columns(ctrl) + drive.columns`."""
     ts, at = ref.t, ref.at
     measured, advance = drive.measured, drive.advance
     finite, hypot, cycle = watch.finite, ops.hypot, watch.cycle
@@ -358,6 +409,6 @@ def run_loop(
             raise watch.control_failed(j, p, exc) from None
         v, w, tail = advance(j, r, cmd.v_c, cmd.omega_c)
         row = tracking_row(ts[j], x, y, th, r, xe, ye, te, hypot(xe, ye), cmd, v, w, tail)
+        keep(row)  # the row that ends a run is its last (as run-robot logs it)
         if cycle is not None and not cycle(j, row, p):
             return
-        keep(row)

@@ -60,7 +60,7 @@ def run_label(controller: str, path: Path) -> str:
     return f"{controller}, {kind.replace('-', ' ')} {y}-{mo}-{d} {h}:{mi}:{sec}Z{again}"
 
 
-TIME_FIELDS = ("duration", "dt", "control_period")  # and every field named ..._s
+TIME_FIELDS = ("duration", "dt", "control_period", "ended_at")  # and every field named ..._s
 
 
 def rounded_times(summary: dict[str, Any]) -> dict[str, Any]:

@@ -30,6 +30,7 @@ from ..model.posture import pose_from_error
 from ..ops import SCALAR
 from .budget import check_run
 from .loop import (
+    Bounds,
     Drive,
     Grid,
     IdealDrive,
@@ -40,7 +41,7 @@ from .loop import (
     run_loop,
 )
 from .rows import tracking_columns
-from .summary import run_summary
+from .summary import ended_summary, run_summary
 
 
 @dataclass
@@ -98,22 +99,25 @@ def _simulate(
     drive, extra_summary = _drive(e, grid, ref)
     rows: list[Row] = []
     keep = rows.append if progress is None else _reporting(rows, progress)
+    watch = RaiseOnFault(ref.t, Bounds.of_experiment(e))
     collecting = gc.isenabled()
     gc.disable()  # the loop makes no reference cycles: the collector would only re-scan rows
     try:
-        run_loop(
-            ctrl, ctrl.initial_state(), drive, ref, grid.period, RaiseOnFault(ref.t), keep, SCALAR
-        )
+        run_loop(ctrl, ctrl.initial_state(), drive, ref, grid.period, watch, keep, SCALAR)
     finally:
         if collecting:
             gc.enable()
+    status = "completed"
+    if watch.ended is not None:  # the run's rows stop at the row beyond the bound
+        status = "aborted"
+        extra_summary.update(ended_summary(Bounds.name, watch.ended[1], watch.ended[2]))
     data = _as_array(rows)
     if not np.all(np.isfinite(data)):
         k = int(np.argmax(~np.all(np.isfinite(data), axis=1)))
         raise SimulationError(f"t={ref.t[k]:.4f} s: a logged value is not finite")
     columns = tracking_columns(ctrl) + drive.columns
     wall = time.perf_counter() - started
-    return SimulationResult(e, columns, data, wall, extra_summary=extra_summary)
+    return SimulationResult(e, columns, data, wall, status, extra_summary)
 
 
 def _as_array(rows: list[Row]) -> np.ndarray:

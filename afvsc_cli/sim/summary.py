@@ -35,6 +35,12 @@ LOST_BOUND = 0.5  # m
 LOST_TIME = 10.0  # s
 
 
+def ended_summary(bound: str, t: float, reason: str) -> dict[str, Any]:
+    """summary.json's keys of a run ended at run-robot's bounds (status 'aborted'): which
+    bound, at what time, why; such a run counts as lost, as an aborted robot run does."""
+    return {"bound": bound, "ended_at": t, "abort_reason": reason, "lost": 1.0}
+
+
 def off_track_time(xy_e: np.ndarray, period: float) -> float:
     """Seconds of the run with xy_e above LOST_BOUND."""
     return float(period * np.count_nonzero(xy_e > LOST_BOUND))

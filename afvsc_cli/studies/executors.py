@@ -115,12 +115,13 @@ def run_chunk(
             summary = res.summary(j)
             failed = bool(res.failed[j])
             data = None if failed or res.series is None else res.result(j).data
+            status = "failed" if failed else "aborted" if res.ended(j) else "completed"
             out.append(
                 Outcome(
                     i,
-                    {m: summary[m] for m in RUN_METRICS},
-                    "failed" if failed else "completed",
-                    res.messages[j],
+                    {m: summary.get(m, math.nan) for m in RUN_METRICS},
+                    status,
+                    res.messages[j] or summary.get("abort_reason", ""),
                     "batch",
                     summary["wall_time_s"],
                     res.columns,
@@ -140,9 +141,9 @@ def run_chunk(
         data = r.data if keep_series else None
         outcome = Outcome(
             i,
-            {m: summary[m] for m in RUN_METRICS},
-            "completed",
-            "",
+            {m: summary.get(m, math.nan) for m in RUN_METRICS},  # ended_at: only if it ended
+            r.status,
+            summary.get("abort_reason", ""),
             "single",
             r.wall_time,
             r.columns,

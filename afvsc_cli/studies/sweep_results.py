@@ -17,6 +17,7 @@ import yaml
 from .. import __version__
 from ..errors import OutputError
 from ..sim.batch import METRICS
+from ..sim.loop import Bounds
 from ..sim.run_folders import (
     make_parents,
     remove_empty,
@@ -24,6 +25,7 @@ from ..sim.run_folders import (
     summary_document,
     write_run,
 )
+from ..sim.summary import ended_summary
 from ..statistics import wilson_interval
 from .executors import RUN_METRICS, Outcome
 from .sweep import SweepSpec, Variant
@@ -300,12 +302,15 @@ class SweepFolder:
         (self.tmp / name).write_text(text, encoding="utf-8")
 
     def write_run(self, folder: str, v: Variant, o: Outcome) -> None:
-        """A completed run's folder in the layout of `afvsc simulate` (runs/<folder>/)."""
+        """A completed or aborted run's folder in the layout of `afvsc simulate`
+        (runs/<folder>/)."""
         if o.data is None or o.columns is None:
             return
         s = v.experiment.sampling
+        ended_at = o.metrics.get("ended_at", math.nan)
         metrics = {
-            **o.metrics,
+            **{k: x for k, x in o.metrics.items() if k != "ended_at"},
+            **(ended_summary(Bounds.name, ended_at, o.message) if o.status == "aborted" else {}),
             "steps": len(o.data),
             "dt": s.dt,
             "duration": s.dt * len(o.data),

@@ -141,16 +141,21 @@ def test_check_supported_names_what_it_does_not_cover_and_the_sweep_falls_back(e
 
 def _assert_summaries_equal(res, exps):
     """Each run's batch summary equals the single-run simulator's, to 1e-9; a run fails in
-    the batch where the single-run simulator fails."""
+    the batch where the single-run simulator fails, and ends at a bound (the bound, the
+    time, the reason, its rows) where the single run ends."""
     for i, e in enumerate(exps):
         if res.failed[i]:
             with pytest.raises(SimulationError):
                 simulate(e)
             continue
-        single = simulate(e).summary()
-        batch = res.summary(i)
+        one = simulate(e)
+        single, batch = one.summary(), res.summary(i)
+        assert set(batch) <= set(single), (i, set(batch) - set(single))
+        assert one.status == ("aborted" if res.ended(i) else "completed")
         for key, value in batch.items():
-            if key != "wall_time_s":
+            if isinstance(value, str):
+                assert value == single[key], (i, key)
+            elif key != "wall_time_s":
                 assert value == pytest.approx(single[key], abs=1e-9, rel=0), (i, key)
 
 
