@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from afvsc_cli.config import load_experiment
-from afvsc_cli.control.controllers import build_controller
+from afvsc_cli.control.registry import build_controller
 from afvsc_cli.model.plant import PlantState, build_plant
 from afvsc_cli.model.posture import pose_from_error, posture_error
 from afvsc_cli.model.trajectory import reference

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from afvsc_cli.config import load_experiment
-from afvsc_cli.control.controllers import build_controller
+from afvsc_cli.control.registry import build_controller
 from afvsc_cli.sim.simulator import simulate
 
 ROOT = Path(__file__).resolve().parents[1]

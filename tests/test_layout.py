@@ -9,16 +9,16 @@ PACKAGE = Path(__file__).resolve().parents[1] / "afvsc_cli"
 
 # lower number = lower layer; a module may import its own layer's folder or any lower one
 LAYERS = {
-    "": 0,  # errors, ops, paper, __init__
-    "config": 1,
-    "control": 2,
-    "model": 2,
-    "sim": 3,
-    "studies": 4,
-    "robot": 4,
-    "report": 5,
-    "cli": 6,
-    "api": 6,  # the Python API (afvsc_cli.api), beside the CLI: neither imports the other
+    "": 0,  # errors, ops, paper, config_types, version, __init__
+    "control": 1,  # each law with its own configuration section, the registry
+    "config": 2,  # the experiment file: its sections, the laws' sections from the registry
+    "model": 3,
+    "sim": 4,
+    "studies": 5,
+    "robot": 5,
+    "report": 6,
+    "cli": 7,
+    "api": 7,  # the Python API (afvsc_cli.api), beside the CLI: neither imports the other
 }
 # The package root re-exports the API, imported on first use (module __getattr__).
 ROOT_REEXPORTS = ("afvsc_cli.api",)

@@ -1,3 +1,56 @@
-"""Experiment files: the typed models of a YAML experiment and their loading; the models are re-exported here."""
+"""Experiment files: one module per section of the file, the experiment that holds them, the
+one-line messages of a file that does not validate, and loading. The controller sections are
+the control laws' own (`afvsc_cli.control.registry`)."""
 
-from .experiment import *  # noqa: F403
+from .disturbances import Disturbances, TorqueDisturbance, TorqueNoise, TorqueSinusoid, TorqueStep
+from .experiment import Experiment, Realistic
+from .firmware import FIRMWARE_PRESETS, Firmware, FirmwareTiming, Odometry
+from .loading import (
+    default_experiment_path,
+    dump_experiment,
+    json_schema,
+    load_experiment,
+    parse_experiment,
+)
+from .messages import describe_validation_error
+from .robot import DynamicPlant, KinematicPlant, Plant, Robot
+from .run_robot import ACCELERATION_KEYS, RobotSettings, RunRobot
+from .sampling import Sampling, check_control_period
+from .studies import GridRange, SweepSection, TuneSection
+from .trajectory import CircleTrajectory, EightTrajectory, LineTrajectory, Trajectory
+
+__all__ = [
+    "ACCELERATION_KEYS",
+    "FIRMWARE_PRESETS",
+    "CircleTrajectory",
+    "Disturbances",
+    "DynamicPlant",
+    "EightTrajectory",
+    "Experiment",
+    "Firmware",
+    "FirmwareTiming",
+    "GridRange",
+    "KinematicPlant",
+    "LineTrajectory",
+    "Odometry",
+    "Plant",
+    "Realistic",
+    "Robot",
+    "RobotSettings",
+    "RunRobot",
+    "Sampling",
+    "SweepSection",
+    "TorqueDisturbance",
+    "TorqueNoise",
+    "TorqueSinusoid",
+    "TorqueStep",
+    "Trajectory",
+    "TuneSection",
+    "check_control_period",
+    "default_experiment_path",
+    "describe_validation_error",
+    "dump_experiment",
+    "json_schema",
+    "load_experiment",
+    "parse_experiment",
+]

@@ -1,1 +1,2 @@
-"""Kinematic control laws: sliding surfaces, memberships, VSC and AFVSC, the rivals, the command type."""
+"""Kinematic control laws, pure: one module per law (its configuration, step function and
+registration), the registry, sliding surfaces, memberships, the command type."""

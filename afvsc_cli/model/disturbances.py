@@ -12,8 +12,7 @@ import math
 
 import numpy as np
 
-from ..config import FirmwareTiming
-from ..config.scenarios import Disturbances, Odometry, TorqueNoise
+from ..config import Disturbances, FirmwareTiming, Odometry, TorqueNoise
 from .plant import StepDisturbance
 
 STREAM_TORQUE, STREAM_VELOCITY, STREAM_DRIFT = 1, 2, 3

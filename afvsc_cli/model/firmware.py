@@ -19,9 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any, NamedTuple
 
-from ..config import Firmware as FirmwareConfig
-from ..config import Robot
-from ..config.scenarios import Disturbances
+from ..config import Disturbances, Firmware, Robot
 from ..ops import SCALAR, Ops
 from .plant import (
     Dynamic,
@@ -84,11 +82,11 @@ def next_setpoint(
 
 
 @dataclass(frozen=True)
-class Firmware:
+class SimulatedFirmware:
     """Set-point capping and the velocity handling, then the drive (kinematic or dynamic)."""
 
     robot: Robot
-    config: FirmwareConfig
+    config: Firmware
     disturbances: Disturbances | None = None  # payload, mismatch and slip of the plant
     odometer: DeadReckoning = field(init=False, repr=False)
 
@@ -120,7 +118,7 @@ class Firmware:
         `substeps` of dt for the dynamic one."""
         return (1, cycle) if self.kinematic else (substeps, dt)
 
-    def with_accelerations(self, **changes: float) -> Firmware:
+    def with_accelerations(self, **changes: float) -> SimulatedFirmware:
         """A copy with new ramp limits (what SETA / SETRA do); keys as in the config."""
         return replace(self, config=self.config.model_copy(update=changes))
 

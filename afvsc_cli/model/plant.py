@@ -18,8 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
-from ..config import DynamicPlant, KinematicPlant, Plant, Robot
-from ..config.scenarios import Disturbances
+from ..config import Disturbances, DynamicPlant, KinematicPlant, Plant, Robot
 from ..ops import SCALAR, Ops
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
-from ..config.scenarios import Odometry
+from ..config import Odometry
 from ..ops import SCALAR, Ops
 
 

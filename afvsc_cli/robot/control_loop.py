@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Experiment, RunRobot
-from ..control.controllers import build_controller
+from ..control.registry import build_controller
 from ..errors import ProtocolError, RobotLinkError, SimulationError
 from ..model.command_link import CommandLink
 from ..model.posture import posture_error, wrap_angle
@@ -33,7 +33,7 @@ from .port import READ_CHUNK, Link
 from .protocol import codec
 from .protocol.codec import MAX_COUNT, SIP_IDS
 from .protocol.sip import ModelFactors, Sip, decode_sip
-from .protocol.sip_odometry import Odometry, velocities
+from .protocol.sip_odometry import SipOdometry, velocities
 from .run_log import RunLog
 
 ROBOT_COLUMNS = ("v_sent", "omega_sent", "latency", "battery", "stall")
@@ -238,7 +238,7 @@ def control_loop(
     rr, res, caps = experiment.run_robot, LoopResult(), wire.caps
     ctrl = build_controller(experiment.controllers[0], caps)  # caps: conditional integration
     cs: Any = ctrl.initial_state()
-    odo = Odometry(factors)
+    odo = SipOdometry(factors)
     duration = experiment.sampling.duration
     ref: PlacedReference | None = None
     t0 = t_prev = None

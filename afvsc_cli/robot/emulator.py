@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import math
 
-from ..config import Firmware as FirmwareConfig
-from ..config import FirmwareTiming, Robot
+from ..config import Firmware, FirmwareTiming, Robot
 from ..model.command_timing import CycleTiming, draw_timing
-from ..model.firmware import Firmware, FirmwareState
+from ..model.firmware import FirmwareState, SimulatedFirmware
 from ..model.posture import posture_error
 from .protocol import codec
 from .protocol.codec import Cmd, Packet, frame, read_int_arg, split_vel2
@@ -33,7 +32,7 @@ class EmulatedRobot:
         self,
         factors: ModelFactors,
         robot: Robot | None = None,
-        firmware: FirmwareConfig | None = None,
+        firmware: Firmware | None = None,
         name: str = EMULATOR_NAME,
         watchdog: float = WATCHDOG,
         ignore_stop: float = 0.0,
@@ -45,7 +44,7 @@ class EmulatedRobot:
         self.name = name
         self.watchdog = watchdog
         self.ignore_stop = ignore_stop  # s: a faulty robot that ignores STOP (and its watchdog)
-        self.firmware = Firmware(robot or Robot(), firmware or FirmwareConfig())
+        self.firmware = SimulatedFirmware(robot or Robot(), firmware or Firmware())
         self._loop = self.firmware.loop
         self.state: FirmwareState = self.firmware.initial_state(0.0, 0.0, 0.0)
         self.command_delay = command_delay

@@ -27,7 +27,7 @@ from .protocol import codec
 from .protocol.codec import Cmd
 from .protocol.parser import PacketParser
 from .protocol.sip import ModelFactors
-from .protocol.sip_odometry import Odometry, velocities
+from .protocol.sip_odometry import SipOdometry, velocities
 from .run_log import RunLog
 
 # timeseries.csv of a probe: the SIP's readings in its own units beside the command sent after
@@ -164,7 +164,7 @@ def probe_loop(
     """Per SIP: read it, send the schedule's command for its cycle, log both."""
     plan, rr, res = probe.plan, probe.experiment.run_robot, LoopResult()
     assert plan is not None
-    odo = Odometry(factors)
+    odo = SipOdometry(factors)
     t0 = t_prev = None
     v_mm = w_deg = 0  # the command in force
     try:

@@ -27,14 +27,14 @@ import numpy as np
 from pydantic import BaseModel
 
 from ..config import Experiment
-from ..control.controllers import build_controller
 from ..control.membership import Partition
+from ..control.registry import build_controller
 from ..control.sliding_surfaces import SINGULAR_FRACTION, singular_margin
 from ..errors import ConfigError, SimulationError
 from ..model.command_link import CommandLink
 from ..model.command_timing import draw_timing
 from ..model.disturbances import active_sources, disturbance_table
-from ..model.firmware import Firmware
+from ..model.firmware import SimulatedFirmware
 from ..model.plant import PlantOutput, StepDisturbance, build_plant
 from ..model.posture import pose_from_error, posture_error
 from ..model.trajectory import reference
@@ -124,8 +124,8 @@ def _models(e: Experiment) -> dict[str, Any]:
     if e.scenario == "realistic":
         # the loop (the plant under the firmware) carries the disturbances; the firmware's
         # own step does not use them
-        fw = Firmware(e.robot, e.firmware)
-        loop = Firmware(e.robot, e.firmware, e.disturbances).loop
+        fw = SimulatedFirmware(e.robot, e.applied_firmware)
+        loop = SimulatedFirmware(e.robot, e.applied_firmware, e.disturbances).loop
         link = CommandLink.from_experiment(e)
         return {"controller": ctrl, "firmware": fw, "loop": loop, "link": link}
     return {"controller": ctrl, "plant": build_plant(e.plant, e.robot, e.disturbances)}

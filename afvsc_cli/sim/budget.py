@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from ..config import Experiment
-from ..control.controllers import build_controller
+from ..control.registry import build_controller
 from ..errors import ConfigError
 
 RUN_BUDGET = 2_000_000_000  # bytes one run may hold

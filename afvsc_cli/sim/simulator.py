@@ -20,12 +20,12 @@ from typing import Any
 import numpy as np
 
 from ..config import Experiment
-from ..control.controllers import build_controller
+from ..control.registry import build_controller
 from ..errors import SimulationError
 from ..model.command_link import CommandLink
 from ..model.command_timing import draw_timing
 from ..model.disturbances import step_disturbances
-from ..model.firmware import Firmware
+from ..model.firmware import SimulatedFirmware
 from ..model.plant import PlantOutput, StepDisturbance, build_plant
 from ..model.posture import pose_from_error, posture_error
 from ..model.trajectory import reference
@@ -138,7 +138,7 @@ def _simulate(
     odometry = experiment.realistic.firmware.odometry if realistic else None
     steps, step_dt = n_sub, dt
     if realistic:  # the kinematic drive takes one step per packet cycle
-        fw = Firmware(experiment.robot, experiment.firmware)
+        fw = SimulatedFirmware(experiment.robot, experiment.applied_firmware)
         steps, step_dt = fw.steps_per_cycle(n_sub, dt, experiment.control_period)
     run = _Run(
         experiment,
@@ -175,7 +175,7 @@ def _plant_columns(experiment: Experiment) -> tuple[str, ...]:
 
 def realistic_plant_columns(experiment: Experiment) -> tuple[str, ...]:
     """The drive's own columns: wheel torques on the dynamic drive, none on the kinematic."""
-    return Firmware(experiment.robot, experiment.realistic.firmware).loop.extra_columns
+    return SimulatedFirmware(experiment.robot, experiment.realistic.firmware).loop.extra_columns
 
 
 def _run_ideal_fast(run: _Run, ctrl: Any) -> list[tuple[float, ...]]:
@@ -247,7 +247,7 @@ def _run_realistic(run: _Run, ctrl: Any) -> tuple[list[tuple[float, ...]], dict[
     force over [t_j, t_j+1) after the cycle's switch. Also returns the drawn timing (the
     phase at the start, the share of late cycles) for summary.json."""
     e = run.experiment
-    fw = Firmware(e.robot, e.firmware, e.disturbances)
+    fw = SimulatedFirmware(e.robot, e.applied_firmware, e.disturbances)
     loop, link = fw.loop, CommandLink.from_experiment(e)
     steps, step_dt = fw.steps_per_cycle(run.n_sub, e.sampling.dt, e.control_period)
     timing = draw_timing(

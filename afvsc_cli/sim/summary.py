@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Experiment
+from ..control.registry import law_for
 from ..control.sliding_surfaces import SINGULAR_APPROACH_FRACTION
 from .metrics import (
     HF_CUTOFF_HZ,
@@ -24,8 +25,6 @@ from .metrics import (
     sign_changes_per_second,
     total_variation_rate,
 )
-
-_USES_18 = ("vsc", "afvsc", "vsc_boundary_layer", "super_twisting")
 
 # A run has lost the trajectory when its xy_e (true) is above LOST_BOUND for more than
 # LOST_TIME of the run in all (a robot that winds up leaves the eight and may wander back):
@@ -118,7 +117,7 @@ def _adaptation(e: Experiment, columns: tuple[str, ...], data: np.ndarray) -> di
         "min_singular_margin": None,
         "singular_region_approached": None,
     }
-    if c.kind in _USES_18:
+    if law_for(c).uses_equivalent_control:  # (18)
         lam = c.lambda_
         margin = float(np.min(np.abs(lam[1] * data[:, columns.index("x_e")] + lam[2])))
         out["min_singular_margin"] = margin

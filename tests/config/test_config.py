@@ -5,6 +5,7 @@ import pytest
 import yaml
 
 from afvsc_cli.config import json_schema, load_experiment, parse_experiment
+from afvsc_cli.control.registry import KINDS
 from afvsc_cli.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -131,7 +132,7 @@ def test_schema_accepts_every_shipped_config_and_states_the_limits():
     assert (link["minimum"], link["maximum"]) == (0.2, 10.0)
     assert defs["Sampling"]["properties"]["duration"]["maximum"] == 1e6
     kinds = schema["properties"]["controllers"]["items"]["discriminator"]["mapping"]
-    assert set(kinds) == {"vsc", "afvsc", "vsc_boundary_layer", "kanayama", "super_twisting"}
+    assert set(kinds) == set(KINDS)  # every registered law
     # and it refuses what loading refuses
     bad = load_experiment(ROOT / "configs" / "eight.yaml").as_dict()
     bad["run_robot"]["link_timeout"] = 60.0
@@ -144,7 +145,7 @@ def test_schema_accepts_every_shipped_config_and_states_the_limits():
 
 FRIENDLY = [
     (lambda d: d["controllers"][0].update(kind="vcs"),
-     "controllers[0].kind: unknown kind 'vcs' (expected one of vsc, afvsc, vsc_boundary_layer, kanayama, super_twisting)"),
+     f"controllers[0].kind: unknown kind 'vcs' (expected one of {', '.join(KINDS)})"),
     (lambda d: d["controllers"][0].pop("kind"),
      "controllers[0].kind: required field is missing (it selects the section's kind)"),
     (lambda d: d.update(plant={"kind": "dynamc"}),

@@ -5,13 +5,11 @@ import numpy as np
 import pytest
 
 from afvsc_cli.config import load_experiment
-from afvsc_cli.config.controllers import (
-    KanayamaController,
-    SuperTwistingController,
-    VscBoundaryLayerController,
-)
-from afvsc_cli.control.controllers import build_controller
+from afvsc_cli.control.boundary_layer import VscBoundaryLayerController
+from afvsc_cli.control.kanayama import KanayamaController
+from afvsc_cli.control.registry import KINDS, build_controller
 from afvsc_cli.control.sliding_surfaces import diagonalised, equivalent_control, surfaces
+from afvsc_cli.control.super_twisting import SuperTwistingController
 from afvsc_cli.ops import ARRAY
 from afvsc_cli.sim.simulator import COLUMNS, simulate
 
@@ -104,7 +102,7 @@ def test_rivals_run_on_arrays_of_runs_like_on_floats(controller):
 def test_eight_compare_yaml_holds_every_remedy():
     exp = load_experiment(ROOT / "configs" / "eight-compare.yaml")
     kinds = {c.kind for c in exp.controllers}
-    assert kinds == {"vsc", "afvsc", "vsc_boundary_layer", "kanayama", "super_twisting"}
+    assert kinds == set(KINDS)  # every registered law
     assert exp.scenario == "realistic"
     kan = exp.controller("kanayama")
     assert (kan.kx, kan.ky, kan.ktheta) == (10.0, 64.0, 16.0)  # Kanayama et al. 1990

@@ -6,8 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from afvsc_cli.config import AfvscController, Experiment, KanayamaController, load_experiment
-from afvsc_cli.control.controllers import Remedies, build_controller
+from afvsc_cli.config import Experiment, load_experiment
+from afvsc_cli.control.afvsc import AfvscController, Remedies
+from afvsc_cli.control.kanayama import KanayamaController
+from afvsc_cli.control.registry import build_controller
 from afvsc_cli.errors import ConfigError, OutputError
 from afvsc_cli.ops import ARRAY
 from afvsc_cli.report.beta_figures import draw_beta

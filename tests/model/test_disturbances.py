@@ -5,12 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from afvsc_cli.config import Experiment, Robot, load_experiment
-from afvsc_cli.config import Firmware as FirmwareConfig
-from afvsc_cli.config.scenarios import Disturbances, TorqueNoise
+from afvsc_cli.config import Disturbances, Experiment, Firmware, Robot, TorqueNoise, load_experiment
 from afvsc_cli.errors import ConfigError
 from afvsc_cli.model.disturbances import band_limited_noise, step_disturbances, torque_series
-from afvsc_cli.model.firmware import Firmware
+from afvsc_cli.model.firmware import SimulatedFirmware
 from afvsc_cli.sim.simulator import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -158,7 +156,7 @@ def _firmware_drive():
     """20 s of a command that switches every 37 steps, from pose (0.1, -0.2, 0.3), on the
     firmware of then: today's physical drive with its rotation at 1.74 rad/s."""
     old = {"max_omega": 1.74, "rot_accel": 1.74, "rot_decel": 1.74}
-    fw = Firmware(Robot(), FirmwareConfig(preset="powerbot", **old))
+    fw = SimulatedFirmware(Robot(), Firmware(preset="powerbot", **old))
     loop, s, steps = fw.loop, fw.initial_state(0.1, -0.2, 0.3), []
     for k in range(4000):
         t = k * 0.005
@@ -203,7 +201,7 @@ def test_firmware_drive_keeps_its_invariants():
 
 
 def test_firmware_odometry_counts_whole_ticks_and_follows_the_wheels():
-    fw = Firmware(Robot(), FirmwareConfig(preset="powerbot"))
+    fw = SimulatedFirmware(Robot(), Firmware(preset="powerbot"))
     loop, s = fw.loop, fw.initial_state(0.0, 0.0, 0.0)
     for _ in range(1000):  # 5 s of a gentle curve
         _, s = fw.step(s, 0.3, 0.2, 0.005, loop)
@@ -211,7 +209,9 @@ def test_firmware_odometry_counts_whole_ticks_and_follows_the_wheels():
     assert odo.ticks_r == math.floor(odo.travel_r / 0.0005813)
     x, y, th = fw.odometry_pose(s)
     assert math.hypot(x - s.plant.x, y - s.plant.y) < 0.003 and abs(th - s.plant.theta) < 0.005
-    slipping = Firmware(Robot(), FirmwareConfig(preset="powerbot"), Disturbances(slip=(0.2, 0.2)))
+    slipping = SimulatedFirmware(
+        Robot(), Firmware(preset="powerbot"), Disturbances(slip=(0.2, 0.2))
+    )
     loop, s2 = slipping.loop, slipping.initial_state(0.0, 0.0, 0.0)
     for _ in range(1000):
         _, s2 = slipping.step(s2, 0.3, 0.2, 0.005, loop)

@@ -1,12 +1,11 @@
 import numpy as np
 import pytest
 
-from afvsc_cli.config import Firmware as FirmwareConfig
-from afvsc_cli.config import Robot
-from afvsc_cli.model.firmware import Firmware, next_setpoint, ramp
+from afvsc_cli.config import Firmware, Robot
+from afvsc_cli.model.firmware import SimulatedFirmware, next_setpoint, ramp
 from afvsc_cli.ops import ARRAY
 
-PHYSICAL = FirmwareConfig(preset="powerbot")
+PHYSICAL = Firmware(preset="powerbot")
 
 
 def _drive(fw, v_cmd, w_cmd, seconds, dt=0.005, state=None):
@@ -29,7 +28,7 @@ def test_ramp_uses_accel_up_and_decel_down():
 
 
 def test_velocity_follows_the_ramp_and_reaches_the_command():
-    fw = Firmware(Robot(), PHYSICAL)
+    fw = SimulatedFirmware(Robot(), PHYSICAL)
     s, _ = _drive(fw, 0.6, 0.0, 1.0)
     assert s.v_set == pytest.approx(0.3, abs=1e-9)  # 0.3 m/s^2 for 1 s
     assert s.plant.v == pytest.approx(0.3, abs=0.01)
@@ -38,7 +37,7 @@ def test_velocity_follows_the_ramp_and_reaches_the_command():
 
 
 def test_commands_are_capped_and_torques_saturate():
-    fw = Firmware(Robot(), FirmwareConfig(preset="powerbot", trans_accel=50.0, rot_accel=50.0))
+    fw = SimulatedFirmware(Robot(), Firmware(preset="powerbot", trans_accel=50.0, rot_accel=50.0))
     s, outs = _drive(fw, 5.0, 5.0, 3.0)
     assert s.v_set == pytest.approx(2.0) and s.omega_set == pytest.approx(1.7454)
     taus = np.array([o.extra for o in outs])
@@ -46,7 +45,7 @@ def test_commands_are_capped_and_torques_saturate():
 
 
 def test_with_accelerations_changes_the_ramp():
-    fw = Firmware(Robot(), PHYSICAL).with_accelerations(trans_accel=0.1)
+    fw = SimulatedFirmware(Robot(), PHYSICAL).with_accelerations(trans_accel=0.1)
     s, _ = _drive(fw, 1.0, 0.0, 1.0)
     assert s.v_set == pytest.approx(0.1, abs=1e-9)
 
@@ -78,7 +77,7 @@ def test_snap_takes_nearly_equal_magnitudes_at_once():
 
 
 def test_kinematic_drive_executes_the_set_points_once_per_cycle():
-    fw = Firmware(Robot(), FirmwareConfig(preset="amrisim"))
+    fw = SimulatedFirmware(Robot(), Firmware(preset="amrisim"))
     assert fw.steps_per_cycle(20, 0.005, 0.1) == (1, 0.1)
     s = fw.initial_state(0.0, 0.0, 0.0)
     for _ in range(3):

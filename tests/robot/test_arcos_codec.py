@@ -21,7 +21,7 @@ from afvsc_cli.robot.protocol.sip import (
     split_strings,
 )
 from afvsc_cli.robot.protocol.sip_odometry import (
-    Odometry,
+    SipOdometry,
     heading_delta,
     position_delta,
     velocities,
@@ -190,7 +190,7 @@ def test_position_wraps_at_15_bits_and_heading_deltas_normalise():
 def test_odometry_follows_a_long_drive_across_every_wrap(model):
     """An emulator-side encoding of a spiral, decoded as ARIA does, gives the pose back."""
     f = model_factors(model)
-    odo = Odometry(f)
+    odo = SipOdometry(f)
     x = y = th = 0.0
     for k in range(3000):  # 300 s at 0.1 s: ~ 270 m, both counters and the heading wrap often
         v, w = 0.9, 0.35 * math.sin(k / 400.0)

@@ -4,12 +4,12 @@ import math
 
 import pytest
 
-from afvsc_cli.config import Firmware as FirmwareConfig
+from afvsc_cli.config import Firmware
 from afvsc_cli.robot.emulator import EmulatedRobot
 from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.parser import PacketParser
 from afvsc_cli.robot.protocol.sip import decode_config, decode_sip, model_factors, split_strings
-from afvsc_cli.robot.protocol.sip_odometry import Odometry, velocities
+from afvsc_cli.robot.protocol.sip_odometry import SipOdometry, velocities
 
 DT = 0.005
 
@@ -54,7 +54,7 @@ def test_commands_before_open_are_ignored():
     assert not robot.is_open and not robot.enabled and robot.v_cmd == 0.0
 
 
-ON_TIME = FirmwareConfig(timing={"late_window": 0.0, "start_late": 0.0})  # ramps, not timing
+ON_TIME = Firmware(timing={"late_window": 0.0, "start_late": 0.0})  # ramps, not timing
 
 
 def test_velocity_needs_enable_and_follows_the_seta_ramp():
@@ -127,7 +127,7 @@ def test_sips_decode_to_the_true_motion_relative_to_seto():
     send(robot, codec.seto())
     p0 = robot.state.plant
     c, s = math.cos(p0.theta), math.sin(p0.theta)
-    odo, first = Odometry(f), None
+    odo, first = SipOdometry(f), None
     for _ in range(40):
         run(robot, 0.1)
         send(robot, codec.pulse())
@@ -156,7 +156,7 @@ def test_sips_decode_to_the_true_motion_relative_to_seto():
 
 def test_the_timing_follows_the_seed_and_a_late_cycle_holds_the_command():
 
-    late_always = FirmwareConfig(timing={"late_window": 1.0})
+    late_always = Firmware(timing={"late_window": 1.0})
     robot = opened(firmware=late_always)
     send(robot, codec.enable(True), codec.vel(300))
     run(robot, 0.2)  # the command is one cycle later still: nothing yet

@@ -7,13 +7,13 @@ import pytest
 
 from afvsc_cli.config import (
     CircleTrajectory,
+    Disturbances,
     DynamicPlant,
     KinematicPlant,
     LineTrajectory,
     Sampling,
     load_experiment,
 )
-from afvsc_cli.config.scenarios import Disturbances
 from afvsc_cli.errors import ConfigError, SimulationError
 from afvsc_cli.sim.batch import METRICS, batch_key, check_supported, simulate_batch
 from afvsc_cli.sim.simulator import simulate

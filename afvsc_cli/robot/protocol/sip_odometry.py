@@ -35,7 +35,7 @@ def heading_delta(new: int, old: int, angle_conv: float) -> float:
 
 
 @dataclass(frozen=True)
-class Odometry:
+class SipOdometry:
     """Accumulated pose x, y [m], theta [rad] and the last raw counters."""
 
     factors: ModelFactors
@@ -44,13 +44,13 @@ class Odometry:
     theta: float = 0.0
     last: tuple[int, int, int] | None = None
 
-    def update(self, sip: Sip) -> Odometry:
+    def update(self, sip: Sip) -> SipOdometry:
         """The odometry after this SIP (the first SIP only sets the reference counters)."""
         raw = (sip.x & POSITION_MASK, sip.y & POSITION_MASK, sip.th)
         if self.last is None:
-            return Odometry(self.factors, self.x, self.y, self.theta, raw)
+            return SipOdometry(self.factors, self.x, self.y, self.theta, raw)
         f, (lx, ly, lth) = self.factors, self.last
-        return Odometry(
+        return SipOdometry(
             f,
             self.x + 1e-3 * f.dist_conv * position_delta(raw[0], lx),
             self.y + 1e-3 * f.dist_conv * position_delta(raw[1], ly),

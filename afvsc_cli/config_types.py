@@ -1,4 +1,5 @@
-"""Shared building blocks of the configuration models: the strict base model and value types."""
+"""The building blocks of every configuration section: the strict base model and value types
+(angles as multiples of pi, pairs, positive numbers, names)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
+NAME_PATTERN = r"^[A-Za-z0-9_.-]+$"  # names of experiments and controllers: safe in a folder name
 _PI_EXPR = re.compile(r"^\s*([+-]?)\s*(\d+(?:\.\d*)?\s*\*?\s*)?pi\s*(?:/\s*(\d+(?:\.\d*)?))?\s*$")
 
 
@@ -49,16 +51,3 @@ class Model(BaseModel):
     model_config = ConfigDict(
         extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False
     )
-
-
-class NamedController(Model):
-    """What every controller has: a name and the surfaces (10) its columns are logged on."""
-
-    name: str = Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.-]+$")
-    lambda_: Lambda3 = Field((1.5, 6.0, 1.0), alias="lambda", description="Table 2")
-
-
-class SurfaceController(NamedController):
-    """A controller built on (27): equivalent control plus K sigma*."""
-
-    k: Gain2 = Field((0.1, 0.1), description="K = diag(kappa1, kappa2), Table 3")

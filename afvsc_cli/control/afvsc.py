@@ -1,61 +1,73 @@
-"""Kinematic controllers: VSC (27) and AFVSC (30)-(35), as pure step functions.
-
-A controller is `step(state, x_e, y_e, theta_e, v_r, omega_r, dt) -> (Command, next_state)`:
-everything is evaluated at t_k, and `next_state` is the controller state at t_k + dt, with
-dt the controller's sample period (forward Euler for the adaptive law). The same code runs
-on floats and on numpy arrays. The rivals are in `rivals.py`.
-"""
+"""The adaptive fuzzy VSC (30), (31), (35) and its remedies for adaptation windup: its
+configuration, its step function and its registration."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from operator import mul
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+from pydantic import Field, field_validator
 
-from ..config import (
-    AfvscController,
-    Controller,
-    KanayamaController,
-    SuperTwistingController,
-    VscBoundaryLayerController,
-    VscController,
-)
+from ..config_types import Model, NonNegative, NonNegativePair, Positive, PositivePair
 from ..errors import ConfigError
 from ..ops import SCALAR, Ops
-from .command import Command, Memoryless
+from .command import Command
+from .law import KinematicController, Law, SurfaceController
 from .membership import Partition
-from .rivals import Kanayama, SuperTwisting, VscBoundaryLayer
 from .sliding_surfaces import Lambda, sliding_terms
 
 
-@dataclass(frozen=True)
-class Vsc(Memoryless):
-    """v = -B0s^-1 A0s - G sign(sigma*) - K sigma* (27)."""
+class Breakpoints(Model):
+    """Peaks of NB, NM, NS, ZE, PS, PM, PB per surface; feet at the neighbouring peaks (Table 1)."""
 
-    lam: Lambda
-    k: tuple[float, float]
-    g: tuple[float, float]
-    extra_columns: tuple[str, ...] = ()
+    sigma1: tuple[float, ...] = (-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3)
+    sigma2: tuple[float, ...] = (-0.5, -0.33, -0.16, 0.0, 0.16, 0.33, 0.5)
 
-    def step(
-        self,
-        state: tuple[()],
-        x_e: Any,
-        y_e: Any,
-        theta_e: Any,
-        v_r: Any,
-        omega_r: Any,
-        dt: float,
-        ops: Ops = SCALAR,
-    ) -> tuple[Command, tuple[()]]:
-        s1, s2, ss1, ss2, u1, u2 = sliding_terms(x_e, y_e, theta_e, v_r, omega_r, self.lam, ops)
-        c1, c2 = self.g[0] * ops.sign(ss1), self.g[1] * ops.sign(ss2)
-        v_c = u1 - c1 - self.k[0] * ss1  # (27)
-        omega_c = u2 - c2 - self.k[1] * ss2
-        return Command(v_c, omega_c, s1, s2, ss1, ss2, c1, c2), state
+    @field_validator("sigma1", "sigma2")
+    @classmethod
+    def _increasing(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if len(v) < 2:
+            raise ValueError("needs at least two breakpoints")
+        if any(b <= a for a, b in zip(v, v[1:])):
+            raise ValueError("breakpoints must be strictly increasing")
+        return v
+
+
+class AfvscController(SurfaceController):
+    """Adaptive fuzzy VSC (30) with the adaptive law (35)."""
+
+    kind: Literal["afvsc"] = "afvsc"
+    breakpoints: Breakpoints = Breakpoints()
+    adaptation_rate: NonNegative = Field(1.0, description="gain of (35) (docs/model.md, gap 9)")
+    # Remedies for adaptation windup (docs/windup.md), all off by default: (35) as published.
+    leakage: NonNegativePair = Field(
+        (0.0, 0.0),
+        description="sigma-modification, beta_dot = rate (sigma* psi - leakage beta), 1/s "
+        "(Ioannou and Kokotovic 1983)",
+    )
+    beta_max: PositivePair | None = Field(
+        None,
+        description="projection of the consequents onto |beta| <= beta_max per surface "
+        "(Ioannou and Sun 1996, section 8.5)",
+    )
+    conditional_integration: bool = Field(
+        False,
+        description="no adaptation while a command is saturated and sigma* drives it further "
+        "into saturation (conditional integration, Astrom and Hagglund 1995)",
+    )
+    dead_zone: NonNegativePair = Field(
+        (0.0, 0.0),
+        description="no adaptation while |sigma*| < dead_zone per surface "
+        "(Peterson and Narendra 1982)",
+    )
+    command_limits: tuple[Positive, Positive] | None = Field(
+        None,
+        description="[v m/s, omega rad/s] for conditional_integration; null = the "
+        "scenario's command limits",
+    )
 
 
 AfvscState = tuple[Sequence[Any], Sequence[Any]]
@@ -177,25 +189,12 @@ def _dot(a: Sequence[Any], b: Sequence[Any]) -> Any:
     return sum(map(mul, a, b))
 
 
-KinematicController = Vsc | Afvsc | VscBoundaryLayer | Kanayama | SuperTwisting
-
-
-def build_controller(
-    config: Controller, command_limits: tuple[float, float] | None = None
+def build(
+    config: AfvscController, command_limits: tuple[float, float] | None
 ) -> KinematicController:
-    """The controller object for a validated controller configuration; `command_limits`
-    (|v_c|, |omega_c| where commands saturate) serve AFVSC's conditional integration."""
+    """`command_limits` (|v_c|, |omega_c| where commands saturate) serve the conditional
+    integration when the section gives none."""
     lam = (config.lambda_[0], config.lambda_[1], config.lambda_[2])
-    if isinstance(config, KanayamaController):
-        return Kanayama(lam=lam, kx=config.kx, ky=config.ky, ktheta=config.ktheta)
-    k = (config.k[0], config.k[1])
-    if isinstance(config, VscController):
-        return Vsc(lam=lam, k=k, g=(config.g[0], config.g[1]))
-    if isinstance(config, VscBoundaryLayerController):
-        return VscBoundaryLayer(lam=lam, k=k, g=config.g, phi=config.phi)
-    if isinstance(config, SuperTwistingController):
-        return SuperTwisting(lam=lam, k=k, k1=config.k1, k2=config.k2)
-    assert isinstance(config, AfvscController)
     parts = (
         Partition.from_peaks(config.breakpoints.sigma1),
         Partition.from_peaks(config.breakpoints.sigma2),
@@ -213,4 +212,13 @@ def build_controller(
         command_limits=limits,
         dead_zone=config.dead_zone,
     )
-    return Afvsc(lam=lam, k=k, partitions=parts, rate=config.adaptation_rate, remedies=remedies)
+    return Afvsc(
+        lam=lam,
+        k=(config.k[0], config.k[1]),
+        partitions=parts,
+        rate=config.adaptation_rate,
+        remedies=remedies,
+    )
+
+
+LAW = Law(config=AfvscController, build=build, uses_equivalent_control=True)

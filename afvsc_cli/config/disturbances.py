@@ -1,36 +1,16 @@
-"""Configuration of the realistic scenario's odometry and of uncertainties and disturbances."""
+"""The disturbances section: uncertainties and disturbances between the model and the plant
+(any scenario)."""
 
 from __future__ import annotations
 
-import math
 from typing import Annotated
 
 from pydantic import Field
 
-from .base import Angle, Model, NonNegative, Positive
+from ..config_types import Angle, Model, NonNegative, Positive
 
 # --- odometry --------------------------------------------------------------------------
 
-
-class Odometry(Model):
-    """The firmware's dead reckoning from quantised wheel encoders, reported in SIP units.
-
-    PowerBot factors (docs/protocol.md section 7.2): positions in units of
-    DistConvFactor 0.5813 mm, heading in units of 2 pi / 4096 rad. The encoder count is
-    assumed to have the position unit's resolution (the PowerBot's true encoder resolution
-    is in neither source).
-    """
-
-    quantise: bool = Field(True, description="count whole encoder ticks and report SIP units")
-    encoder_tick: Positive = Field(0.0005813, description="wheel travel per encoder count, m")
-    position_unit: Positive = Field(0.0005813, description="SIP x, y unit, m (DistConvFactor)")
-    angle_unit: Positive = Field(2.0 * math.pi / 4096.0, description="SIP heading unit, rad")
-    heading_random_walk: NonNegative = Field(
-        0.0, description="random drift of the odometric heading, rad/sqrt(s) (seeded)"
-    )
-
-
-# --- uncertainties and disturbances ----------------------------------------------------
 
 Fraction = Annotated[float, Field(ge=0.0, lt=1.0)]
 Pair = tuple[float, float]

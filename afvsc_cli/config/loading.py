@@ -1,0 +1,65 @@
+"""Experiment files: reading and validating (yaml.safe_load), writing, the JSON schema."""
+
+from __future__ import annotations
+
+from importlib.resources import files
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from ..config_types import Model
+from ..errors import ConfigError
+from .experiment import Experiment
+from .messages import describe_validation_error
+
+
+def _validated(model: type[Model], data: Any, source: str) -> Any:
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(describe_validation_error(exc, data, source)) from None
+
+
+def parse_experiment(data: Any, source: str) -> Experiment:
+    if not isinstance(data, dict):
+        raise ConfigError(
+            f"{source}: the file must hold a mapping of keys, not {type(data).__name__}"
+        )
+    result: Experiment = _validated(Experiment, data, source)
+    return result
+
+
+def load_experiment(path: Path | str) -> Experiment:
+    """Read and validate an experiment file; every failure is a one-line ConfigError."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot be read: {exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
+        raise ConfigError(f"{where}: YAML syntax error: {exc.problem or exc.context}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: YAML error: {exc}") from None
+    return parse_experiment(data, str(path))
+
+
+def default_experiment_path() -> Path:
+    """The paper's experiment (Section 5.1) as shipped inside the package, for commands run
+    without a CONFIG; configs/eight.yaml is its editable copy (the two are kept equal)."""
+    return Path(str(files("afvsc_cli").joinpath("data", "eight.yaml")))
+
+
+def dump_experiment(experiment: Experiment) -> str:
+    return yaml.safe_dump(experiment.as_dict(), sort_keys=False)
+
+
+def json_schema() -> dict[str, Any]:
+    return Experiment.model_json_schema(by_alias=True)

@@ -1,0 +1,158 @@
+"""Validation errors as one line each: `source: field.path: message`, in the file's terms."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import ValidationError
+
+from ..config_types import NAME_PATTERN
+
+_MESSAGES = {
+    "greater_than": "must be > {gt}",
+    "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}",
+    "less_than_equal": "must be <= {le}",
+    "extra_forbidden": "unknown key",
+    "missing": "required field is missing",
+    "too_short": "needs at least {min_length} item(s)",
+    "too_long": "takes at most {max_length} item(s), got {actual_length}",
+    "float_parsing": "must be a number",
+    "finite_number": "must be a finite number",
+    "string_too_long": "at most {max_length} characters",
+    "float_type": "must be a number",
+    "int_parsing": "must be a whole number",
+    "int_type": "must be a whole number",
+    "int_from_float": "must be a whole number",
+    "string_type": "must be a string",
+    "bool_parsing": "must be true or false",
+    "bool_type": "must be true or false",
+    "tuple_type": "must be a list",
+    "list_type": "must be a list",
+    "model_type": "must be a mapping",
+    "model_attributes_type": "must be a mapping",
+    "dict_type": "must be a mapping",
+    "union_tag_invalid": "unknown kind {tag!r} (expected one of {expected_tags})",
+    "union_tag_not_found": "required field is missing (it selects the section's kind)",
+}
+# the scalar types pydantic names as union members in an error's location
+_TYPE_LABELS = {"str", "int", "float", "bool", "none", "any"}
+
+
+def _is_label(key: Any) -> bool:
+    """A union member's name in an error location ('list[any]', 'GridRange', 'str'), which
+    is not a key of the file."""
+    return isinstance(key, str) and ("[" in key or key[:1].isupper() or key in _TYPE_LABELS)
+
+
+def _field_path(loc: tuple[Any, ...], data: Any) -> str:
+    """Format a pydantic location as `controllers[1].lambda[2]`, skipping union tags."""
+    parts: list[str] = []
+    node = data
+    for i, key in enumerate(loc):
+        last = i == len(loc) - 1
+        if isinstance(key, int):
+            parts.append(f"[{key}]")
+            node = node[key] if isinstance(node, list | tuple) and key < len(node) else None
+        elif isinstance(node, dict) and key in node:
+            parts.append(f".{key}" if parts else str(key))
+            node = node[key]
+        elif _is_label(key) or (not last and isinstance(node, dict)):
+            continue  # a union member or discriminated-union tag, not a key of the file
+        else:
+            parts.append(f".{key}" if parts else str(key))
+            node = None
+    return "".join(parts) or "(top level)"
+
+
+MAX_MESSAGE = 200  # characters: a value quoted in a message (a huge string) is cut here
+
+
+def _short(text: str) -> str:
+    return text if len(text) <= MAX_MESSAGE else f"{text[:MAX_MESSAGE]}... ({len(text)} characters)"
+
+
+def _form(label: str) -> str:
+    """'list[any]' -> 'a list', 'tuple[float, float]' -> 'a list of 2 items', ..."""
+    if label.startswith("tuple["):
+        return f"a list of {label.count(',') + 1} items"
+    if label.startswith(("list[", "set[")):
+        return "a list"
+    if label.startswith("dict[") or label[:1].isupper():
+        return "a mapping"
+    return {"str": "a string", "int": "a whole number", "float": "a number"}.get(label, label)
+
+
+def _message(err: Any) -> str:
+    if err["type"] == "string_pattern_mismatch" and err.get("ctx", {}).get("pattern") == (
+        NAME_PATTERN
+    ):
+        return f"{_short(repr(err['input']))} may hold only letters, digits, '_', '.' and '-'"
+    if err["type"] == "literal_error":
+        return f"must be {err['ctx']['expected']}, got {_short(repr(err['input']))}"
+    template = _MESSAGES.get(err["type"])
+    if template and err["type"].endswith(("_type", "_parsing", "_from_float")):
+        # what was given, e.g. `--set field=[2]` read as a one-element list
+        template += f", got {_short(repr(err.get('input'))).replace('{', '{{').replace('}', '}}')}"
+    if template:
+        ctx = {k: str(v).replace("'", "") if k == "expected_tags" else
+               _short(v) if isinstance(v, str) else v
+               for k, v in err.get("ctx", {}).items()}  # fmt: skip
+        try:
+            return template.format(**ctx)
+        except (KeyError, IndexError):
+            pass
+    return _short(str(err["msg"]).removeprefix("Value error, "))
+
+
+def _first_error(errors: list[Any], data: Any) -> tuple[str, str]:
+    """(field path, message) of the first error. Of a value that fits no member of a union,
+    the member it was meant as (the one whose errors go deeper) speaks, else the forms."""
+    first = errors[0]
+    loc = tuple(first["loc"])
+    labels = [i for i, k in enumerate(loc) if _is_label(k)]
+    if first["type"] == "union_tag_invalid" or first["type"] == "union_tag_not_found":
+        loc = (*loc, first["ctx"]["discriminator"].strip("'"))
+    elif labels:
+        at = labels[0]
+        same = [e for e in errors if tuple(e["loc"][:at]) == loc[:at] and len(e["loc"]) > at]
+        deeper = [e for e in same if len(e["loc"]) > at + 1]
+        if not deeper:
+            forms = list(dict.fromkeys(_form(str(e["loc"][at])) for e in same))
+            text = ", ".join(forms[:-1]) + (" or " if len(forms) > 1 else "") + forms[-1]
+            return _field_path(loc[:at], data), f"must be {text}"
+        first, loc = deeper[0], tuple(deeper[0]["loc"])
+    if first["type"] == "missing" and loc and isinstance(loc[-1], int):
+        # a list too short for a fixed-length field: count its missing items
+        gone = [
+            e["loc"][-1] for e in errors if e["type"] == "missing" and e["loc"][:-1] == loc[:-1]
+        ]
+        return _field_path(loc[:-1], data), f"needs {max(gone) + 1} items, got {loc[-1]}"
+    return _field_path(loc, data), _message(first)
+
+
+def _counted(loc: tuple[Any, ...], kind: str, data: Any) -> str:
+    """The field an error counts for: a union's alternatives and a short list's missing
+    items are one error each."""
+    labels = [i for i, k in enumerate(loc) if _is_label(k)]
+    if labels:
+        loc = loc[: labels[0]]
+    elif kind == "missing" and loc and isinstance(loc[-1], int):
+        loc = loc[:-1]
+    return _field_path(loc, data)
+
+
+def describe_validation_error(exc: ValidationError, data: Any, source: str) -> str:
+    """One line: `source: field.path: message` for the first error (and a count of the rest)."""
+    errors = exc.errors()
+    fields = {_counted(tuple(e["loc"]), e["type"], data) for e in errors}
+    more = f" (and {len(fields) - 1} more error(s))" if len(fields) > 1 else ""
+    if not errors[0]["loc"]:  # a whole-experiment check names its fields in the message
+        return _one_line(f"{source}: {_message(errors[0])}{more}")
+    where, message = _first_error(errors, data)
+    return _one_line(f"{source}: {where}: {message}{more}")
+
+
+def _one_line(text: str) -> str:
+    """Control characters (a newline in a key or a value) escaped: one line, always."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
