@@ -10,8 +10,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from .errors import AfvscError, ConfigError, RunFolderError, SimulationError
-
-__version__ = "0.1.0"
+from .version import __version__ as __version__
 
 __all__ = [
     "Experiment",

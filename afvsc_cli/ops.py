@@ -8,11 +8,13 @@ evaluates the same code on arrays of runs.
 from __future__ import annotations
 
 import math
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from .errors import SimulationError
+
+if TYPE_CHECKING:
+    from .array_ops import ARRAY as ARRAY
+    from .array_ops import ArrayOps
 
 
 class ScalarOps:
@@ -50,29 +52,15 @@ class ScalarOps:
         return d
 
 
-class ArrayOps:
-    """Operations on numpy arrays (one element per run)."""
-
-    sin = staticmethod(np.sin)
-    cos = staticmethod(np.cos)
-    sqrt = staticmethod(np.sqrt)
-    atan2 = staticmethod(np.arctan2)
-    minimum = staticmethod(np.minimum)
-    maximum = staticmethod(np.maximum)
-    sign = staticmethod(np.sign)
-    clip = staticmethod(np.clip)
-    floor = staticmethod(np.floor)
-
-    @staticmethod
-    def where(cond: Any, a: Any, b: Any) -> Any:
-        return np.where(cond, a, b)
-
-    @staticmethod
-    def guard_denominator(d: np.ndarray, tol: float, what: str) -> np.ndarray:
-        """Singular elements become NaN, which marks those runs as failed."""
-        return np.where(np.abs(d) < tol, np.nan, d)
-
-
-Ops = type[ScalarOps] | type[ArrayOps]
+Ops = type[ScalarOps] | type["ArrayOps"]
 SCALAR: type[ScalarOps] = ScalarOps
-ARRAY: type[ArrayOps] = ArrayOps
+
+
+def __getattr__(name: str) -> Any:
+    """ARRAY and ArrayOps (afvsc_cli/array_ops.py), imported on first use: they load numpy,
+    which the control laws' configuration sections (and so a config check) do without."""
+    if name in ("ARRAY", "ArrayOps"):
+        from . import array_ops
+
+        return getattr(array_ops, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

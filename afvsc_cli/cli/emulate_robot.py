@@ -13,7 +13,7 @@ from ..errors import ProtocolError
 from ..robot.emulator import SIP_PERIOD, WATCHDOG, EmulatedRobot
 from ..robot.emulator_transport import PHYSICS_DT, EventLog, Stop, serve_pty, serve_tcp
 from ..robot.protocol.sip import model_factors
-from .common import fail, reports_errors
+from .error_exit import fail, reports_errors
 
 
 @reports_errors

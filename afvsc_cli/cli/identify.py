@@ -15,7 +15,7 @@ from ..errors import ConfigError, OutputError
 from ..model.identification import AXIS_PARAMS, FitResult, TimingFit, fit_kinematic, fit_timing
 from ..robot.run_log import read_velocity_log
 from ..sim.run_folders import write_text_atomic
-from .common import reports_errors
+from .error_exit import reports_errors
 
 CONTINUOUS = tuple(k for keys in AXIS_PARAMS.values() for k in keys)
 PAPER_CONTROLLERS = [

@@ -16,7 +16,7 @@ from typing import Any
 import typer
 from typer.core import TyperGroup
 
-from .. import __version__
+from ..version import __version__
 from .help import Command
 
 # command -> (module in this package, function)

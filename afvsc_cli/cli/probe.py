@@ -9,11 +9,17 @@ import typer
 
 from ..config import default_experiment_path, load_experiment
 from ..robot.client import Peer
-from ..robot.excitation import PARTS, parse_parts
+from ..robot.excitation import PARTS
 from ..robot.probe import DEFAULT_MAX_DISTANCE, Probe
 from ..robot.session import Interrupted, SessionOptions, run_session
-from .common import fail, reports_errors
-from .run_robot import BaudOption, PortOption, end_of_run, warn
+from .error_exit import fail, reports_errors
+from .options import BaudOption, PortOption, ResultsOption, comma_list
+from .run_robot import end_of_run, warn
+
+
+def parse_parts(text: str) -> tuple[str, ...]:
+    """'chatter,random' -> ('chatter', 'random'); 'all' -> every part; ValueError if unknown."""
+    return comma_list(text, "--schedule", "part", PARTS, every="all")
 
 
 @reports_errors
@@ -36,7 +42,7 @@ def probe_command(
             "--max-distance", min=0.1, help="stop if the robot gets this far from its start, m"
         ),
     ] = DEFAULT_MAX_DISTANCE,
-    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
+    out: ResultsOption = Path("results"),
     baud: BaudOption = None,
 ) -> None:
     """Drive the robot through steps up and down, reversals, chatter, a rotation above its

@@ -14,12 +14,18 @@ from rich.markup import escape
 from rich.table import Table as RichTable
 
 from ..errors import OutputError
-from ..report.build import build_report, parse_formats
+from ..report.build import FORMATS, build_report
 from ..report.comparison import comparison_table
 from ..report.tables import Table, rms_table
 from ..sim.run_folders import check_out_dir
-from .common import fail, reports_errors
+from .error_exit import fail, reports_errors
+from .options import comma_list
 from .progress import progress_console, weighted_progress
+
+
+def parse_formats(text: str) -> tuple[str, ...]:
+    """'png,pdf' -> ('png', 'pdf'); unknown names are an error naming them."""
+    return comma_list(text, "--format", "format", FORMATS, lower=True)
 
 
 @reports_errors

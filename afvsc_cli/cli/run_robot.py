@@ -18,17 +18,9 @@ from ..robot.client import Peer
 from ..robot.control_loop import LiveStatus
 from ..robot.session import Interrupted, SessionOptions, SessionResult, Tracking, run_session
 from ..sim.budget import check_robot_run, duration_field
-from .common import fail, reports_errors
+from .error_exit import fail, reports_errors
+from .options import BaudOption, DurationOption, PortOption, ResultsOption
 from .progress import LiveLine, progress_console
-
-# the robot options that run-robot and probe share
-PortOption = Annotated[
-    str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
-]
-BaudOption = Annotated[
-    int | None,
-    typer.Option("--baud", min=1, help="serial baud rate (default: run_robot.baud, else 9600)"),
-]
 
 
 @reports_errors
@@ -42,8 +34,8 @@ def run_robot_command(
         str | None,
         typer.Option("--controller", help="controller to run (default: the first in the file)"),
     ] = None,
-    duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
-    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
+    duration: DurationOption = None,
+    out: ResultsOption = Path("results"),
     baud: BaudOption = None,
     dry_run: Annotated[
         bool,

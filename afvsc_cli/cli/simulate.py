@@ -10,7 +10,8 @@ import typer
 
 from ..config import load_experiment
 from ..errors import ConfigError, SimulationError
-from .common import fail, reports_errors
+from .error_exit import fail, reports_errors
+from .options import ControllersOption, DurationOption, ResultsOption
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -27,11 +28,9 @@ HEADERS = ("controller", "RMS xy_e\n[m]", "paper\n[m]", "RMS theta_e\n[rad]", "p
 @reports_errors
 def simulate_command(
     config: Annotated[Path, typer.Argument(help="experiment YAML file")],
-    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
-    controller: Annotated[
-        list[str] | None, typer.Option("--controller", help="run only this controller (repeatable)")
-    ] = None,
-    duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
+    out: ResultsOption = Path("results"),
+    controller: ControllersOption = None,
+    duration: DurationOption = None,
     force: Annotated[bool, typer.Option("--force", help="replace existing run folders")] = False,
 ) -> None:
     """Simulate the experiment: CSV time series, summary.json and config.yaml per controller.

@@ -11,7 +11,8 @@ import typer
 
 from ..config import load_experiment
 from ..errors import ConfigError
-from .common import reports_errors
+from .error_exit import reports_errors
+from .options import ControllersOption, DurationOption, ResultsOption
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -36,12 +37,10 @@ def sweep_command(
     seeds: Annotated[
         int | None, typer.Option("--seeds", help="runs per grid point, seeds 0..N-1")
     ] = None,
-    controller: Annotated[
-        list[str] | None, typer.Option("--controller", help="run only this controller (repeatable)")
-    ] = None,
+    controller: ControllersOption = None,
     name: Annotated[str | None, typer.Option("--name", help="sweep folder name")] = None,
-    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
-    duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
+    out: ResultsOption = Path("results"),
+    duration: DurationOption = None,
     keep_runs: Annotated[
         bool, typer.Option("--keep-runs", help="also write every run's folder")
     ] = False,

@@ -10,7 +10,8 @@ import typer
 
 from ..config import dump_experiment, load_experiment
 from ..errors import ConfigError, OutputError
-from .common import reports_errors
+from .error_exit import reports_errors
+from .options import DurationOption, ResultsOption
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -45,9 +46,9 @@ def tune_command(
         bool,
         typer.Option("--within-limits", help="penalise commands beyond the robot's max velocities"),
     ] = False,
-    duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
+    duration: DurationOption = None,
     workers: Annotated[int | None, typer.Option("--workers", help="local worker processes")] = None,
-    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
+    out: ResultsOption = Path("results"),
     force: Annotated[bool, typer.Option("--force", help="replace an existing tune folder")] = False,
 ) -> None:
     """Minimise J = rms_xy_e/0.01 m + rms_theta_e/0.01 rad (+ W chattering_omega_c) over the

@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 from operator import mul
 from typing import Any, Literal
 
-import numpy as np
 from pydantic import Field, field_validator
 
 from ..config_types import Model, NonNegative, NonNegativePair, Positive, PositivePair
@@ -181,8 +180,10 @@ class Afvsc:
 
 
 def _nonzero(x: Any) -> bool:
-    """x != 0 for a float, for any run of an array of runs."""
-    return bool(np.any(x != 0.0))
+    """x != 0 for a float, for any run of an array of runs (numpy not imported: see
+    membership.py)."""
+    nonzero = x != 0.0
+    return bool(nonzero.any() if hasattr(nonzero, "any") else nonzero)
 
 
 def _dot(a: Sequence[Any], b: Sequence[Any]) -> Any:

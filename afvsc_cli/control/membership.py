@@ -6,11 +6,15 @@ import math
 from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from ..ops import SCALAR, Ops
+
+if TYPE_CHECKING:
+    import numpy as np
+
+# numpy is imported where arrays are made, not with the module: the AFVSC section of a
+# config imports this module, and a config check answers before numpy loads.
 
 
 def triangular(x: Any, a1: float, a2: float, a3: float, ops: Ops = SCALAR) -> Any:
@@ -37,6 +41,8 @@ class Partition:
     def __post_init__(self) -> None:
         if len(self.peaks) < 2 or any(b <= a for a, b in zip(self.peaks, self.peaks[1:])):
             raise ValueError(f"peaks must be at least two and strictly increasing: {self.peaks}")
+        import numpy as np
+
         object.__setattr__(self, "_slopes_cached", self._slopes)
         object.__setattr__(self, "_peaks_array", np.array(self.peaks, dtype=float))
 
@@ -74,7 +80,7 @@ class Partition:
         """psi^m(x) = mu^m(x) / sum_m mu^m(x) (29)."""
         if ops is SCALAR:
             return self._weights_of_float(float(x))
-        return self._weights_of_array(np.asarray(x, dtype=float))
+        return self._weights_of_array(x)
 
     def _weights_of_float(self, x: float) -> list[float]:
         """(29) for one float: on this partition at most two neighbouring sets are active and
@@ -92,10 +98,13 @@ class Partition:
             out[i - 1], out[i] = 1.0 - frac, frac
         return out
 
-    def _weights_of_array(self, x: np.ndarray) -> list[np.ndarray]:
+    def _weights_of_array(self, x: Any) -> list[np.ndarray]:
         """_weights_of_float on every element, with the same arithmetic: with the ramps
         F_j = clip((x - p_j) / (p_j+1 - p_j), 0, 1), psi_0 = 1 - F_0,
         psi_m = F_m-1 - F_m and psi_M-1 = F_M-2 (a NaN gives NaN weights)."""
+        import numpy as np
+
+        x = np.asarray(x, dtype=float)
         p = self._peaks_array
         shape = (-1,) + (1,) * x.ndim
         lo, width = p[:-1].reshape(shape), (p[1:] - p[:-1]).reshape(shape)

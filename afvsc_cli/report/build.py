@@ -7,7 +7,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..choices import comma_list
 from ..errors import OutputError
 from ..sim.run_folders import folder_built_aside, write_text_atomic
 from .beta_figures import beta_columns, draw_beta_runs
@@ -40,11 +39,6 @@ class Report:
     files: list[Path]
     sweeps: list[tuple[str, list[Path]]] = field(default_factory=list)  # folder, figures
     comparisons: list[Comparison] = field(default_factory=list)  # the model beside the robot
-
-
-def parse_formats(text: str) -> tuple[str, ...]:
-    """'png,pdf' -> ('png', 'pdf'); unknown names are an error naming them."""
-    return comma_list(text, "--format", "format", FORMATS, lower=True)
 
 
 def report_steps(groups: int, sweeps: int, comparisons: int) -> int:

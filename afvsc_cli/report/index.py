@@ -7,8 +7,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from .. import __version__
 from ..paper import Claim, paper_figure
+from ..version import __version__
 from .comparison import Comparison
 from .runs import Run
 from .tables import Group, Table, chattering_table, rms_table, to_markdown

@@ -14,8 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..choices import comma_list
-
 PARTS = (
     "rotation-steps",
     "rotation-reversal",
@@ -97,11 +95,6 @@ def part_segments(
         back = [(d, -x, -y) for d, x, y in reversed(there)]  # retrace the path
         return [*there, *back, (2.0, 0.0, 0.0)]
     raise ValueError(f"unknown part {name!r} (known: {', '.join(PARTS)})")
-
-
-def parse_parts(text: str) -> tuple[str, ...]:
-    """'chatter,random' -> ('chatter', 'random'); 'all' -> every part; ValueError if unknown."""
-    return comma_list(text, "--schedule", "part", PARTS, every="all")
 
 
 def excitation(parts: tuple[str, ...], limits: Limits, seed: int, cycle: float) -> Excitation:

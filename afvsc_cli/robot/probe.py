@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .. import __version__
 from ..config import Experiment
 from ..errors import RobotLinkError
 from ..model.command_link import CommandLink
 from ..sim.run_folders import new_stamped_dir, utc_stamp
+from ..version import __version__
 from .client import Peer, prepare_motion
 from .control_loop import LoopResult, StopFlag, loop_timing, settled_sips
 from .excitation import Excitation, Limits, excitation

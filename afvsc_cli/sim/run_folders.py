@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
 from ..config import Experiment, dump_experiment
 from ..errors import OutputError
+from ..version import __version__
 
 CSV_FORMAT = "%.10g"
 

@@ -14,7 +14,6 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .. import __version__
 from ..errors import OutputError
 from ..sim.batch import METRICS
 from ..sim.run_folders import (
@@ -24,6 +23,7 @@ from ..sim.run_folders import (
     summary_document,
     write_run,
 )
+from ..version import __version__
 from .executors import RUN_METRICS, Outcome
 from .sweep import SweepSpec, Variant
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from afvsc_cli.report.build import parse_formats
+from afvsc_cli.cli.report import parse_formats
 from afvsc_cli.report.figures import MAX_POINTS, _thin
 from afvsc_cli.report.index import findings
 from afvsc_cli.report.runs import Run, find_run_folders

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from afvsc_cli.robot.excitation import PARTS, Limits, excitation, parse_parts
+from afvsc_cli.cli.probe import parse_parts
+from afvsc_cli.robot.excitation import PARTS, Limits, excitation
 
 LIMITS = Limits(v=0.4, omega=0.9, omega_beyond=2.3)
 CYCLE = 0.1

@@ -1,9 +1,28 @@
-"""Comma-separated option values (`--format png,pdf`, `--schedule chatter,random`), checked
-against the known names; pure."""
+"""What the subcommands share: their common options, and comma-separated option values
+(`--format png,pdf`, `--schedule chatter,random`) checked against the known names."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+# the robot options that run-robot and probe share
+PortOption = Annotated[
+    str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
+]
+BaudOption = Annotated[
+    int | None,
+    typer.Option("--baud", min=1, help="serial baud rate (default: run_robot.baud, else 9600)"),
+]
+# the options of the commands that write run folders
+ResultsOption = Annotated[Path, typer.Option("--out", help="results folder")]
+DurationOption = Annotated[float | None, typer.Option("--duration", help="run length, s")]
+ControllersOption = Annotated[
+    list[str] | None, typer.Option("--controller", help="run only this controller (repeatable)")
+]
 
 
 def comma_list(

@@ -1,4 +1,4 @@
-"""What every subcommand shares: one-line errors with exit code 2, no tracebacks."""
+"""One-line errors with exit code 2 and no traceback, for every subcommand."""
 
 from __future__ import annotations
 
