@@ -8,12 +8,13 @@ from typing import Annotated, Any
 
 import typer
 
-from ..config import FIRMWARE_PRESETS, Firmware, load_experiment
+from ..config import Firmware, load_experiment
 from ..errors import ProtocolError
 from ..robot.emulator import SIP_PERIOD, WATCHDOG, EmulatedRobot
 from ..robot.emulator_transport import PHYSICS_DT, EventLog, Stop, serve_pty, serve_tcp
 from ..robot.protocol.sip import model_factors
 from .error_exit import fail, reports_errors
+from .options import check_preset
 
 
 @reports_errors
@@ -72,8 +73,7 @@ def emulate_robot_command(
         factors = model_factors(model)
     except ProtocolError as exc:
         raise fail(f"--model: {exc}") from None
-    if preset is not None and preset not in FIRMWARE_PRESETS:
-        raise fail(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
+    check_preset(preset)
     if preset is not None and config is not None:
         raise fail("give at most one of --preset and --config")
     if config is not None:

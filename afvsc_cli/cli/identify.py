@@ -10,12 +10,13 @@ import yaml
 from rich.console import Console
 from rich.table import Table
 
-from ..config import FIRMWARE_PRESETS, Firmware, dump_experiment, parse_experiment
+from ..config import Firmware, dump_experiment, parse_experiment
 from ..errors import ConfigError, OutputError
 from ..model.identification import AXIS_PARAMS, FitResult, TimingFit, fit_kinematic, fit_timing
 from ..robot.run_log import read_velocity_log
 from ..sim.run_folders import write_text_atomic
 from .error_exit import reports_errors
+from .options import check_preset
 
 CONTINUOUS = tuple(k for keys in AXIS_PARAMS.values() for k in keys)
 PAPER_CONTROLLERS = [
@@ -88,8 +89,7 @@ def identify_command(
     late cycles (start_late, late_window) by replaying the recorded commands through the
     firmware model; print each parameter before and after and the replay error, and a config
     fragment (or write a config with --out)."""
-    if preset is not None and preset not in FIRMWARE_PRESETS:
-        raise ConfigError(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
+    check_preset(preset)
     if out is not None and out.exists() and not force:
         raise OutputError(f"--out {out}: exists already (use --force to replace it)")
     if replay_timing and len(runs) != 1:

@@ -9,6 +9,9 @@ from typing import Annotated
 
 import typer
 
+from ..config import FIRMWARE_PRESETS
+from ..errors import ConfigError
+
 # the robot options that run-robot and probe share
 PortOption = Annotated[
     str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
@@ -23,6 +26,12 @@ DurationOption = Annotated[float | None, typer.Option("--duration", help="run le
 ControllersOption = Annotated[
     list[str] | None, typer.Option("--controller", help="run only this controller (repeatable)")
 ]
+
+
+def check_preset(preset: str | None) -> None:
+    """--preset names a firmware preset (or is not given); ConfigError naming the known ones."""
+    if preset is not None and preset not in FIRMWARE_PRESETS:
+        raise ConfigError(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
 
 
 def comma_list(
