@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import functools
 import sys
+import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import typer
 
-from ..errors import AfvscError
+from ..errors import AfvscError, PlausibilityWarning
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -28,7 +29,10 @@ def reports_errors(func: F) -> F:
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
-            return func(*args, **kwargs)
+            with warnings.catch_warnings():
+                warnings.simplefilter("always", PlausibilityWarning)
+                warnings.showwarning = _show_warning
+                return func(*args, **kwargs)
         except AfvscError as exc:
             raise fail(str(exc)) from None
         except OSError as exc:  # a path the system refuses (too long, no permission, ...)
@@ -38,3 +42,14 @@ def reports_errors(func: F) -> F:
             raise fail("interrupted", 130) from None
 
     return wrapper  # type: ignore[return-value]
+
+
+def _show_warning(message: Warning | str, category: type[Warning], *args: Any, **kw: Any) -> None:
+    """A plausibility warning as one line, `afvsc: warning: ...`; others as Python shows them."""
+    if issubclass(category, PlausibilityWarning):
+        print(f"afvsc: warning: {message}", file=sys.stderr, flush=True)
+    else:
+        _python_showwarning(message, category, *args, **kw)
+
+
+_python_showwarning = warnings.showwarning

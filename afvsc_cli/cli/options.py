@@ -5,12 +5,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from ..config import FIRMWARE_PRESETS
 from ..errors import ConfigError
+
+if TYPE_CHECKING:
+    from ..config import Experiment
 
 # the robot options that run-robot and probe share
 PortOption = Annotated[
@@ -26,6 +29,29 @@ DurationOption = Annotated[float | None, typer.Option("--duration", help="run le
 ControllersOption = Annotated[
     list[str] | None, typer.Option("--controller", help="run only this controller (repeatable)")
 ]
+
+# simulate, run-robot and probe: single values (sweep's --set adds ranges and draws)
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set", help="PATH=VALUE: set one config field, e.g. robot.mass=150 (repeatable)"
+    ),
+]
+
+
+PAPERS_EXPERIMENT = "the paper's experiment"
+
+
+def load_config(config: Path | None, settings: list[str] | None) -> tuple[Experiment, str]:
+    """The experiment of CONFIG (default: the paper's, shipped in the package) with its
+    `--set` values, and how messages name it (never the package's internal path)."""
+    from ..config import default_experiment_path, load_experiment
+    from ..config.overrides import with_settings
+
+    if config is not None:
+        return load_experiment(config, settings or ()), str(config)
+    paper = load_experiment(default_experiment_path())
+    return with_settings(paper, settings or (), PAPERS_EXPERIMENT), PAPERS_EXPERIMENT
 
 
 def check_preset(preset: str | None) -> None:

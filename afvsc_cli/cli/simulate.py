@@ -11,7 +11,7 @@ import typer
 from ..config import load_experiment
 from ..errors import ConfigError, SimulationError
 from .error_exit import fail, reports_errors
-from .options import ControllersOption, DurationOption, ResultsOption
+from .options import ControllersOption, DurationOption, ResultsOption, SetOption
 
 if TYPE_CHECKING:
     from rich.table import Table
@@ -32,19 +32,20 @@ def simulate_command(
     controller: ControllersOption = None,
     duration: DurationOption = None,
     force: Annotated[bool, typer.Option("--force", help="replace existing run folders")] = False,
+    set_: SetOption = None,
 ) -> None:
     """Simulate the experiment: CSV time series, summary.json and config.yaml per controller.
 
     A controller whose run fails (singular control law, non-finite value) is named on
     stderr and the exit code is 1; the other controllers' runs are written all the same.
+    `--set` values are those of the runs' config.yaml.
     """
-    experiment = load_experiment(config)
+    experiment = load_experiment(config, set_ or ())
     # imported here: a bad config answers before numpy and the models load
-    from rich.console import Console
     from rich.markup import escape
     from rich.table import Table
 
-    from ..sim.budget import check_run, duration_field
+    from ..sim.budget import check_duration, check_run, duration_field
     from ..sim.run_folders import (
         check_out_dir,
         check_writable,
@@ -53,10 +54,11 @@ def simulate_command(
         write_run,
     )
     from ..sim.simulator import simulate
-    from .progress import progress_console, weighted_progress
+    from .progress import print_table, progress_console, results_console, weighted_progress
 
     names = controller or [c.name for c in experiment.controllers]
     try:
+        check_duration(experiment, duration)
         runs = [experiment.for_controller(n, duration) for n in names]
         for r in runs:  # refuse what would not fit in memory before computing anything
             check_run(r, duration_field(duration))
@@ -69,7 +71,7 @@ def simulate_command(
     table = Table(title=f"{experiment.name}: RMS of the errors, {experiment.scenario} scenario")
     for col in HEADERS:
         first = col == "controller"
-        table.add_column(escape(col), justify="left" if first else "right", no_wrap=not first)
+        table.add_column(escape(col), justify="left" if first else "right", no_wrap=True)
     written, failed = [], []
     with weighted_progress(progress_console(), [r.control_steps for r in runs], "simulate") as bar:
         for run, target in zip(runs, targets):
@@ -85,11 +87,11 @@ def simulate_command(
                 written.append(f"{name}: {target}")
             if bar:
                 bar.done()
-    console = Console()
+    console = results_console()
     if written:
-        console.print(table)
+        print_table(console, table)
     for line in written:
-        console.print(line, highlight=False)
+        console.print(line, highlight=False, soft_wrap=True)
     if failed:  # one line per failed run, the last with the exit code
         for line in failed[:-1]:
             print(f"afvsc: {line}", file=sys.stderr)

@@ -16,7 +16,7 @@ from .disturbances import Disturbances
 from .firmware import Firmware
 from .robot import DynamicPlant, KinematicPlant, Plant, Robot
 from .run_robot import ACCELERATION_KEYS, RobotSettings, RunRobot
-from .sampling import Sampling, check_control_period
+from .sampling import MAX_DURATION, Sampling, check_control_period
 from .studies import SweepSection, TuneSection
 from .trajectory import EightTrajectory, Trajectory
 
@@ -203,6 +203,8 @@ class Experiment(Model):
         if duration is not None:
             if not duration > 0:
                 raise ConfigError(f"--duration: must be > 0, got {duration:g}")
+            if duration > MAX_DURATION:
+                raise ConfigError(f"--duration: must be <= {MAX_DURATION:g} s, got {duration:g}")
             try:
                 sampling = Sampling(**{**sampling.model_dump(), "duration": duration})
                 check_control_period(sampling.dt, duration, self.control_period)

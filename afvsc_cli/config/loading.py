@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from importlib.resources import files
 from pathlib import Path
 from typing import Any
@@ -31,8 +32,9 @@ def parse_experiment(data: Any, source: str) -> Experiment:
     return result
 
 
-def load_experiment(path: Path | str) -> Experiment:
-    """Read and validate an experiment file; every failure is a one-line ConfigError."""
+def load_experiment(path: Path | str, settings: Sequence[str] = ()) -> Experiment:
+    """Read and validate an experiment file, `--set PATH=VALUE` settings applied; every
+    failure is a one-line ConfigError (config/plausibility.py: hints and warnings)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -48,7 +50,9 @@ def load_experiment(path: Path | str) -> Experiment:
         raise ConfigError(f"{where}: YAML syntax error: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: YAML error: {exc}") from None
-    return parse_experiment(data, str(path))
+    from .plausibility import checked_experiment
+
+    return checked_experiment(data, str(path), settings)
 
 
 def default_experiment_path() -> Path:
