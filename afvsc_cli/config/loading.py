@@ -13,7 +13,7 @@ from pydantic import ValidationError
 from ..config_types import Model
 from ..errors import ConfigError
 from .experiment import Experiment
-from .messages import describe_validation_error
+from .messages import check_expanded_size, describe_validation_error
 
 
 def _validated(model: type[Model], data: Any, source: str) -> Any:
@@ -24,12 +24,28 @@ def _validated(model: type[Model], data: Any, source: str) -> Any:
 
 
 def parse_experiment(data: Any, source: str) -> Experiment:
+    check_expanded_size(data, source)
     if not isinstance(data, dict):
         raise ConfigError(
             f"{source}: the file must hold a mapping of keys, not {type(data).__name__}"
         )
     result: Experiment = _validated(Experiment, data, source)
     return result
+
+
+MAX_FLOW_DEPTH = 64  # [ and { levels (a quoted bracket counts too: no experiment needs 64)
+
+
+def _flow_depth(text: str) -> int:
+    """The deepest nesting of [ and { in the text, in one pass."""
+    depth = top = 0
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+            top = max(top, depth)
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+    return top
 
 
 def load_experiment(path: Path | str, settings: Sequence[str] = ()) -> Experiment:
@@ -42,14 +58,19 @@ def load_experiment(path: Path | str, settings: Sequence[str] = ()) -> Experimen
         raise ConfigError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{path}: cannot be read: {exc}") from None
+    if _flow_depth(text) > MAX_FLOW_DEPTH:  # the YAML parser slows with depth: refuse first
+        raise ConfigError(f"{path}: the YAML is nested more than {MAX_FLOW_DEPTH} levels deep")
     try:
         data = yaml.safe_load(text)
+    except RecursionError:
+        raise ConfigError(f"{path}: the YAML is nested too deeply") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
         raise ConfigError(f"{where}: YAML syntax error: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: YAML error: {exc}") from None
+    check_expanded_size(data, str(path))  # before anything walks the data
     from .plausibility import checked_experiment
 
     return checked_experiment(data, str(path), settings)
