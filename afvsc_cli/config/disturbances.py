@@ -1,4 +1,5 @@
-"""Configuration of the realistic scenario's odometry and of uncertainties and disturbances."""
+"""The disturbances section: uncertainties and disturbances between the model and the plant
+(any scenario)."""
 
 from __future__ import annotations
 
@@ -6,35 +7,10 @@ from typing import Annotated
 
 from pydantic import Field
 
-from ..robot_models import POWERBOT
-from .base import Angle, Model, NonNegative, Positive
+from ..config_types import Angle, Model, NonNegative, Positive
 
 # --- odometry --------------------------------------------------------------------------
 
-
-class Odometry(Model):
-    """The firmware's dead reckoning from quantised wheel encoders, reported in SIP units.
-
-    PowerBot factors (docs/protocol.md section 7.2): positions in units of
-    DistConvFactor 0.5813 mm, heading in units of 2 pi / 4096 rad. The encoder count is
-    assumed to have the position unit's resolution (the PowerBot's true encoder resolution
-    is in neither source).
-    """
-
-    quantise: bool = Field(True, description="count whole encoder ticks and report SIP units")
-    encoder_tick: Positive = Field(
-        POWERBOT.position_unit, description="wheel travel per encoder count, m"
-    )
-    position_unit: Positive = Field(
-        POWERBOT.position_unit, description="SIP x, y unit, m (DistConvFactor)"
-    )
-    angle_unit: Positive = Field(POWERBOT.angle_conv, description="SIP heading unit, rad")
-    heading_random_walk: NonNegative = Field(
-        0.0, description="random drift of the odometric heading, rad/sqrt(s) (seeded)"
-    )
-
-
-# --- uncertainties and disturbances ----------------------------------------------------
 
 Fraction = Annotated[float, Field(ge=0.0, lt=1.0)]
 Pair = tuple[float, float]
