@@ -10,10 +10,11 @@ import sys
 import time
 
 
-def on_a_terminal(*args, cwd=None, timeout=120):
-    """Run afvsc with stdout and stderr on a new pseudo-terminal; return (code, output)."""
+def on_a_terminal(*args, cwd=None, timeout=120, env=None):
+    """Run afvsc with stdout and stderr on a new pseudo-terminal (in `env`, default this
+    process's environment); return (code, output)."""
     main, child = pty.openpty()
-    env = {**os.environ, "COLUMNS": "100", "TERM": "xterm"}
+    env = {**(os.environ if env is None else env), "COLUMNS": "100", "TERM": "xterm"}
     proc = subprocess.Popen([sys.executable, "-m", "afvsc_cli", *map(str, args)], stdin=child,
                             stdout=child, stderr=child, cwd=cwd, env=env)  # fmt: skip
     os.close(child)

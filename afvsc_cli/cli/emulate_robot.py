@@ -10,6 +10,7 @@ import typer
 
 from ..config import FIRMWARE_PRESETS, Firmware, load_experiment
 from ..errors import ProtocolError
+from ..robot.clock import Clock, rate_from_environment
 from ..robot.emulator import SIP_PERIOD, WATCHDOG, EmulatedRobot
 from ..robot.emulator_transport import PHYSICS_DT, EventLog, Stop, serve_pty, serve_tcp
 from ..robot.protocol.sip import model_factors
@@ -68,6 +69,7 @@ def emulate_robot_command(
     """
     if pty == (tcp is not None):
         raise fail("give exactly one of --pty and --tcp PORT")
+    clock = Clock(rate_from_environment())
     try:
         factors = model_factors(model)
     except ProtocolError as exc:
@@ -112,11 +114,11 @@ def emulate_robot_command(
         raise fail(f"--log {log}: cannot write: {exc}") from None
     try:
         if pty:
-            serve_pty(robot, EventLog(stream), stop, ready)
+            serve_pty(robot, EventLog(stream), stop, ready, clock)
         else:
             assert tcp is not None
             try:
-                serve_tcp(robot, tcp, EventLog(stream), stop, ready)
+                serve_tcp(robot, tcp, EventLog(stream), stop, ready, clock=clock)
             except OSError as exc:
                 raise fail(f"--tcp {tcp}: cannot listen: {exc.strerror or exc}") from None
     finally:

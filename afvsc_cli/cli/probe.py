@@ -9,6 +9,7 @@ import typer
 
 from ..config import default_experiment_path, load_experiment
 from ..robot.client import Peer
+from ..robot.clock import CLOCK, rate_from_environment
 from ..robot.excitation import PARTS, parse_parts
 from ..robot.probe import DEFAULT_MAX_DISTANCE, Probe
 from ..robot.session import Interrupted, SessionOptions, run_session
@@ -47,6 +48,7 @@ def probe_command(
     completed, 1 aborted (distance bound, link lost, error) or the robot not seen at rest,
     2 bad input or no connection, 128+N on signal N.
     """
+    CLOCK.set_rate(rate_from_environment())
     try:
         parts = parse_parts(schedule)
     except ValueError as exc:

@@ -15,6 +15,7 @@ from rich.text import Text
 from ..config import default_experiment_path, load_experiment
 from ..errors import ConfigError
 from ..robot.client import Peer
+from ..robot.clock import CLOCK, rate_from_environment
 from ..robot.control_loop import LiveStatus
 from ..robot.session import Interrupted, SessionOptions, SessionResult, Tracking, run_session
 from ..sim.budget import check_robot_run, duration_field
@@ -63,6 +64,7 @@ def run_robot_command(
     connection, 128+N on signal N (129 SIGHUP, 130 Ctrl-C, 131 SIGQUIT, 143 SIGTERM).
     Every way out stops the robot; the console says in red when it was not seen at rest.
     """
+    CLOCK.set_rate(rate_from_environment())
     config = config or default_experiment_path()
     experiment = load_experiment(config)
     name = controller or experiment.controllers[0].name

@@ -10,13 +10,13 @@ HOSTBAUD switching (section 5.3) is not done: the link stays at its opening baud
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..config import RobotSettings
 from ..errors import ProtocolError, RobotLinkError
 from ..model.command_link import round_half_away
+from .clock import CLOCK
 from .port import Link
 from .protocol import codec
 from .protocol.codec import CONFIG_PACKET, SIP_IDS
@@ -118,10 +118,10 @@ def _identity(link: Link, data: bytes) -> Peer:
 
 def open_session(link: Link, peer: Peer) -> Peer:
     """OPEN (SIPs begin), then CONFIG: the peer with its CONFIG values if it sent them."""
-    time.sleep(0.1)  # ARIA waits one cycle after the handshake
+    CLOCK.sleep(0.1)  # ARIA waits one cycle after the handshake
     link.send(codec.open_())
-    deadline, next_request = time.monotonic() + CONFIG_WAIT, 0.0
-    while (now := time.monotonic()) < deadline:
+    deadline, next_request = CLOCK.monotonic() + CONFIG_WAIT, 0.0
+    while (now := CLOCK.monotonic()) < deadline:
         if now >= next_request:
             link.send(codec.config_request())
             next_request = now + 0.2
@@ -220,10 +220,10 @@ def safe_stop(link: Link, factors: ModelFactors, wait: float, cycle: float) -> S
         (report.sent if ok else report.failed).append(name)
         return ok
 
-    t0 = time.monotonic()
+    t0 = CLOCK.monotonic()
     writes_ok = send("STOP", codec.stop())
     report.stop_packets, next_stop, deadline = int(writes_ok), t0 + cycle, t0 + wait
-    while (now := time.monotonic()) < deadline:
+    while (now := CLOCK.monotonic()) < deadline:
         if now >= next_stop and writes_ok:  # once per SIP cycle until rest is seen
             writes_ok = _send_quietly(link, codec.stop())
             report.stop_packets += writes_ok
@@ -232,7 +232,7 @@ def safe_stop(link: Link, factors: ModelFactors, wait: float, cycle: float) -> S
         if not writes_ok and link.read_failed:
             break  # neither direction works: nothing more to do
         if link.read_failed:
-            time.sleep(max(0.0, left))  # nothing to read: keep sending STOP blind
+            CLOCK.sleep(max(0.0, left))  # nothing to read: keep sending STOP blind
             continue
         try:
             got = link.receive(max(0.0, left))
@@ -250,6 +250,6 @@ def safe_stop(link: Link, factors: ModelFactors, wait: float, cycle: float) -> S
     if link.read_failed and not report.at_rest:
         report.note = " (the robot could not be heard)"
     send("ENABLE 0", codec.enable(False))
-    time.sleep(0.1)  # ARIA waits 100 ms between ENABLE 0 and CLOSE
+    CLOCK.sleep(0.1)  # ARIA waits 100 ms between ENABLE 0 and CLOSE
     send("CLOSE", codec.close())
     return report

@@ -13,7 +13,6 @@ and the run stays reproducible (a run against the emulator repeats `simulate`).
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,6 +28,7 @@ from ..model.trajectory import reference
 from ..sim.simulator import COLUMNS
 from ..sim.summary import signal_metrics
 from .client import prepare_motion
+from .clock import CLOCK
 from .port import READ_CHUNK, Link
 from .protocol import codec
 from .protocol.codec import MAX_COUNT, SIP_IDS
@@ -188,7 +188,7 @@ def settled_sips(
     reported speeds in `res`; in a dry run sends PULSEs to keep the link open.
     """
     flood = FloodGuard(cycle)
-    last_sip = time.monotonic()
+    last_sip = CLOCK.monotonic()
     settled = last_sip + SETTLE_CYCLES * cycle
     while True:
         if stop.signal is not None:
@@ -196,7 +196,7 @@ def settled_sips(
             res.abort(f"interrupted ({stop.name})")
             return
         got = link.receive(0.05)
-        now = time.monotonic()
+        now = CLOCK.monotonic()
         too_much = flood.check(now, link.bytes_in, res.sips)
         if too_much:
             res.abort(too_much)
@@ -274,7 +274,7 @@ def control_loop(
                 vel, rvel = wire.to_wire(cmd.v_c, cmd.omega_c)  # round, then clamp
                 v_mm, w_deg = int(vel), int(rvel)
                 link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
-                latency = time.monotonic() - t_rx
+                latency = CLOCK.monotonic() - t_rx
                 res.latencies.append(latency)
             log.append((
                 t, odo.x, odo.y, odo.theta, xr, yr, thr, vr, wr, xe, ye, te, xy,

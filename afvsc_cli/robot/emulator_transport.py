@@ -1,7 +1,8 @@
 """Transports and the clock of the emulator: a pseudo-terminal or a TCP server.
 
 The loop waits for bytes with select, handles each packet as it arrives, steps the robot
-every 5 ms of wall-clock time and sends a SIP every 100 ms while a session is open. TCP
+every 5 ms of its clock (the wall clock unless another `Clock` is given) and sends a SIP
+every 100 ms while a session is open. TCP
 serves one client at a time (like AMRISim) and drops it on CLOSE; a pty stays open.
 """
 
@@ -9,13 +10,12 @@ from __future__ import annotations
 
 import contextlib
 import os
-import select
 import socket
-import time
 import tty
 from collections.abc import Callable
 from typing import TextIO
 
+from .clock import CLOCK, Clock
 from .emulator import SIP_PERIOD, EmulatedRobot
 from .protocol.parser import PacketParser
 
@@ -51,6 +51,7 @@ def _session(
     log: EventLog,
     stop: type[Stop] | Stop,
     drop_on_close: bool,
+    clock: Clock,
 ) -> None:
     """Serve one connection until EOF, CLOSE (if drop_on_close) or a stop request.
 
@@ -58,9 +59,9 @@ def _session(
     """
     parser = PacketParser()
     steps_per_sip = round(SIP_PERIOD / PHYSICS_DT)
-    step, next_tick = 0, time.monotonic()
+    step, next_tick = 0, clock.monotonic()
     while not stop.requested:
-        ready, _, _ = select.select([fd], [], [], max(0.0, next_tick - time.monotonic()))
+        ready = clock.select([fd], next_tick - clock.monotonic())
         data = read() if ready else None
         if data is not None:
             if not data:  # end of file: the peer has gone
@@ -72,7 +73,7 @@ def _session(
                     log.write(robot)
                     return
             log.write(robot)
-        now = time.monotonic()
+        now = clock.monotonic()
         if now - next_tick > STALL_RESYNC:
             next_tick = now
         while next_tick <= now:
@@ -87,7 +88,11 @@ def _session(
 
 
 def serve_pty(
-    robot: EmulatedRobot, log: EventLog, stop: type[Stop] | Stop, ready: Callable[[str], None]
+    robot: EmulatedRobot,
+    log: EventLog,
+    stop: type[Stop] | Stop,
+    ready: Callable[[str], None],
+    clock: Clock = CLOCK,
 ) -> None:
     """Open a pseudo-terminal, announce its device path, serve whoever opens it."""
     master, slave = os.openpty()
@@ -108,7 +113,7 @@ def serve_pty(
             with contextlib.suppress(BlockingIOError, OSError):  # nobody reading: drop it
                 os.write(master, data)
 
-        _session(robot, master, read, write, log, stop, drop_on_close=False)
+        _session(robot, master, read, write, log, stop, drop_on_close=False, clock=clock)
     finally:
         os.close(master)
         os.close(slave)
@@ -121,10 +126,11 @@ def serve_tcp(
     stop: type[Stop] | Stop,
     ready: Callable[[str], None],
     host: str = "127.0.0.1",
+    clock: Clock = CLOCK,
 ) -> None:
     """Listen on host:port, serve one client at a time; CLOSE or EOF ends a connection."""
     with socket.create_server((host, port)) as server:
-        server.settimeout(0.1)
+        server.settimeout(0.1 / clock.rate)
         ready(f"tcp://{host}:{server.getsockname()[1]}")
         while not stop.requested:
             try:
@@ -133,13 +139,17 @@ def serve_tcp(
                 _coast(robot, 0.1)
                 continue
             with conn:
-                _serve_connection(robot, conn, log, stop)
+                _serve_connection(robot, conn, log, stop, clock)
             robot.reset_session()
             log.write(robot)
 
 
 def _serve_connection(
-    robot: EmulatedRobot, conn: socket.socket, log: EventLog, stop: type[Stop] | Stop
+    robot: EmulatedRobot,
+    conn: socket.socket,
+    log: EventLog,
+    stop: type[Stop] | Stop,
+    clock: Clock,
 ) -> None:
     conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
     conn.settimeout(1.0)
@@ -156,7 +166,7 @@ def _serve_connection(
         with contextlib.suppress(OSError):
             conn.sendall(data)
 
-    _session(robot, conn.fileno(), read, write, log, stop, drop_on_close=True)
+    _session(robot, conn.fileno(), read, write, log, stop, drop_on_close=True, clock=clock)
 
 
 def _coast(robot: EmulatedRobot, seconds: float) -> None:

@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import contextlib
 import re
-import select
-import time
 from collections import deque
 from typing import Any
 
 import serial
 
 from ..errors import RobotLinkError
+from .clock import CLOCK
 from .protocol.codec import Packet
 from .protocol.parser import PacketParser
 
@@ -104,18 +103,18 @@ class Link:
         except (serial.SerialException, OSError) as exc:
             self.write_failed = True
             raise RobotLinkError(f"{self.name}: link lost while writing: {_reason(exc)}") from None
-        self.last_write = time.monotonic()
+        self.last_write = CLOCK.monotonic()
         if self.recording is not None:
             self.recording.append(data)
 
     def receive(self, timeout: float) -> tuple[Packet, float] | None:
         """The next packet and the monotonic time its last bytes were read, or None."""
-        deadline = time.monotonic() + timeout
+        deadline = CLOCK.monotonic() + timeout
         while not self._queue:
             self._read()
             if self._queue:
                 break
-            left = deadline - time.monotonic()
+            left = deadline - CLOCK.monotonic()
             if left <= 0:
                 return None
             self._wait(left)
@@ -123,19 +122,19 @@ class Link:
 
     def drain(self, duration: float) -> int:
         """Read and drop whatever arrives for `duration` seconds; the number of packets."""
-        n, deadline = 0, time.monotonic() + duration
-        while (left := deadline - time.monotonic()) > 0:
+        n, deadline = 0, CLOCK.monotonic() + duration
+        while (left := deadline - CLOCK.monotonic()) > 0:
             n += self.receive(left) is not None
         return n
 
     def _wait(self, timeout: float) -> None:
         if self._fd is None:
-            time.sleep(min(timeout, POLL))
+            CLOCK.sleep(min(timeout, POLL))
             return
         try:
-            select.select([self._fd], [], [], timeout)
+            CLOCK.select([self._fd], timeout)
         except (OSError, ValueError):
-            time.sleep(min(timeout, POLL))
+            CLOCK.sleep(min(timeout, POLL))
 
     def _read(self) -> None:
         if self.read_failed:
@@ -146,7 +145,7 @@ class Link:
             self.read_failed = True
             raise RobotLinkError(f"{self.name}: link lost: {_reason(exc)}") from None
         if data:
-            now = time.monotonic()
+            now = CLOCK.monotonic()
             self.bytes_in += len(data)
             self._queue.extend((p, now) for p in self.parser.feed(data))
             while len(self._queue) > MAX_QUEUE:

@@ -9,7 +9,6 @@ the run aborted when odometry puts it farther than `max_distance` from where it 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from ..errors import RobotLinkError
 from ..model.command_link import CommandLink
 from ..sim.run_folders import new_stamped_dir, utc_stamp
 from .client import Peer, prepare_motion
+from .clock import CLOCK
 from .control_loop import LoopResult, StopFlag, loop_timing, settled_sips
 from .excitation import Excitation, Limits, excitation
 from .port import Link
@@ -194,7 +194,7 @@ def probe_loop(
                 vel, rvel = wire.to_wire(v_cmd, w_cmd)  # round, then clamp: run-robot's rule
                 v_mm, w_deg = int(vel), int(rvel)
                 link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
-                latency = time.monotonic() - t_rx
+                latency = CLOCK.monotonic() - t_rx
                 res.latencies.append(latency)
             v, w = velocities(sip, factors)
             log.append((

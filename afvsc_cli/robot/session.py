@@ -24,6 +24,7 @@ from ..errors import ConfigError, ProtocolError
 from ..model.command_link import CommandLink
 from ..sim.run_folders import check_out_dir, check_writable, robot_run_dir, summary_document
 from .client import Peer, StopReport, handshake, open_session, rest_wait, safe_stop
+from .clock import CLOCK
 from .control_loop import (
     NOMINAL_CYCLE,
     LiveStatus,
@@ -198,6 +199,7 @@ def run_session(
         link = Link(open_port(opts.port, opts.baud or rr.baud or configured.baud), opts.port)
         try:
             peer = handshake(link, rr.sync_timeout, rr.sync_attempts)
+            CLOCK.check_peer(peer.name)
             named = _scenario(peer)  # from the SYNC2 name; CONFIG may still say SIM
             path = drive.folder(peer, named)
             check_writable(path, opts.force)  # before OPEN: nothing has moved

@@ -1,22 +1,24 @@
-"""The README and docs/ pages: generated tables current, relative links resolve, nothing
-refers outside the repository."""
+"""The README and docs/ pages: every generated table has its study (the quick ones
+checked here), relative links resolve, nothing refers outside the repository."""
 
 from __future__ import annotations
 
 import importlib.util
 import re
-import shutil
 import sys
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
+from afvsc_cli.report import doc_tables
+
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 
 def _script() -> ModuleType:
+    """scripts/readme_tables.py, the pages' reader and writer."""
     spec = importlib.util.spec_from_file_location(
         "readme_tables", ROOT / "scripts/readme_tables.py"
     )
@@ -27,39 +29,52 @@ def _script() -> ModuleType:
     return module
 
 
-def test_readme_ideal_table_is_what_the_script_writes() -> None:
-    tables = _script()
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    assert tables.region_text(readme, "ideal", "README.md") == tables.ideal()
+def test_every_region_of_the_pages_has_its_study_and_every_study_its_region() -> None:
+    """Every generated table sits between its markers once; CI runs
+    `python scripts/readme_tables.py --check`, which recomputes all of them."""
+    marked = set()
+    for page in PAGES:
+        text = page.read_text(encoding="utf-8")
+        for name in re.findall(r"<!-- tables:(\w+) begin -->", text):
+            marked.add(name)
+            assert doc_tables.REGIONS[name][0] == str(page.relative_to(ROOT)), name
+            doc_tables.region_text(text, name, page.name)  # one pair, in order
+    assert marked == set(doc_tables.REGIONS)
+
+
+@pytest.mark.parametrize("name", ["ideal", "compare", "disturbances"])
+def test_the_quick_tables_are_what_their_studies_compute(name: str) -> None:
+    """The tables computed in seconds, checked here too (the others, hundreds of seeds or
+    identification fits, by the check CI runs)."""
+    page, study = doc_tables.REGIONS[name]
+    text = (ROOT / page).read_text(encoding="utf-8")
+    assert doc_tables.region_text(text, name, page) == study()
 
 
 def test_check_names_a_stale_region_and_a_rewrite_fixes_it(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     tables = _script()
-    shutil.copytree(ROOT / "configs", tmp_path / "configs")
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    stale = tables.replace_region(readme, "ideal", "| a stale table |", "README.md")
+    stale = doc_tables.replace_region(readme, "ideal", "| a stale table |", "README.md")
     (tmp_path / "README.md").write_text(stale, encoding="utf-8")
-    monkeypatch.setattr(tables, "ROOT", tmp_path)
 
-    assert tables.main(["--check", "ideal"]) == 1
+    assert tables.main(["--check", "ideal"], tmp_path) == 1
     assert "README.md: region ideal" in capsys.readouterr().err
     assert (tmp_path / "README.md").read_text(encoding="utf-8") == stale  # --check writes nothing
 
-    assert tables.main(["ideal"]) == 0
+    assert tables.main(["ideal"], tmp_path) == 0
     assert (tmp_path / "README.md").read_text(encoding="utf-8") == readme
-    assert tables.main(["--check", "ideal"]) == 0
-    assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []
+    assert tables.main(["--check", "ideal"], tmp_path) == 0
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
 
 
 def test_missing_markers_are_one_line_and_exit_2(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     tables = _script()
     (tmp_path / "README.md").write_text("# no tables here\n", encoding="utf-8")
-    monkeypatch.setattr(tables, "ROOT", tmp_path)
-    assert tables.main(["ideal"]) == 2
+    assert tables.main(["ideal"], tmp_path) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "README.md: region ideal" in err
     assert (tmp_path / "README.md").read_text(encoding="utf-8") == "# no tables here\n"

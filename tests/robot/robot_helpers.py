@@ -1,9 +1,14 @@
-"""Subprocess and socket helpers for the robot tests: real ptys, real TCP, no mocks."""
+"""Subprocess and socket helpers for the robot tests: real ptys, real TCP, no mocks.
+
+The emulator and the commands run against it go FAST times faster than real time
+(AFVSC_CLOCK_RATE, the robot code's clock) unless a test asks for the wall clock
+(`rate=1`): the protocol is the same, only the waiting is shorter."""
 
 from __future__ import annotations
 
 import contextlib
 import json
+import os
 import select
 import signal
 import socket
@@ -24,18 +29,30 @@ ROOT = Path(__file__).resolve().parents[2]
 EIGHT = ROOT / "configs" / "eight.yaml"
 
 
+FAST = 5.0  # the clock rate of the robot tests: 5 s of a run in 1 s
+
+
 def afvsc_cmd(*args: object) -> list[str]:
     return [sys.executable, "-m", "afvsc_cli", *map(str, args)]
 
 
-def run_afvsc(*args: object, timeout: float = 60) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(afvsc_cmd(*args), capture_output=True, text=True, timeout=timeout)
+def clock_env(rate: float = FAST) -> dict[str, str]:
+    """The environment of a robot command on a clock `rate` times the wall clock."""
+    return {**os.environ, "AFVSC_CLOCK_RATE": f"{rate:g}"}
+
+
+def run_afvsc(
+    *args: object, timeout: float = 60, rate: float = FAST
+) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        afvsc_cmd(*args), capture_output=True, text=True, timeout=timeout, env=clock_env(rate)
+    )
 
 
 class Emulator:
     """`afvsc emulate-robot` in a subprocess; `where` is what it printed (pty path or URL)."""
 
-    def __init__(self, tmp: Path, *args: str) -> None:
+    def __init__(self, tmp: Path, *args: str, rate: float = FAST) -> None:
         tmp.mkdir(parents=True, exist_ok=True)
         self.log = tmp / "emulator.log"
         self.proc = subprocess.Popen(
@@ -43,6 +60,7 @@ class Emulator:
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
+            env=clock_env(rate),
         )
         assert self.proc.stdout is not None
         ready, _, _ = select.select([self.proc.stdout], [], [], 10)
@@ -66,8 +84,8 @@ class Emulator:
 
 
 @contextlib.contextmanager
-def emulator(tmp: Path, *args: str) -> Iterator[Emulator]:
-    emu = Emulator(tmp, *args)
+def emulator(tmp: Path, *args: str, rate: float = FAST) -> Iterator[Emulator]:
+    emu = Emulator(tmp, *args, rate=rate)
     try:
         yield emu
     finally:

@@ -8,7 +8,15 @@ import time
 
 import numpy as np
 import pytest
-from robot_helpers import EIGHT, afvsc_cmd, emulator, run_afvsc, stop_sequence, wait_for_rows
+from robot_helpers import (
+    EIGHT,
+    afvsc_cmd,
+    clock_env,
+    emulator,
+    run_afvsc,
+    stop_sequence,
+    wait_for_rows,
+)
 
 from afvsc_cli.robot.excitation import PARTS
 from afvsc_cli.robot.probe import probe_dir
@@ -17,6 +25,11 @@ from afvsc_cli.robot.probe import probe_dir
 REQUIRED = ("t", "cmd_vel_mm_s", "cmd_rvel_deg_s", "x_mm", "y_mm", "th_rad", "lvel_mm_s",
             "rvel_mm_s", "v", "omega", "v_sent", "omega_sent")  # fmt: skip
 EMULATOR_CAP = np.radians(100)  # the emulator's firmware caps omega at 1.74 rad/s (CONFIG 100)
+
+
+# The probe measures the robot's timing (which cycle each command lands in): its runs keep
+# the wall clock, where the client answers well within the emulator's 100 ms cycle.
+RATE = 1.0
 
 
 def read_probe(folder):
@@ -47,14 +60,14 @@ def probes(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
     with (
-        emulator(tmp / "p", "--pty", "--preset", "powerbot") as pty_emu,
-        emulator(tmp / "t", "--tcp", "0") as tcp_emu,
+        emulator(tmp / "p", "--pty", "--preset", "powerbot", rate=RATE) as pty_emu,
+        emulator(tmp / "t", "--tcp", "0", rate=RATE) as tcp_emu,
     ):
         clients = {
             kind: (emu, subprocess.Popen(
                 afvsc_cmd("probe", EIGHT, "--port", emu.where, "--seed", seed, *extra,
                           "--out", tmp / kind),
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env(RATE)))
             for kind, emu, seed, extra in (("pty", pty_emu, 3, ()),
                                            ("tcp", tcp_emu, 5, ("--schedule", "chatter")))
         }  # fmt: skip
@@ -67,6 +80,7 @@ def probes(tmp_path_factory):
     return runs
 
 
+@pytest.mark.slow
 def test_the_whole_schedule_over_a_pty(probes):
     r = probes["pty"]
     assert r["code"] == 0, r["stderr"]
@@ -108,6 +122,7 @@ def test_the_whole_schedule_over_a_pty(probes):
     assert away.max() > 300 and away[-1] < 300
 
 
+@pytest.mark.slow
 def test_chatter_alone_over_tcp(probes):
     r = probes["tcp"]
     assert r["code"] == 0, r["stderr"]
@@ -121,9 +136,10 @@ def test_chatter_alone_over_tcp(probes):
 
 def test_a_signal_stops_the_probe(tmp_path):
     out = tmp_path / "out"
-    with emulator(tmp_path, "--tcp", "0") as emu:
+    with emulator(tmp_path, "--tcp", "0", rate=RATE) as emu:
         client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                  env=clock_env(RATE))  # fmt: skip
         end = time.monotonic() + 10
         while not (out / "eight" / "probe").exists() and time.monotonic() < end:
             time.sleep(0.05)
@@ -142,7 +158,7 @@ def test_a_signal_stops_the_probe(tmp_path):
 
 
 def test_leaving_the_area_stops_the_probe(tmp_path):
-    with emulator(tmp_path, "--tcp", "0") as emu:
+    with emulator(tmp_path, "--tcp", "0") as emu:  # on the fast clock
         r = run_afvsc("probe", EIGHT, "--port", emu.where, "--schedule", "translation-steps",
                       "--max-distance", 0.2, "--out", tmp_path / "o")  # fmt: skip
         time.sleep(0.3)
@@ -160,9 +176,10 @@ def test_leaving_the_area_stops_the_probe(tmp_path):
 
 def test_a_lost_link_ends_the_probe(tmp_path):
     out = tmp_path / "out"
-    with emulator(tmp_path, "--pty") as emu:
+    with emulator(tmp_path, "--pty", rate=RATE) as emu:
         client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                  env=clock_env(RATE))  # fmt: skip
         end = time.monotonic() + 10
         while not (out / "eight" / "probe").exists() and time.monotonic() < end:
             time.sleep(0.05)

@@ -23,7 +23,9 @@ KNOWN = {
 KNOWN_DELAY = 2
 
 
+@pytest.mark.slow
 def test_probe_then_identify_recovers_the_emulated_firmware(tmp_path):
+    """On the wall clock: the fit reads which cycle each command landed in."""
     data = yaml.safe_load((ROOT / "configs" / "eight-amrisim.yaml").read_text())
     data["realistic"]["firmware"] = KNOWN
     data["sampling"]["command_delay"] = KNOWN_DELAY
@@ -31,9 +33,11 @@ def test_probe_then_identify_recovers_the_emulated_firmware(tmp_path):
                               "trans_decel": None, "rot_accel": None, "rot_decel": None}  # fmt: skip
     config = tmp_path / "known.yaml"
     config.write_text(yaml.safe_dump(data))
-    with emulator(tmp_path / "e", "--pty", "--config", str(config)) as emu:
-        r = run_afvsc("probe", config, "--port", emu.where, "--out", tmp_path / "out",
-                      timeout=120)  # fmt: skip
+    # the parts that bound each parameter: a reversal, the rotation cap, translation steps
+    schedule = "rotation-reversal,rotation-cap,translation-steps"
+    with emulator(tmp_path / "e", "--pty", "--config", str(config), rate=1) as emu:
+        r = run_afvsc("probe", config, "--port", emu.where, "--schedule", schedule,
+                      "--out", tmp_path / "out", timeout=120, rate=1)  # fmt: skip
     assert r.returncode == 0, r.stderr
     (run,) = (tmp_path / "out").glob("*/probe/*")
     fitted = tmp_path / "fitted.yaml"

@@ -17,6 +17,7 @@ from robot_helpers import (
     EIGHT,
     afvsc_cmd,
     check_run_folder,
+    clock_env,
     config_with,
     emulator,
     fake_peer,
@@ -43,15 +44,19 @@ def _after(lines, marker):
 
 @pytest.fixture(scope="module")
 def ten_second_runs(tmp_path_factory):
-    """10 s of the eight, AFVSC over a pty and VSC over TCP, both at once (saves 12 s)."""
+    """10 s of the eight, AFVSC over a pty and VSC over TCP, both at once, on the wall clock
+    (the end-to-end case that keeps real time: the SIP period and the latency are real)."""
     tmp = tmp_path_factory.mktemp("ten")
-    runs = {}
-    with emulator(tmp / "p", "--pty") as pty_emu, emulator(tmp / "t", "--tcp", "0") as tcp_emu:
+    runs, rate = {}, 1.0
+    with (
+        emulator(tmp / "p", "--pty", rate=rate) as pty_emu,
+        emulator(tmp / "t", "--tcp", "0", rate=rate) as tcp_emu,
+    ):
         clients = {
             kind: (emu, subprocess.Popen(
                 afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--controller", ctrl,
                           "--duration", 10, "--out", tmp / "out"),
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env(rate)))
             for kind, emu, ctrl in (("pty", pty_emu, "afvsc"), ("tcp", tcp_emu, "vsc"))
         }  # fmt: skip
         for kind, (emu, proc) in clients.items():
@@ -64,6 +69,7 @@ def ten_second_runs(tmp_path_factory):
     return runs
 
 
+@pytest.mark.slow
 def test_ten_seconds_of_the_eight_over_a_pty(ten_second_runs):
     r = ten_second_runs["pty"]
     assert r["code"] == 0, r["stderr"]
@@ -89,6 +95,7 @@ def test_ten_seconds_of_the_eight_over_a_pty(ten_second_runs):
     assert sum(line.startswith("VEL ") for line in lines) == summary["steps"]
 
 
+@pytest.mark.slow
 def test_ten_seconds_of_the_eight_over_tcp(ten_second_runs):
     r = ten_second_runs["tcp"]
     assert r["code"] == 0, r["stderr"]
@@ -100,6 +107,7 @@ def test_ten_seconds_of_the_eight_over_tcp(ten_second_runs):
     assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
 
 
+@pytest.mark.slow
 def test_report_accepts_the_run_folders(ten_second_runs, tmp_path):
     rep = run_afvsc("report", ten_second_runs["out"], "--out", tmp_path / "report")
     assert rep.returncode == 0, rep.stderr
@@ -110,7 +118,8 @@ def test_emulator_killed_mid_run_aborts_and_keeps_the_rows(tmp_path):
     out = tmp_path / "out"
     with emulator(tmp_path, "--pty") as emu:
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                  env=clock_env())  # fmt: skip
         csv = the_run(out, rows=8) / "timeseries.csv"
         emu.proc.kill()  # SIGKILL: no goodbye
         _, err = client.communicate(timeout=15)
@@ -131,7 +140,8 @@ def test_a_signal_stops_the_robot(tmp_path, sig, code):
     out = tmp_path / "out"
     with emulator(tmp_path, "--tcp", "0") as emu:
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                  env=clock_env())  # fmt: skip
         run = the_run(out, rows=8)
         client.send_signal(sig)
         _, err = client.communicate(timeout=15)
@@ -154,7 +164,8 @@ def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp
     """SIGKILL leaves the robot open and sending SIPs; the next client CLOSEs it and syncs."""
     with emulator(tmp_path, "--pty") as emu:
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--out", tmp_path / "a"),
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                  env=clock_env())  # fmt: skip
         csv = the_run(tmp_path / "a", rows=10) / "timeseries.csv"
         client.kill()
         client.wait(5)
@@ -208,8 +219,9 @@ def test_tracking_error_bound_aborts(tmp_path):
 
 
 def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
-    """A TCP proxy that corrupts every 7th robot packet and adds junk between packets."""
-    with emulator(tmp_path, "--tcp", "0") as emu:
+    """A TCP proxy that corrupts every 7th robot packet and adds junk between packets (on
+    the wall clock: the proxy's waits are wall-clock waits)."""
+    with emulator(tmp_path, "--tcp", "0", rate=1) as emu:
         host, port = emu.where.removeprefix("tcp://").split(":")
 
         def serve(conn: socket.socket) -> None:
@@ -237,7 +249,7 @@ def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
 
         with fake_peer(serve) as url:
             r = run_afvsc(
-                "run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o"
+                "run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o", rate=1
             )
     assert r.returncode == 0, r.stderr
     summary, _, _ = check_run_folder(robot_run(tmp_path / "o"))
@@ -352,7 +364,7 @@ def test_no_valid_sip_after_open_is_a_lost_link(tmp_path, after_open):
 
     config = config_with(tmp_path, "  link_timeout: 0.5\n")
     with fake_peer(serve) as url:
-        r = run_afvsc("run-robot", config, "--port", url, "--out", tmp_path / "o")
+        r = run_afvsc("run-robot", config, "--port", url, "--out", tmp_path / "o", rate=1)
     assert r.returncode == 1 and "link lost: no valid SIP for 0.5 s" in r.stderr, r.stderr
     summary = json.loads((robot_run(tmp_path / "o") / "summary.json").read_text())
     assert summary["status"] == "aborted" and summary["steps"] == 0
@@ -382,7 +394,8 @@ def test_run_robot_without_a_config_runs_the_shipped_experiment(tmp_path):
     """`afvsc run-robot --port X`, as the design card writes it, from a folder with no configs/."""
     with emulator(tmp_path, "--tcp", "0") as emu:
         r = subprocess.run(afvsc_cmd("run-robot", "--port", emu.where, "--duration", 0.5),
-                           capture_output=True, text=True, timeout=60, cwd=tmp_path)  # fmt: skip
+                           capture_output=True, text=True, timeout=60, cwd=tmp_path,
+                           env=clock_env())  # fmt: skip
     assert r.returncode == 0, r.stderr
     summary, _, _ = check_run_folder(robot_run(tmp_path / "results"))
     assert summary["experiment"] == "eight" and summary["controller"] == "vsc"
@@ -406,7 +419,7 @@ def test_run_robot_shows_a_live_line_on_a_terminal_only(tmp_path):
 
     with emulator(tmp_path, "--tcp", "0") as emu:
         args = ("run-robot", "--port", emu.where, "--duration", 1.5, "--out", tmp_path / "o")
-        code, text = on_a_terminal(*args)
+        code, text = on_a_terminal(*args, env=clock_env())
         piped = run_afvsc(*args)
     assert code == 0, text
     line = r"t +\d\.\d of 1\.5 s  xy_e \d\.\d{3} m  theta_e [+-]\d\.\d{3} rad  SIP \d+\.\d/s  latency \d+\.\d ms"

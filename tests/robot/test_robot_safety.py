@@ -97,8 +97,9 @@ def _oversized_headers(raw: bytes) -> bytes:  # a count byte beyond any packet's
     ids=["sip-flood", "endless-data", "oversized-packets"],
 )
 def test_a_flooding_peer_is_counted_and_stopped(tmp_path, transform, reason):
-    with emulator(tmp_path, "--tcp", "0") as emu, proxy(emu.where, transform) as url:
-        r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o")  # fmt: skip
+    """On the wall clock: the flood is measured against the SIP rate the proxy relays."""
+    with emulator(tmp_path, "--tcp", "0", rate=1) as emu, proxy(emu.where, transform) as url:
+        r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o", rate=1)  # fmt: skip
         time.sleep(0.3)
         stop_sequence(emu.lines())
     summary, _, _ = check_run_folder(next((tmp_path / "o").rglob("summary.json")).parent)

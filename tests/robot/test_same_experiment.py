@@ -6,18 +6,19 @@ import json
 import subprocess
 
 import pytest
-from robot_helpers import ROOT, afvsc_cmd, emulator, run_afvsc
+from robot_helpers import ROOT, afvsc_cmd, clock_env, emulator, run_afvsc
 
 CONFIG = ROOT / "configs" / "eight-amrisim.yaml"
 SECONDS = 10
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", [CONFIG, ROOT / "configs" / "eight-amrisim-fast.yaml"])
 def test_simulate_and_run_robot_agree(tmp_path, config):
     name = config.stem
     with (
-        emulator(tmp_path / "p", "--pty", "--config", str(config)) as a,
-        emulator(tmp_path / "t", "--tcp", "0", "--config", str(config)) as b,
+        emulator(tmp_path / "p", "--pty", "--config", str(config), rate=1) as a,
+        emulator(tmp_path / "t", "--tcp", "0", "--config", str(config), rate=1) as b,
     ):
         procs = [
             subprocess.Popen(
@@ -36,6 +37,7 @@ def test_simulate_and_run_robot_agree(tmp_path, config):
                 stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE,
                 text=True,
+                env=clock_env(1),  # the wall clock: cycle for cycle as simulate
             )  # fmt: skip
             for emu, ctrl in ((a, "vsc"), (b, "afvsc"))
         ]

@@ -1,0 +1,58 @@
+"""The commands of README.md and docs/: each one listed in scripts/doc_commands.py (run as
+written, run shortened, or not run for a stated reason), and the runner's verdicts real:
+a command that fails or writes nothing fails the check. CI runs them all (--check)."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _script() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("doc_commands", ROOT / "scripts/doc_commands.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("doc_commands", module)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_every_documented_command_is_listed_and_every_listed_one_is_documented() -> None:
+    commands = _script()
+    assert commands.unlisted() == []
+    assert len(commands.documented()) >= 40  # the pages' ```bash blocks were read
+
+
+def test_not_run_says_why_and_shortened_variants_stay_the_same_command() -> None:
+    commands = _script()
+    for command, mode in commands.COMMANDS.items():
+        if isinstance(mode, commands.NotRun):
+            assert len(mode.reason) > 10, command
+        if isinstance(mode, commands.Short):
+            assert mode.variant.split()[:2] == command.split()[:2], command
+
+
+def test_a_run_command_is_checked_by_what_it_wrote(tmp_path: Path) -> None:
+    commands = _script()
+    schema = commands.COMMANDS["afvsc schema > afvsc.schema.json"]
+    assert commands.run_one("afvsc schema > afvsc.schema.json", schema) is None
+    wrong = commands.Run(commands.json_with("afvsc.schema.json", "no-such-key"))
+    assert "no no-such-key" in commands.run_one("afvsc schema > afvsc.schema.json", wrong)
+    failing = commands.Short("afvsc simulate configs/no-such.yaml")
+    error = commands.run_one("afvsc simulate configs/no-such.yaml", failing)
+    assert "exited 2" in error and "no such file" in error
+
+
+def test_a_command_missing_from_the_listing_is_named(tmp_path: Path, monkeypatch) -> None:
+    commands = _script()
+    page = tmp_path / "page.md"
+    page.write_text("```bash\nafvsc simulate \\\n  configs/eight.yaml --frobnicate  # new\n```\n")
+    monkeypatch.setattr(commands, "ROOT", tmp_path)
+    monkeypatch.setattr(commands, "PAGES", [page])
+    problems = commands.unlisted()
+    assert "page.md: not in COMMANDS: afvsc simulate configs/eight.yaml --frobnicate" in problems
+    assert any(p.startswith("in COMMANDS but on no page: ") for p in problems)
