@@ -42,7 +42,7 @@ def test_every_region_of_the_pages_has_its_study_and_every_study_its_region() ->
     assert marked == set(doc_tables.REGIONS)
 
 
-@pytest.mark.parametrize("name", ["ideal", "compare", "disturbances"])
+@pytest.mark.parametrize("name", ["ideal", "compare"])
 def test_the_quick_tables_are_what_their_studies_compute(name: str) -> None:
     """The tables computed in seconds, checked here too (the others, hundreds of seeds or
     identification fits, by the check CI runs)."""

@@ -132,6 +132,7 @@ def test_identify_recovers_a_known_firmware_from_an_emulated_probe(tmp_path):
         assert getattr(fw, key) == pytest.approx(KNOWN[key], rel=0.05), key
 
 
+@pytest.mark.slow
 def test_identify_on_the_amrisim_recordings(tmp_path):
     """Measurements of AMRISim (data/amrisim/README.md): from the physical drive's rules the
     fit must cut the replay error to a fraction and pick AMRISim's reversal rule, a set-point
@@ -197,6 +198,7 @@ def test_the_late_cycles_identify_finds_are_the_emulators(tmp_path):
     assert timing.informative == informative.sum()
 
 
+@pytest.mark.slow
 def test_the_amrisim_preset_timing_is_what_identify_finds_in_the_recordings():
     """start_late and late_window of the amrisim preset are identify's figures on every
     AMRISim recording (data/amrisim), rounded as the fragment writes them."""
