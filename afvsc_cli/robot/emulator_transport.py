@@ -1,9 +1,9 @@
-"""Transports and the clock of the emulator: a pseudo-terminal or a TCP server.
+"""Transports of the emulator: a pseudo-terminal or a TCP server, stepped on a clock.
 
 The loop waits for bytes with select, handles each packet as it arrives, steps the robot
-every 5 ms of its clock (the wall clock unless another `Clock` is given) and sends a SIP
-every 100 ms while a session is open. TCP
-serves one client at a time (like AMRISim) and drops it on CLOSE; a pty stays open.
+every 5 ms of its clock (robot/clock.py: the wall clock unless another is given) and sends
+a SIP every 100 ms while a session is open. TCP serves one client at a time (like AMRISim)
+and drops it on CLOSE; a pty stays open.
 """
 
 from __future__ import annotations

@@ -4,21 +4,16 @@ a command that fails or writes nothing fails the check. CI runs them all (--chec
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 from types import ModuleType
+
+from script_helpers import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("doc_commands", ROOT / "scripts/doc_commands.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("doc_commands", module)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("doc_commands")
 
 
 def test_every_documented_command_is_listed_and_every_listed_one_is_documented() -> None:

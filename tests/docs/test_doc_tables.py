@@ -3,13 +3,12 @@ checked here), relative links resolve, nothing refers outside the repository."""
 
 from __future__ import annotations
 
-import importlib.util
 import re
-import sys
 from pathlib import Path
 from types import ModuleType
 
 import pytest
+from script_helpers import load_script
 
 from afvsc_cli.report import doc_tables
 
@@ -18,15 +17,7 @@ PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 
 def _script() -> ModuleType:
-    """scripts/readme_tables.py, the pages' reader and writer."""
-    spec = importlib.util.spec_from_file_location(
-        "readme_tables", ROOT / "scripts/readme_tables.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("readme_tables", module)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("readme_tables")
 
 
 def test_every_region_of_the_pages_has_its_study_and_every_study_its_region() -> None:
