@@ -139,7 +139,7 @@ COMMANDS: dict[str, Mode] = {
         exists("results/eight/sweep/*/sweep.csv")),
     "afvsc sweep configs/eight.yaml --set plant.pd_output=torque": Run(
         exists("results/eight/sweep/*/sweep.csv")),
-    "afvsc report results/": Run(exists("results/report/index.md", "results/report/rms.md"),
+    "afvsc report results/": Run(exists("results/report/index.md", "results/report/*/*/rms.md"),
                                  before=(SIM5,)),
     "afvsc simulate results/eight/ideal/vsc/config.yaml --out /tmp/again": Short(
         "afvsc simulate results/eight/ideal/vsc/config.yaml --out again",
