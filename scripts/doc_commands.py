@@ -157,8 +157,8 @@ COMMANDS: dict[str, Mode] = {
     # docs/realistic.md, docs/rivals.md, docs/windup.md
     "afvsc simulate configs/eight-amrisim.yaml": Run(
         exists("results/eight-amrisim/realistic/afvsc/summary.json")),
-    "afvsc simulate configs/eight-realistic.yaml": Run(
-        exists("results/eight-realistic/realistic/vsc/summary.json")),
+    "afvsc simulate configs/eight-realistic.yaml": Run(  # the file names its experiment eight
+        exists("results/eight/realistic/vsc/summary.json")),
     "afvsc sweep configs/eight-amrisim.yaml --seeds 200": Short(
         "afvsc sweep configs/eight-amrisim.yaml --seeds 6",
         varies("results/eight-amrisim/sweep/*/sweep.csv", "rms_theta_e")),
