@@ -14,6 +14,7 @@ pages missing from COMMANDS, or listed but no longer on any page, is an error to
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import re
@@ -93,14 +94,22 @@ def json_with(path: str, key: str) -> Check:
 
 
 def varies(sweep_csv: str, metric: str) -> Check:
-    """The study measures something: `metric` is not the same in every row of sweep.csv."""
+    """The study measures something: for every controller, `metric` is not the same in
+    every one of its rows of sweep.csv."""
 
     def check(scratch: Path, _: subprocess.CompletedProcess[str]) -> str | None:
         (path,) = scratch.glob(sweep_csv)
-        lines = path.read_text().splitlines()
-        col = lines[0].split(",").index(metric)
-        values = {round(float(line.split(",")[col]), 12) for line in lines[1:]}
-        return None if len(values) > 1 else f"{metric} is the same in every run: measures nothing"
+        with path.open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        values: dict[str, set[float]] = {}
+        for row in rows:
+            values.setdefault(row["controller"], set()).add(round(float(row[metric]), 12))
+        flat = sorted(c for c, v in values.items() if len(v) < 2)
+        return (
+            f"{metric} is the same in every run of {', '.join(flat)}: measures nothing"
+            if flat
+            else None
+        )
 
     return check
 

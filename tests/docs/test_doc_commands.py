@@ -51,3 +51,15 @@ def test_a_command_missing_from_the_listing_is_named(tmp_path: Path, monkeypatch
     problems = commands.unlisted()
     assert "page.md: not in COMMANDS: afvsc simulate configs/eight.yaml --frobnicate" in problems
     assert any(p.startswith("in COMMANDS but on no page: ") for p in problems)
+
+
+def test_a_study_whose_metric_never_changes_measures_nothing(tmp_path: Path) -> None:
+    commands = _script()
+    sweep = tmp_path / "sweep.csv"
+    sweep.write_text(
+        "controller,seed,rms_xy_e\nvsc,0,0.039\nvsc,1,0.039\nafvsc,0,0.03\nafvsc,1,0.031\n"
+    )
+    message = commands.varies("sweep.csv", "rms_xy_e")(tmp_path, None)
+    assert message == "rms_xy_e is the same in every run of vsc: measures nothing"
+    sweep.write_text("controller,seed,rms_xy_e\nvsc,0,0.039\nvsc,1,0.041\n")
+    assert commands.varies("sweep.csv", "rms_xy_e")(tmp_path, None) is None
