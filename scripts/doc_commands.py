@@ -163,6 +163,8 @@ COMMANDS: dict[str, Mode] = {
     "afvsc run-robot configs/eight.yaml --port tcp://127.0.0.1:8101": NotRun(ROBOT),
     "afvsc run-robot configs/eight.yaml --port /dev/ttyUSB0 --dry-run": NotRun(ROBOT),
     "afvsc run-robot --port /dev/ttyS0": NotRun(ROBOT),
+    ".venv/bin/python -m pytest -q -s tests/robot/test_emulator_aria.py -k simple_motion": Run(
+        prints(r"\d+ passed"), in_repo=True),
     # docs/realistic.md, docs/rivals.md, docs/windup.md
     "afvsc simulate configs/eight-amrisim.yaml": Run(
         exists("results/eight-amrisim/realistic/afvsc/summary.json")),
