@@ -163,6 +163,20 @@ COMMANDS: dict[str, Mode] = {
     "afvsc run-robot configs/eight.yaml --port tcp://127.0.0.1:8101": NotRun(ROBOT),
     "afvsc run-robot configs/eight.yaml --port /dev/ttyUSB0 --dry-run": NotRun(ROBOT),
     "afvsc run-robot --port /dev/ttyS0": NotRun(ROBOT),
+    "afvsc run-robot configs/eight.yaml --port tcp://127.0.0.1:PORT --controller vsc": NotRun(ROBOT),
+    "afvsc simulate configs/eight.yaml --set scenario=realistic": Run(
+        exists("results/eight/realistic/vsc/summary.json")),
+    "afvsc simulate configs/eight.yaml --set disturbances.payload_mass=50": Run(
+        exists("results/eight/ideal/vsc/summary.json")),
+    "afvsc identify data/amrisim/laps/* data/amrisim/eight-vsc-amrisim-ramps --preset amrisim --timing-only": Run(
+        prints(r"late_window")),
+    "python scripts/lap_sensitivity.py data/amrisim/laps/afvsc-ramps-06 lap06.yaml": NotRun(
+        "a study script over many runs; its input comes from the identify command beside it, which is run"),
+    "afvsc identify data/amrisim/laps/afvsc-ramps-06 --replay-timing --out lap06.yaml": Run(
+        exists("lap06.yaml")),
+    "afvsc simulate lap06.yaml --controller afvsc": Run(
+        exists("results/*/realistic/afvsc/summary.json"),
+        before=("afvsc identify data/amrisim/laps/afvsc-ramps-06 --replay-timing --out lap06.yaml",)),
     ".venv/bin/python -m pytest -q -s tests/robot/test_emulator_aria.py -k simple_motion": Run(
         prints(r"\d+ passed"), in_repo=True),
     # docs/realistic.md, docs/rivals.md, docs/windup.md
@@ -205,13 +219,13 @@ COMMANDS: dict[str, Mode] = {
     "afvsc sweep configs/eight.yaml --set 'controllers[afvsc].k[0]=0.05:0.5:10'": Short(
         "afvsc sweep configs/eight.yaml --controller afvsc --set 'controllers[afvsc].k[0]=0.05:0.5:3'",
         varies("results/eight/sweep/*/sweep.csv", "chattering_omega_c")),
-    "afvsc sweep configs/eight.yaml --seeds 100 --set 'trajectory.initial_error[0]~uniform(-0.1, 0.3)' --set 'robot.mass~uniform(120, 220)'": Short(
-        "afvsc sweep configs/eight.yaml --seeds 4 --set 'trajectory.initial_error[0]~uniform(-0.1, 0.3)' --set 'robot.mass~uniform(120, 220)'",
+    "afvsc sweep configs/eight.yaml --seeds 100 --set 'trajectory.initial_error[0]~uniform(-0.1, 0.3)' --set 'disturbances.payload_mass~uniform(0, 100)'": Short(
+        "afvsc sweep configs/eight.yaml --seeds 4 --set 'trajectory.initial_error[0]~uniform(-0.1, 0.3)' --set 'disturbances.payload_mass~uniform(0, 100)'",
         varies("results/eight/sweep/*/sweep.csv", "rms_xy_e")),
-    "afvsc sweep configs/eight.yaml --seeds 100 --set 'robot.mass~normal(150, 20)' --workers 2": Short(
-        "afvsc sweep configs/eight.yaml --seeds 4 --set 'robot.mass~normal(150, 20)' --workers 2",
+    "afvsc sweep configs/eight.yaml --seeds 100 --set 'disturbances.payload_mass~uniform(0, 100)' --workers 2": Short(
+        "afvsc sweep configs/eight.yaml --seeds 4 --set 'disturbances.payload_mass~uniform(0, 100)' --workers 2",
         varies("results/eight/sweep/*/sweep.csv", "rms_xy_e")),
-    "afvsc sweep configs/eight.yaml --seeds 100 --set 'robot.mass~normal(150, 20)' --scheduler tcp://HOST:8786": NotRun(
+    "afvsc sweep configs/eight.yaml --seeds 100 --set 'disturbances.payload_mass~uniform(0, 100)' --scheduler tcp://HOST:8786": NotRun(
         "needs a running Dask cluster; tests/studies run the Dask executor on a local cluster"),
     "afvsc tune configs/eight.yaml --controller afvsc --bound 'lambda[0]=0.5:5' --bound 'k[0]=0:1' --within-limits": NotRun(
         "minutes of compute; tests/studies/test_tune.py runs a tiny tune end to end"),

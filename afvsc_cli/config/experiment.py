@@ -5,12 +5,20 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from collections.abc import Sequence
 from importlib.resources import files
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic import (
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from ..errors import ConfigError
 from .base import Angle, Model, NonNegative, Positive
@@ -184,7 +192,11 @@ class FirmwareTiming(Model):
     by a normal step of `phase_walk` per cycle, from `disturbances.seed` (stream 5). The
     first command of a run (the robot at rest) waits one more cycle with probability
     `start_late` (stream 6), whatever the phase.
-    `late_cycles` replaces the drawn late cycles by given ones (a recorded run's, as
+    `late_share` [a, b] draws instead, per run, the share of late cycles from Beta(a, b)
+    and `late_spell` [median, sigma] the mean length of its late spells (cycles, log-normal),
+    and makes the late cycles a two-state chain with that share and spell (stream 7; the
+    phase is still drawn, late_window then unused); `afvsc identify` over several runs fits
+    both. `late_cycles` replaces the drawn late cycles by given ones (a recorded run's, as
     `afvsc identify --replay-timing` finds them).
     """
 
@@ -200,6 +212,16 @@ class FirmwareTiming(Model):
     start_late: UnitInterval = Field(
         0.73, description="probability that a run's first command waits one more cycle"
     )
+    late_share: tuple[Positive, Positive] | None = Field(
+        None,
+        description="[a, b]: each run's share of late cycles ~ Beta(a, b); "
+        "null: late below late_window",
+    )
+    late_spell: tuple[Annotated[float, Field(ge=1.0)], NonNegative] | None = Field(
+        None,
+        description="[median, sigma]: each run's mean late spell, cycles, log-normal "
+        "(with late_share; null: cycles late independently)",
+    )
     late_cycles: tuple[Annotated[int, Field(ge=0, le=MAX_TIMING_CYCLE)], ...] | None = Field(
         None,
         max_length=MAX_TIMING_CYCLE,
@@ -207,10 +229,22 @@ class FirmwareTiming(Model):
         "null: drawn from the phase",
     )
 
+    @model_serializer(mode="wrap")
+    def _without_unset_spread(self, handler: Any) -> Any:
+        """late_share and late_spell written only when set: a file without them dumps (and
+        hashes) as it did before they existed."""
+        out = handler(self)
+        for key in ("late_share", "late_spell"):
+            if out.get(key, 0) is None:
+                del out[key]
+        return out
+
     @model_validator(mode="after")
     def _ordered(self) -> FirmwareTiming:
         if self.phase[0] > self.phase[1]:
             raise ValueError("phase: needs low <= high")
+        if self.late_spell is not None and self.late_share is None:
+            raise ValueError("late_spell: needs late_share")
         return self
 
 
@@ -229,11 +263,13 @@ FIRMWARE_PRESETS: dict[str, dict[str, Any]] = {
         "trans_decel": 0.6,
         "rot_accel": 1.7453,
         "rot_decel": 1.7453,
-        "timing": {
+        "timing": {  # fitted to the closed-loop laps (`afvsc identify --timing-only`)
             "phase": (0.0, 1.0),
             "phase_walk": 0.01,
-            "late_window": 0.17,
-            "start_late": 0.73,
+            "late_window": 0.3,
+            "start_late": 1.0,
+            "late_share": (0.88, 1.12),
+            "late_spell": (9.42, 0.8),
         },
     },
     "powerbot": {
@@ -299,7 +335,11 @@ class Firmware(Model):
                 out = {**FIRMWARE_PRESETS[preset], **data}
                 timing = data.get("timing")
                 if isinstance(timing, dict):  # a partial timing keeps the preset's other keys
-                    out["timing"] = {**FIRMWARE_PRESETS[preset]["timing"], **timing}
+                    own = dict(FIRMWARE_PRESETS[preset]["timing"])
+                    if "late_window" in timing and "late_share" not in timing:
+                        own.pop("late_share", None)  # a late window given means the phase rule
+                        own.pop("late_spell", None)
+                    out["timing"] = {**own, **timing}
                 return out
         return data
 
@@ -620,6 +660,8 @@ class Experiment(Model):
         if duration is not None:
             if not duration > 0:
                 raise ConfigError(f"--duration: must be > 0, got {duration:g}")
+            if duration > MAX_DURATION:
+                raise ConfigError(f"--duration: must be <= {MAX_DURATION:g} s, got {duration:g}")
             try:
                 sampling = Sampling(**{**sampling.model_dump(), "duration": duration})
                 check_control_period(sampling.dt, duration, self.control_period)
@@ -810,8 +852,9 @@ def parse_experiment(data: Any, source: str) -> Experiment:
     return result
 
 
-def load_experiment(path: Path | str) -> Experiment:
-    """Read and validate an experiment file; every failure is a one-line ConfigError."""
+def load_experiment(path: Path | str, settings: Sequence[str] = ()) -> Experiment:
+    """Read and validate an experiment file, `--set PATH=VALUE` settings applied; every
+    failure is a one-line ConfigError (config/plausibility.py: hints and warnings)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -827,7 +870,9 @@ def load_experiment(path: Path | str) -> Experiment:
         raise ConfigError(f"{where}: YAML syntax error: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: YAML error: {exc}") from None
-    return parse_experiment(data, str(path))
+    from .plausibility import checked_experiment
+
+    return checked_experiment(data, str(path), settings)
 
 
 def default_experiment_path() -> Path:
