@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from ..robot.client import Peer
+from ..robot.clock import CLOCK, rate_from_environment
 from ..robot.excitation import PARTS
 from ..robot.probe import DEFAULT_MAX_DISTANCE, Probe
 from ..robot.session import Interrupted, SessionOptions, run_session
@@ -53,6 +54,7 @@ def probe_command(
     completed, 1 aborted (distance bound, link lost, error) or the robot not seen at rest,
     2 bad input or no connection, 128+N on signal N.
     """
+    CLOCK.set_rate(rate_from_environment())
     try:
         parts = parse_parts(schedule)
     except ValueError as exc:

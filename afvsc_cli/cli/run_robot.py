@@ -14,6 +14,7 @@ from rich.text import Text
 
 from ..errors import ConfigError
 from ..robot.client import Peer
+from ..robot.clock import CLOCK, rate_from_environment
 from ..robot.control_loop import LiveStatus
 from ..robot.session import Interrupted, SessionOptions, SessionResult, Tracking, run_session
 from ..sim.budget import check_duration, check_robot_run, duration_field
@@ -58,6 +59,7 @@ def run_robot_command(
     Every way out stops the robot; the console says in red when it was not seen at rest;
     a second Ctrl-C during the stop's wait cuts it short (motors off, then close).
     """
+    CLOCK.set_rate(rate_from_environment())
     experiment, source = load_config(config, set_)
     name = controller or experiment.controllers[0].name
     try:

@@ -10,7 +10,6 @@ HOSTBAUD switching (section 5.3) is not done: the link stays at its opening baud
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,6 +17,7 @@ from typing import Any
 from ..config import RobotSettings
 from ..errors import ProtocolError, RobotLinkError
 from ..model.command_link import round_half_away
+from .clock import CLOCK
 from .port import Link
 from .protocol import codec
 from .protocol.codec import CONFIG_PACKET, SIP_IDS
@@ -124,10 +124,10 @@ def _identity(link: Link, data: bytes) -> Peer:
 
 def open_session(link: Link, peer: Peer) -> Peer:
     """OPEN (SIPs begin), then CONFIG: the peer with its CONFIG values if it sent them."""
-    time.sleep(0.1)  # ARIA waits one cycle after the handshake
+    CLOCK.sleep(0.1)  # ARIA waits one cycle after the handshake
     link.send(codec.open_())
-    deadline, next_request = time.monotonic() + CONFIG_WAIT, 0.0
-    while (now := time.monotonic()) < deadline:
+    deadline, next_request = CLOCK.monotonic() + CONFIG_WAIT, 0.0
+    while (now := CLOCK.monotonic()) < deadline:
         if now >= next_request:
             link.send(codec.config_request())
             next_request = now + 0.2
@@ -272,11 +272,11 @@ def safe_stop(
             ends.append((name, link.bytes_out))
         return ok
 
-    t0 = time.monotonic()
+    t0 = CLOCK.monotonic()
     writes_ok = send("STOP", codec.stop())
     report.stop_packets, next_stop, deadline = int(writes_ok), t0 + cycle, t0 + wait
     told = False
-    while (now := time.monotonic()) < deadline:
+    while (now := CLOCK.monotonic()) < deadline:
         if cut_short():
             report.cut_short = True
             break
@@ -295,7 +295,7 @@ def safe_stop(
         if link.write_failed and link.read_failed:
             break  # neither direction works: nothing more to do
         if link.read_failed:
-            time.sleep(max(0.0, left))  # nothing to read: keep sending STOP blind
+            CLOCK.sleep(max(0.0, left))  # nothing to read: keep sending STOP blind
             continue
         try:
             got = link.receive(max(0.0, left))
@@ -313,7 +313,7 @@ def safe_stop(
     if link.read_failed and not report.at_rest:
         report.note = " (the robot could not be heard)"
     send("ENABLE 0", codec.enable(False))
-    time.sleep(0.1)  # ARIA waits 100 ms between ENABLE 0 and CLOSE
+    CLOCK.sleep(0.1)  # ARIA waits 100 ms between ENABLE 0 and CLOSE
     send("CLOSE", codec.close())
     _check_delivery(link, report, ends, say)
     return report
