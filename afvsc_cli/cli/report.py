@@ -14,6 +14,7 @@ from rich.markup import escape
 from rich.table import Table as RichTable
 
 from ..errors import OutputError
+from ..report.aim import Aim, parse_controllers, parse_window
 from ..report.build import build_report, parse_formats
 from ..report.comparison import comparison_table
 from ..report.tables import Table, rms_table
@@ -34,6 +35,23 @@ def report_command(
         str, typer.Option("--format", help="figure formats, comma-separated: png,pdf,svg")
     ] = "png",
     force: Annotated[bool, typer.Option("--force", help="replace an existing report")] = False,
+    window: Annotated[
+        str | None,
+        typer.Option("--window", metavar="T0:T1", help="figures over t in [T0, T1] s only"),
+    ] = None,
+    controllers: Annotated[
+        str | None,
+        typer.Option("--controllers", metavar="A,B", help="only these controllers (config names)"),
+    ] = None,
+    only: Annotated[
+        str | None,
+        typer.Option(
+            "--only",
+            metavar="PATTERN",
+            help="only the experiments, scenarios (experiment/scenario), sweeps or tune "
+            "folders matching this glob",
+        ),
+    ] = None,
 ) -> None:
     """Figures (paper Figs 4, 6-9, 11-14, 16-19), RMS and chattering tables, index.md.
 
@@ -42,6 +60,11 @@ def report_command(
     """
     try:
         fmts = parse_formats(formats)
+        aim = Aim(
+            window=parse_window(window) if window is not None else None,
+            controllers=parse_controllers(controllers) if controllers is not None else (),
+            only=only or "",
+        )
     except ValueError as exc:
         raise fail(str(exc)) from None
     if not folder.is_dir():
@@ -50,11 +73,14 @@ def report_command(
     check_out_dir(target, f"--out {target}" if out is not None else str(target))
     if target.exists() and not force:
         raise OutputError(f"{target}: a report exists already (use --force to replace it)")
-    with _progress() as (started, advance):
-        report = build_report(folder, target, fmts, advance=advance, started=started)
+    try:
+        with _progress() as (started, advance):
+            report = build_report(folder, target, fmts, advance=advance, started=started, aim=aim)
+    except ValueError as exc:  # an aim that matches nothing
+        raise fail(str(exc)) from None
     for problem in report.problems:
         print(f"afvsc: {problem}", file=sys.stderr)
-    if not report.groups and not report.sweeps:
+    if not report.groups and not report.sweeps and not report.tunes:
         raise fail(
             f"{folder}: no run could be reported "
             "(a run folder holds timeseries.csv and summary.json)"
@@ -68,7 +94,9 @@ def report_command(
         pairs = [c for c in report.comparisons if c.experiment == experiment]
         console.print(_rich(comparison_table(experiment, pairs), COMPARISON_SHORT))
     for where, paths in report.sweeps:
-        console.print(f"sweep {where}: {len(paths)} figure(s)", highlight=False)
+        console.print(f"sweep {where}: {len(paths)} file(s)", highlight=False)
+    for where, paths in report.tunes:
+        console.print(f"tune {where}: {len(paths)} file(s)", highlight=False)
     console.print(f"report: {target / 'index.md'} ({len(report.files)} files)", highlight=False)
 
 
@@ -97,9 +125,8 @@ def _progress() -> Iterator[tuple[Callable[[int], None], Callable[[], None]]]:
 
 
 # The terminal table: the Markdown table's columns, shorter (the files keep them all).
-SHORT = {"controller": "controller", "status": "status", "RMS xy_e [m]": "xy_e [m]",
-         "paper [m]": "paper", "ratio": "ratio", "RMS theta_e [rad]": "theta_e [rad]",
-         "paper [rad]": "paper", "run length [s]": "length [s]"}  # fmt: skip
+SHORT = {"controller": "controller", "RMS xy_e [m]": "xy_e [m]", "paper [m]": "paper",
+         "RMS θ_e [rad]": "θ_e [rad]", "paper [rad]": "paper"}  # fmt: skip
 
 
 COMPARISON_SHORT = {"controller": "controller", "length [s]": "length [s]", "RMS of": "RMS of",

@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import os
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ..choices import comma_list
 from ..errors import OutputError
 from ..sim.run_folders import folder_built_aside, write_text_atomic
+from .aim import Aim, aim_groups, windowed
 from .beta_figures import beta_columns, draw_beta_runs
 from .comparison import Comparison, comparison_table, pair_runs
-from .index import GroupFiles, comparison_section, index_markdown
+from .index import GroupFiles, comparison_section, index_markdown, tune_section
 from .runs import Loaded, load_runs
 from .sweep_figures import draw_sweep, find_sweep_folders, sweep_samples
 from .tables import (
@@ -26,8 +29,10 @@ from .tables import (
     to_latex,
     to_markdown,
 )
+from .tune_figures import draw_tune, find_tune_folders, read_tune
 
 FORMATS = ("png", "pdf", "svg")
+SWEEP_DATA = ("sweep.csv", "aggregate.md", "aggregate.csv")  # copied beside its figures
 
 
 @dataclass
@@ -39,6 +44,7 @@ class Report:
     problems: list[str]
     files: list[Path]
     sweeps: list[tuple[str, list[Path]]] = field(default_factory=list)  # folder, figures
+    tunes: list[tuple[str, list[Path]]] = field(default_factory=list)  # folder, figures
     comparisons: list[Comparison] = field(default_factory=list)  # the model beside the robot
 
 
@@ -47,12 +53,12 @@ def parse_formats(text: str) -> tuple[str, ...]:
     return comma_list(text, "--format", "format", FORMATS, lower=True)
 
 
-def report_steps(groups: int, sweeps: int, comparisons: int) -> int:
+def report_steps(groups: int, sweeps: int, comparisons: int, tunes: int = 0) -> int:
     """How many times build_report calls `advance`: tables, figures, beta per group, one per
-    model-beside-robot experiment and per sweep folder, index.md."""
+    model-beside-robot experiment, per sweep and per tune folder, index.md."""
     from .figures import TOPICS  # matplotlib: only once there is something to draw
 
-    return groups * (2 + len(TOPICS) + 1) + comparisons + sweeps + 1
+    return groups * (2 + len(TOPICS) + 1) + comparisons + sweeps + tunes + 1
 
 
 def build_report(
@@ -62,32 +68,60 @@ def build_report(
     workers: int = 0,
     advance: Callable[[], None] | None = None,
     started: Callable[[int], None] | None = None,
+    aim: Aim | None = None,
 ) -> Report:
     """Load every run under root and write the report to target (nothing if no run loads).
 
     The report is built in a temporary folder beside target and renamed into place when
     complete: an interrupted report leaves the previous one (or none) as it was.
     workers: processes drawing figures; 0 means one per CPU. started(steps) is told how
-    many times advance() will be called, before the first.
+    many times advance() will be called, before the first. `aim` chooses the groups,
+    controllers, sweeps and tune folders and the figures' time window; a choice that
+    matches nothing is a ValueError, raised before anything is written.
     """
+    aim = aim or Aim()
     loaded = load_runs(root, exclude=target)
-    groups = group_runs(loaded.runs)
-    sweep_dirs = find_sweep_folders(root, exclude=target)
+    groups = aim_groups(group_runs(loaded.runs), aim)
+    windowed_groups = [windowed(g, aim.window) for g in groups]
+    sweep_dirs = [d for d in find_sweep_folders(root, exclude=target) if aim.matches(_rel(d, root))]
+    tune_dirs = []
+    for d in find_tune_folders(root, exclude=target):
+        if aim.matches(_rel(d, root)):
+            try:
+                tune_dirs.append((d, read_tune(d)))
+            except OutputError as exc:  # left out, said, the rest reported
+                loaded.problems.append(str(exc))
     samples = [s for folder in sweep_dirs for s in sweep_samples(folder, root)]
-    comparisons = pair_runs(loaded.runs, samples)
-    if not groups and not sweep_dirs:
+    kept = {id(r) for g in groups for r in g.runs}
+    comparisons = pair_runs([r for r in loaded.runs if id(r) in kept], samples)
+    if not groups and not sweep_dirs and not tune_dirs:
+        if aim.only and (loaded.runs or find_sweep_folders(root, exclude=target)):
+            raise ValueError(f"--only {aim.only!r}: matches no experiment, scenario or sweep")
         return Report(target, groups, loaded.problems, [])
     if started is not None:
         experiments = len(dict.fromkeys(c.experiment for c in comparisons))
-        started(report_steps(len(groups), len(sweep_dirs), experiments))
+        started(report_steps(len(groups), len(sweep_dirs), experiments, len(tune_dirs)))
     tick = advance or (lambda: None)
+    found = (loaded, groups, windowed_groups, sweep_dirs, tune_dirs, comparisons)
     with folder_built_aside(target) as out:
-        report = _write_report(
-            root, out, formats, workers, (loaded, groups, sweep_dirs, comparisons), tick
-        )
+        report = _write_report(root, out, formats, workers, found, tick, aim)
     report.files = [target / p.relative_to(out) for p in report.files]
     report.out = target
     return report
+
+
+def _rel(folder: Path, root: Path) -> str:
+    return folder.relative_to(root).as_posix() if folder != root else folder.name
+
+
+Found = tuple[
+    Loaded,
+    list[Group],
+    list[Group],
+    list[Path],
+    list[tuple[Path, dict[str, Any]]],
+    list[Comparison],
+]
 
 
 def _write_report(
@@ -95,12 +129,13 @@ def _write_report(
     out: Path,
     formats: tuple[str, ...],
     workers: int,
-    found: tuple[Loaded, list[Group], list[Path], list[Comparison]],
+    found: Found,
     tick: Callable[[], None],
+    aim: Aim,
 ) -> Report:
     from .figures import render_all  # matplotlib only once there is something to draw
 
-    loaded, groups, sweep_dirs, comparisons = found
+    loaded, groups, drawn_groups, sweep_dirs, tune_dirs, comparisons = found
     written: list[Path] = []
     files = [GroupFiles() for _ in groups]
     try:
@@ -111,12 +146,12 @@ def _write_report(
                 written += paths
                 gf.tables[name] = [p.relative_to(out).as_posix() for p in paths]
                 tick()
-        jobs = [(g, out / g.folder) for g in groups]
+        jobs = [(g, out / g.folder) for g in drawn_groups]
         for gf, figures in zip(files, render_all(jobs, formats, workers or _cpus(), tick)):
             for topic, paths in figures.items():
                 written += paths
                 gf.figures[topic] = [p.relative_to(out).as_posix() for p in paths]
-        for group, gf in zip(groups, files):  # AFVSC's consequents over time
+        for group, gf in zip(drawn_groups, files):  # AFVSC's consequents over time
             paths = _draw_beta(group, out / group.folder, formats)
             written += paths
             if paths:
@@ -132,21 +167,46 @@ def _write_report(
             tick()
         sweeps = []
         for folder in sweep_dirs:
-            rel = folder.relative_to(root).as_posix() if folder != root else folder.name
-            paths = draw_sweep(folder, out / "sweeps" / rel, formats)
+            rel = _rel(folder, root)
+            paths = _copy_data(folder, out / "sweeps" / rel, SWEEP_DATA)
+            paths += draw_sweep(folder, out / "sweeps" / rel, formats)
             written += paths
             sweeps.append((rel, paths))
             tick()
+        tunes, tune_sections = [], []
+        for folder, doc in tune_dirs:
+            rel = _rel(folder, root)
+            title = f"tune {rel}: {doc.get('controller', '')}, {doc.get('objective', '')}"
+            paths = _copy_data(folder, out / "tunes" / rel, ("tune.json", "config.yaml"))
+            paths += draw_tune(doc, out / "tunes" / rel, formats, title)
+            written += paths
+            tunes.append((rel, paths))
+            tune_sections.append(
+                tune_section(rel, doc, [p.relative_to(out).as_posix() for p in paths])
+            )
+            tick()
         index = out / "index.md"
         listed = [(rel, [p.relative_to(out).as_posix() for p in paths]) for rel, paths in sweeps]
-        text = index_markdown(str(root), groups, files, loaded.problems, listed, sections)
+        text = index_markdown(str(root), groups, files, loaded.problems, listed, sections,
+                              aim.describe(), tune_sections)  # fmt: skip
         write_text_atomic(index, text)
         written.append(index)
         tick()
     except OSError as exc:
         where = exc.filename or out
         raise OutputError(f"{where}: cannot write the report: {exc.strerror or exc}") from None
-    return Report(out, groups, loaded.problems, written, sweeps, comparisons)
+    return Report(out, groups, loaded.problems, written, sweeps, tunes, comparisons)
+
+
+def _copy_data(folder: Path, into: Path, names: tuple[str, ...]) -> list[Path]:
+    """Copies of a study folder's data files beside its figures, so the report links them."""
+    into.mkdir(parents=True, exist_ok=True)
+    copied = []
+    for name in names:
+        if (folder / name).is_file():
+            shutil.copyfile(folder / name, into / name)
+            copied.append(into / name)
+    return copied
 
 
 def _draw_comparisons(

@@ -11,13 +11,13 @@ from .. import __version__
 from ..paper import Claim, paper_figure
 from .comparison import Comparison
 from .runs import Run
-from .tables import Group, Table, chattering_table, rms_table, to_markdown
+from .style import DISPLAY_NAMES, QUOTED_CHATTERING
+from .tables import Group, Table, chattering_table, rms_table, run_name, to_markdown
 
 # "Chatters" in kind: the chattering controller's index is at least this many times the
 # smooth one's on v_c or omega_c (a command switching every sample scores hundreds of times
 # more than a smooth one; a factor 10 leaves room for noise and rate limits on a robot).
 CHATTER_FACTOR = 10.0
-NAMES = {"vsc": "VSC", "afvsc": "AFVSC"}
 SECTIONS = {"ideal": "5.1", "realistic": "5.2", "experimental": "5.3"}
 
 
@@ -30,7 +30,7 @@ class GroupFiles:
 
 
 def _name(kind: str) -> str:
-    return NAMES.get(kind, kind)
+    return DISPLAY_NAMES.get(kind, kind)
 
 
 def _pick(group: Group, kind: str) -> Run | None:
@@ -94,28 +94,25 @@ def _who_tracks_better(claim: Claim, vsc: Run, afvsc: Run) -> list[str]:
 
 
 def _chattering(claim: Claim, vsc: Run, afvsc: Run) -> str:
-    """The paper's chattering claim against ours, on the command where the pair differs
-    most, with the numbers, in the direction the numbers go."""
+    """The paper's chattering claim against ours, on the one index the report quotes
+    (style.QUOTED_CHATTERING: TV of omega_c), with the numbers, in the direction they go."""
     rough, smooth = (vsc, afvsc) if claim.chatters == "vsc" else (afvsc, vsc)
-    tv = {cmd: (getattr(rough, f"chattering_{cmd}"), getattr(smooth, f"chattering_{cmd}"))
-          for cmd in ("v_c", "omega_c")}  # fmt: skip
-    ratios = {cmd: a / max(b, 1e-300) for cmd, (a, b) in tv.items()}
-    cmd = max(ratios, key=lambda k: abs(math.log(max(ratios[k], 1e-300))))
-    a, b = tv[cmd]
+    cmd = QUOTED_CHATTERING
+    a, b = getattr(rough, f"chattering_{cmd}"), getattr(smooth, f"chattering_{cmd}")
+    ratio = a / max(b, 1e-300)
     r, s = _name(rough.kind), _name(smooth.kind)
     numbers = f"TV({cmd}) {r} {a:.4g}, {s} {b:.4g}"
     paper = f"the paper finds {r}'s commands chatter and {s}'s smooth"
-    if ratios[cmd] >= CHATTER_FACTOR:
-        return f"Agrees: {r}'s commands chatter, {s}'s are smooth: {r}'s {_times(ratios[cmd])} {s}'s ({numbers})."
-    if ratios[cmd] <= 1.0 / CHATTER_FACTOR:
+    if ratio >= CHATTER_FACTOR:
+        return f"Agrees: {r}'s commands chatter, {s}'s are smooth: {r}'s {_times(ratio)} {s}'s ({numbers})."
+    if ratio <= 1.0 / CHATTER_FACTOR:
         return (
             f"**Differs in kind:** {paper}; in ours it is the other way round: {s}'s "
-            f"{_times(1.0 / ratios[cmd])} {r}'s ({numbers})."
+            f"{_times(1.0 / ratio)} {r}'s ({numbers})."
         )
     return (
         f"**Differs in kind:** {paper}; in ours their chattering is of the same order, "
-        f"within a factor {CHATTER_FACTOR:g} on both commands: {r}'s {_times(ratios[cmd])} "
-        f"{s}'s ({numbers})."
+        f"within a factor {CHATTER_FACTOR:g}: {r}'s {_times(ratio)} {s}'s ({numbers})."
     )
 
 
@@ -133,7 +130,7 @@ def _ranking(group: Group) -> list[str]:
     out = []
     if len(group.runs) > 1:
         best = min(group.runs, key=lambda r: r.rms_xy_e)
-        out.append(f"Lowest RMS xy_e here: `{best.label}` ({best.rms_xy_e:.4f} m).")
+        out.append(f"Lowest RMS xy_e here: {run_name(best)} ({best.rms_xy_e:.4f} m).")
     ratios = [
         (float(c), row[0], signal)
         for row in rms_table(group).raw
@@ -151,7 +148,7 @@ def _ranking(group: Group) -> list[str]:
     q, label, signal = max(far, key=lambda x: abs(math.log(x[0])))
     out.append(
         f"{span}; {len(far)} of them beyond a factor {DEGREE_FACTOR:g}, the farthest "
-        f"`{label}`'s RMS {signal} at {q:.2f} times the paper's: more than a difference of "
+        f"{label}'s RMS {signal} at {q:.2f} times the paper's: more than a difference of "
         "degree."
     )
     return out
@@ -164,8 +161,10 @@ def index_markdown(
     problems: list[str],
     sweeps: Sequence[tuple[str, list[str]]] = (),
     comparisons: Sequence[list[str]] = (),
+    aim: Sequence[str] = (),
+    tunes: Sequence[list[str]] = (),
 ) -> str:
-    """The report's front page."""
+    """The report's front page; `aim` says how the report was aimed (its options)."""
     n_runs = sum(len(g.runs) for g in groups)
     lines = [
         "# afvsc report",
@@ -173,11 +172,17 @@ def index_markdown(
         f"{n_runs} run(s) under `{root}` in {len(groups)} group(s) (experiment / scenario); "
         f"afvsc {__version__}.",
         "",
+    ]
+    if aim:
+        lines += ["Aimed: " + "; ".join(aim) + ".", ""]
+    lines += [
         "The paper's figures are not reproduced: we have its text, not its images. Each of our "
         "figures names the paper figure it corresponds to in its title and file name, and the "
         "tables put the paper's RMS figures (Tables 4, 5, 7) beside ours. Every RMS below is "
         "recomputed from the run's timeseries.csv over all its rows, and checked against its "
-        "summary.json.",
+        "summary.json. The sentences quote one chattering index, TV(omega_c), the total "
+        "variation per second of the turn-rate command: the index the README, the sweep "
+        "figures and `afvsc tune`'s objective use; the tables give TV(v_c) beside it.",
         "",
     ]
     if problems:
@@ -188,20 +193,53 @@ def index_markdown(
         lines += _group_section(group, gf)
     for section in comparisons:  # the model beside the robot, per experiment
         lines += section
-    if sweeps:  # afvsc sweep folders: metrics against each grid axis, box plots over seeds
+    if sweeps:  # afvsc sweep folders: their data, metrics against each axis, box plots
         lines += ["## Sweeps", ""]
         for folder, paths in sweeps:
-            lines.append(f"- `{folder}` (sweep.csv, aggregate.md): {_links(paths) or 'no figures'}")
+            lines.append(f"- `{folder}`: {_named_links(paths) or 'no files'}")
         lines.append("")
         lines += [
             f"![{p}]({p})" for _, paths in sweeps for p in paths if p.endswith((".png", ".svg"))
         ]
         lines.append("")
+    for section in tunes:  # afvsc tune folders: convergence, gains
+        lines += section
     return "\n".join(lines)
 
 
 def _links(paths: list[str]) -> str:
     return ", ".join(f"[{p.rsplit('.', 1)[-1]}]({p})" for p in paths)
+
+
+def _named_links(paths: list[str]) -> str:
+    """Links grouped by file stem: `boxes` [png](..), [pdf](..); data files by their name."""
+    stems: dict[str, list[str]] = {}
+    for p in paths:
+        stems.setdefault(p.rsplit("/", 1)[-1].rsplit(".", 1)[0], []).append(p)
+    out = []
+    for stem, ps in stems.items():
+        data = [p for p in ps if p.endswith((".csv", ".md", ".json", ".yaml"))]
+        out += [f"[{p.rsplit('/', 1)[-1]}]({p})" for p in data]
+        shown = [p for p in ps if p not in data]
+        if shown:
+            out.append(f"{stem} {_links(shown)}")
+    return "; ".join(out)
+
+
+def tune_section(folder: str, doc: dict[str, object], paths: list[str]) -> list[str]:
+    """index.md's section on one `afvsc tune` folder: J before and after, its files."""
+    configured, tuned = doc.get("configured"), doc.get("tuned")
+    j0 = configured.get("j") if isinstance(configured, dict) else None
+    j = tuned.get("j") if isinstance(tuned, dict) else None
+    lines = [f"## Tune: `{folder}`", ""]
+    what = f"`{doc.get('controller', '?')}`, {doc.get('objective', '')}".rstrip(", ")
+    if isinstance(j0, int | float) and isinstance(j, int | float):
+        what += f"; J {j0:.4g} with the configured gains, {j:.4g} tuned"
+    lines += [f"Tuned {what}; {doc.get('generations', '?')} generation(s).", ""]
+    lines += [f"Files: {_named_links(paths)}.", ""]
+    lines += [f"![{p}]({p})" for p in paths if p.endswith((".png", ".svg"))]
+    lines.append("")
+    return lines
 
 
 def _group_section(group: Group, gf: GroupFiles) -> list[str]:

@@ -19,16 +19,18 @@ import numpy as np
 import yaml
 
 from ..errors import OutputError
+from ..statistics import wilson_interval
 from .comparison import SweepSample
+from .style import METRIC_LABELS, controller_styles, display_name
 
 if TYPE_CHECKING:  # matplotlib is imported only when drawing
     from matplotlib.figure import Figure
 
-PANELS: tuple[tuple[str, str], ...] = (
-    ("rms_xy_e", "RMS xy_e [m]"),
-    ("rms_theta_e", "RMS theta_e [rad]"),
-    ("chattering_omega_c", "chattering omega_c [rad/s²]"),
+PANELS: tuple[tuple[str, str], ...] = tuple(
+    (m, METRIC_LABELS[m]) for m in ("rms_xy_e", "rms_theta_e", "chattering_omega_c")
 )
+# A panel whose positive values span more than this factor is drawn on a log scale.
+LOG_SPREAD = 30.0
 MAX_BOXES = 24
 METRICS = ("rms_xy_e", "rms_theta_e")  # what a sweep gives the model beside the robot
 
@@ -98,11 +100,13 @@ def _axis_figure(rows: list[dict[str, str]], axis: str, values: list[Any], title
     labels = [f"{v:.12g}" if isinstance(v, float) else str(v) for v in values]
     numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
     xs = [float(v) for v in values] if numeric else list(range(len(values)))
-    fig = _figure(4.2 * len(PANELS), 3.6)
+    fig = _figure(4.2 * len(PANELS), 3.8)
     axes = fig.subplots(1, len(PANELS))
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    kinds = {r["controller"]: r.get("controller_kind", r["controller"]) for r in rows}
     for ax, (metric, ylabel) in zip(axes, PANELS):
-        for c in controllers:
+        seen: list[float] = []
+        for c, style in zip(controllers, controller_styles(controllers)):
             mean, lo, hi = [], [], []
             for label in labels:
                 vals = [
@@ -111,20 +115,34 @@ def _axis_figure(rows: list[dict[str, str]], axis: str, values: list[Any], title
                     if r["controller"] == c and r["status"] == "completed" and _same(r[axis], label)
                 ]
                 vals = [v for v in vals if math.isfinite(v)]
+                seen += vals
                 mean.append(float(np.mean(vals)) if vals else math.nan)
                 lo.append(min(vals) if vals else math.nan)
                 hi.append(max(vals) if vals else math.nan)
-            ax.plot(xs, mean, marker="o", label=c)
+            ax.plot(xs, mean, marker="o", color=style.color, linestyle=style.linestyle,
+                    label=display_name(c, kinds[c]))  # fmt: skip
             if any(h > low for h, low in zip(hi, lo)):
-                ax.fill_between(xs, lo, hi, alpha=0.2)
+                ax.fill_between(xs, lo, hi, color=style.color, alpha=0.2)
         ax.set_xlabel(axis)
         ax.set_ylabel(ylabel)
+        _log_if_spread(ax, seen)
         if not numeric:
-            ax.set_xticks(xs, labels)
+            ax.set_xticks(xs, labels, rotation=30, ha="right", fontsize=8)
         ax.grid(True, alpha=0.3)
-    axes[0].legend()
-    fig.suptitle(title + _failed_note(rows))
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title + _failed_note(rows), fontsize=11)
     return fig
+
+
+def _log_if_spread(ax: Any, values: Sequence[float], axis: str = "y") -> bool:
+    """A log scale where the positive values span more than LOG_SPREAD."""
+    pos = [v for v in values if math.isfinite(v) and v > 0]
+    if len(pos) != len([v for v in values if math.isfinite(v)]) or not pos:
+        return False
+    if max(pos) / min(pos) <= LOG_SPREAD:
+        return False
+    (ax.set_yscale if axis == "y" else ax.set_xscale)("log")
+    return True
 
 
 def _same(cell: str, label: str) -> bool:
@@ -137,7 +155,8 @@ def _same(cell: str, label: str) -> bool:
 
 
 def _box_figure(rows: list[dict[str, str]], axes_paths: list[str], title: str) -> Figure:
-    """Box plots across seeds per controller (and grid point, when there are few)."""
+    """Box plots across seeds per controller (and grid point, when there are few); where
+    runs can be lost, the lost share per box with its Wilson 95% interval."""
     keys = ["controller", *axes_paths]
     groups: dict[tuple[str, ...], list[dict[str, str]]] = {}
     for r in rows:
@@ -146,20 +165,55 @@ def _box_figure(rows: list[dict[str, str]], axes_paths: list[str], title: str) -
         keys, groups = ["controller"], {}
         for r in rows:
             groups.setdefault((r["controller"],), []).append(r)
-    names = ["\n".join(g) for g in groups]
-    fig = _figure(max(4.2, 0.6 * len(groups)) * len(PANELS), 4.0)
-    axes = fig.subplots(1, len(PANELS))
-    for ax, (metric, ylabel) in zip(axes, PANELS):
-        data = []
-        for members in groups.values():
-            vals = [_value(r[metric]) for r in members if r["status"] == "completed"]
-            data.append([v for v in vals if math.isfinite(v)] or [math.nan])
-        ax.boxplot(data)
-        ax.set_xticks(range(1, len(names) + 1), names, fontsize=7)
+    kinds = {r["controller"]: r.get("controller_kind", r["controller"]) for r in rows}
+    names = [
+        "\n".join([display_name(g[0], kinds[g[0]]), *(f"{k.rsplit('.', 1)[-1]} = {v}"
+                                                       for k, v in zip(keys[1:], g[1:]))])
+        for g in groups
+    ]  # fmt: skip
+    lost = "lost" in rows[0]
+    panels = [*PANELS, ("lost", "lost share")] if lost else list(PANELS)
+    fig = _figure(max(3.6, 0.55 * len(groups) + 1.2) * len(panels), 4.4)
+    axes = fig.subplots(1, len(panels))
+    colours = [s.color for s in controller_styles([g[0] for g in groups])]
+    ticks = range(1, len(names) + 1)
+    for ax, (metric, ylabel) in zip(axes, panels):
+        if metric == "lost":
+            _lost_bars(ax, list(groups.values()), colours)
+        else:
+            data = []
+            for members in groups.values():
+                vals = [_value(r[metric]) for r in members if r["status"] == "completed"]
+                data.append([v for v in vals if math.isfinite(v)] or [math.nan])
+            ax.boxplot(data)
+            _log_if_spread(ax, [v for d in data for v in d])
+        ax.set_xticks(ticks, names, rotation=30, ha="right", fontsize=8)
         ax.set_ylabel(ylabel)
         ax.grid(True, axis="y", alpha=0.3)
-    fig.suptitle(title + _failed_note(rows))
+    fig.suptitle(title + _failed_note(rows), fontsize=11)
     return fig
+
+
+def lost_share(members: Sequence[dict[str, str]]) -> tuple[int, int]:
+    """(lost, completed) among a box's runs; a run with no lost value is not counted."""
+    flags = [_value(r.get("lost", "")) for r in members if r["status"] == "completed"]
+    known = [f for f in flags if math.isfinite(f)]
+    return sum(f > 0.5 for f in known), len(known)
+
+
+def _lost_bars(ax: Any, boxes: list[list[dict[str, str]]], colours: list[str]) -> None:
+    """The lost share per box, a bar with its Wilson 95% interval (error bars)."""
+    for i, (members, colour) in enumerate(zip(boxes, colours), start=1):
+        k, n = lost_share(members)
+        share = k / n if n else math.nan
+        lo, hi = wilson_interval(k, n)
+        ax.bar(i, share, color=colour, alpha=0.7, width=0.6)
+        ax.errorbar(i, share if n else 0.5, yerr=[[share - lo if n else 0.5], [hi - share if n else 0.5]],
+                    color="black", capsize=3, linewidth=1)  # fmt: skip
+        ax.annotate(f"{k}/{n}", (i, hi), textcoords="offset points", xytext=(0, 3), ha="center",
+                    fontsize=7)  # fmt: skip
+    ax.set_ylim(0, 1.12)
+    ax.set_title("lost share, Wilson 95% interval", fontsize=9)
 
 
 def draw_sweep(sweep_dir: Path, out_dir: Path, formats: Sequence[str] = ("png",)) -> list[Path]:
@@ -176,7 +230,7 @@ def draw_sweep(sweep_dir: Path, out_dir: Path, formats: Sequence[str] = ("png",)
         fig = _axis_figure(rows, axis, values, title)
         written += _save(fig, out_dir, f"vs-{_slug(axis)}", formats)
     if (spec.get("seeds") or 0) > 1:
-        fig = _box_figure(rows, list(grid), f"{title}: spread over {spec['seeds']} seeds")
+        fig = _box_figure(rows, list(grid), title)
         written += _save(fig, out_dir, "boxes", formats)
     return written
 

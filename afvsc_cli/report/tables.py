@@ -12,6 +12,7 @@ import numpy as np
 
 from ..paper import CLAIMS, RMS_TABLES, Claim, paper_rms
 from .runs import Run
+from .style import display_name
 
 SCENARIO_ORDER = ("ideal", "realistic", "experimental")
 KIND_ORDER = ("vsc", "afvsc")
@@ -25,6 +26,7 @@ class Group:
     scenario: str
     runs: list[Run]
     robot: bool = False  # runs on a robot (run-robot), never mixed with simulated ones
+    aim: str = ""  # how the report was aimed (time window, controllers), echoed on the page
 
     @property
     def title(self) -> str:
@@ -63,6 +65,7 @@ class Table:
     cells: list[tuple[str, ...]]
     raw: list[tuple[str, ...]]
     caption: str
+    latex_head: tuple[str, ...] = ()  # LaTeX header rows (math, \cmidrule); else the headers
 
 
 def safe_name(name: str) -> str:
@@ -101,8 +104,14 @@ def _raw(x: float | None) -> str:
     return "" if x is None else repr(float(x))
 
 
+def run_name(run: Run) -> str:
+    """A run's name in tables and figures: the paper's for its controller, else its label."""
+    return display_name(run.controller, run.kind) if run.label == run.controller else run.label
+
+
 def rms_table(group: Group) -> Table:
-    """RMS of xy_e and theta_e, ours beside the paper's, with the ratio ours/paper."""
+    """RMS of xy_e and theta_e per controller, ours beside the paper's (as its Tables 4, 5,
+    7 print them); the CSV adds the ratio ours/paper, status, run length, rows and folder."""
     cells: list[tuple[str, ...]] = []
     raw: list[tuple[str, ...]] = []
     for r in group.runs:
@@ -110,29 +119,26 @@ def rms_table(group: Group) -> Table:
         pxy, pth = (p[1], p[2]) if p else (None, None)
         qxy = r.rms_xy_e / pxy if pxy else None
         qth = r.rms_theta_e / pth if pth else None
-        common = (r.label, r.kind, r.status)
         cells.append((
-            *common, _f(r.rms_xy_e, ".4f"), _f(pxy, ".4f"), _f(qxy, ".2f"),
-            _f(r.rms_theta_e, ".4f"), _f(pth, ".4f"), _f(qth, ".2f"),
-            _f(r.duration, "g"), str(r.rows), r.rel,
+            run_name(r), _f(r.rms_xy_e, ".4f"), _f(pxy, ".4f"), _f(r.rms_theta_e, ".4f"),
+            _f(pth, ".4f"),
         ))  # fmt: skip
         raw.append((
-            *common, _raw(r.rms_xy_e), _raw(pxy), _raw(qxy), _raw(r.rms_theta_e), _raw(pth),
-            _raw(qth), p[0] if p else "", _raw(r.duration), str(r.rows), r.rel,
+            r.label, r.kind, r.status, _raw(r.rms_xy_e), _raw(pxy), _raw(qxy),
+            _raw(r.rms_theta_e), _raw(pth), _raw(qth), p[0] if p else "", _raw(r.duration),
+            str(r.rows), r.rel,
         ))  # fmt: skip
     table = group.paper_table
     caption = (
-        f"RMS of the errors, ours beside the paper's {table} ({group.scenario} scenario); "
-        "ratio = ours / paper; RMS over all rows of the run"
+        f"RMS of the errors over the whole run, ours beside the paper's {table} "
+        f"({group.scenario} scenario)"
         if table
-        else f"RMS of the errors ({group.scenario} scenario; the paper has no table for it)"
+        else f"RMS of the errors over the whole run ({group.scenario} scenario; the paper "
+        "has no table for it)"
     )
     return Table(
         title=f"{group.title}: RMS of the errors",
-        headers=(
-            "controller", "kind", "status", "RMS xy_e [m]", "paper [m]", "ratio",
-            "RMS theta_e [rad]", "paper [rad]", "ratio", "run length [s]", "rows", "run folder",
-        ),
+        headers=("controller", "RMS xy_e [m]", "paper [m]", "RMS θ_e [rad]", "paper [rad]"),
         csv_headers=(
             "controller", "kind", "status", "rms_xy_e_m", "paper_rms_xy_e_m", "ratio_xy_e",
             "rms_theta_e_rad", "paper_rms_theta_e_rad", "ratio_theta_e", "paper_table",
@@ -141,11 +147,18 @@ def rms_table(group: Group) -> Table:
         cells=cells,
         raw=raw,
         caption=caption,
+        latex_head=(
+            r" & \multicolumn{2}{c}{RMS $\|(x_e, y_e)\|$ [m]} & "
+            r"\multicolumn{2}{c}{RMS $\theta_e$ [rad]} \\",
+            r"\cmidrule(lr){2-3} \cmidrule(lr){4-5}",
+            r"Controller & ours & paper & ours & paper \\",
+        ),
     )  # fmt: skip
 
 
 def chattering_table(group: Group) -> Table:
-    """Chattering indices (total variation per second, from summary.json) and peak commands."""
+    """Chattering indices (total variation per second, from summary.json) and peak commands;
+    the CSV adds status, what the paper says, run length and folder."""
     claim = group.claim
     cells: list[tuple[str, ...]] = []
     raw: list[tuple[str, ...]] = []
@@ -157,21 +170,19 @@ def chattering_table(group: Group) -> Table:
             said = "smooth"
         mv = float(np.max(np.abs(r.column("v_c"))))
         mw = float(np.max(np.abs(r.column("omega_c"))))
-        common = (r.label, r.kind, r.status)
         cells.append((
-            *common, _f(r.chattering_v_c, ".4g"), _f(r.chattering_omega_c, ".4g"),
-            _f(mv, ".4g"), _f(mw, ".4g"), said or "-", _f(r.duration, "g"), r.rel,
+            run_name(r), _f(r.chattering_v_c, ".4g"), _f(r.chattering_omega_c, ".4g"),
+            _f(mv, ".4g"), _f(mw, ".4g"), said or "-",
         ))  # fmt: skip
         raw.append((
-            *common, _raw(r.chattering_v_c), _raw(r.chattering_omega_c), _raw(mv), _raw(mw),
-            said, _raw(r.duration), r.rel,
+            r.label, r.kind, r.status, _raw(r.chattering_v_c), _raw(r.chattering_omega_c),
+            _raw(mv), _raw(mw), said, _raw(r.duration), r.rel,
         ))  # fmt: skip
     return Table(
         title=f"{group.title}: chattering",
         headers=(
-            "controller", "kind", "status", "TV(v_c) [m/s²]", "TV(omega_c) [rad/s²]",
-            "max |v_c| [m/s]", "max |omega_c| [rad/s]", "paper says", "run length [s]",
-            "run folder",
+            "controller", "TV(v_c) [m/s²]", "TV(ω_c) [rad/s²]", "max |v_c| [m/s]",
+            "max |ω_c| [rad/s]", "paper says",
         ),
         csv_headers=(
             "controller", "kind", "status", "chattering_v_c", "chattering_omega_c",
@@ -182,6 +193,10 @@ def chattering_table(group: Group) -> Table:
         caption=(
             "Chattering index TV = sum |u[k+1] - u[k]| / run length (summary.json): a smooth "
             "command scores about its swing per lap, one switching by g every sample 2 g / dt"
+        ),
+        latex_head=(
+            r"Controller & $\mathrm{TV}(v_c)$ [m/s$^2$] & $\mathrm{TV}(\omega_c)$ [rad/s$^2$] & "
+            r"$\max |v_c|$ [m/s] & $\max |\omega_c|$ [rad/s] & paper says \\",
         ),
     )  # fmt: skip
 
@@ -224,7 +239,7 @@ def to_csv(table: Table) -> str:
 _LATEX_SPECIAL = {
     "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
     "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
-    "²": r"\textsuperscript{2}", "|": r"\textbar{}",
+    "²": r"\textsuperscript{2}", "|": r"\textbar{}", "θ": r"$\theta$", "ω": r"$\omega$",
 }  # fmt: skip
 
 
@@ -243,9 +258,10 @@ def to_latex(table: Table, label: str) -> str:
         f"  \\label{{{label}}}",
         f"  \\begin{{tabular}}{{{spec}}}",
         r"    \toprule",
-        "    " + " & ".join(latex_escape(h) for h in table.headers) + r" \\",
+        *(f"    {line}" for line in table.latex_head
+          or [" & ".join(latex_escape(h) for h in table.headers) + r" \\"]),
         r"    \midrule",
-    ]
+    ]  # fmt: skip
     lines += ["    " + " & ".join(latex_escape(c) for c in cells) + r" \\" for cells in table.cells]
     lines += [r"    \bottomrule", r"  \end{tabular}", r"\end{table}", ""]
     return "\n".join(lines)

@@ -1,0 +1,114 @@
+"""How the report names and draws things, in one place: controllers' display names (as the
+paper writes them), one colour and line style per controller across every figure, and the
+quantities' mathtext labels with their units. Pure (no matplotlib import)."""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass
+
+# Controller kind -> display name; the paper writes VSC and AFVSC. One mapping, to be
+# pointed at a controller registry when there is one.
+DISPLAY_NAMES: dict[str, str] = {
+    "vsc": "VSC",
+    "afvsc": "AFVSC",
+    "vsc_boundary_layer": "VSC, boundary layer",
+    "kanayama": "Kanayama",
+    "super_twisting": "super-twisting",
+}
+# The remedies of AFVSC's windup and the sampled Kanayama keep their kind's name plus theirs.
+VARIANTS: dict[str, str] = {
+    "afvsc_leakage": "AFVSC, leakage",
+    "afvsc_projection": "AFVSC, projection",
+    "afvsc_conditional": "AFVSC, conditional",
+    "afvsc_dead_zone": "AFVSC, dead zone",
+    "kanayama_sampled": "Kanayama, sampled",
+}
+
+
+def display_name(controller: str, kind: str) -> str:
+    """The name a figure or table prints: the paper's for its kinds, else the config's."""
+    if controller in VARIANTS:
+        return VARIANTS[controller]
+    if controller == kind and kind in DISPLAY_NAMES:
+        return DISPLAY_NAMES[kind]
+    return controller
+
+
+@dataclass(frozen=True)
+class LineStyle:
+    color: str
+    linestyle: str | tuple[int, tuple[int, ...]]
+
+
+# Fixed styles for the configured controllers (colour-blind-safe order of tab10 first),
+# so VSC is the same blue and AFVSC the same red in every figure of every group.
+_FIXED: dict[str, LineStyle] = {
+    "vsc": LineStyle("C0", "-"),
+    "afvsc": LineStyle("C3", "-"),
+    "vsc_boundary_layer": LineStyle("C2", "--"),
+    "kanayama": LineStyle("C1", "-."),
+    "kanayama_sampled": LineStyle("C5", (0, (5, 1))),
+    "super_twisting": LineStyle("C4", ":"),
+    "afvsc_leakage": LineStyle("C6", "--"),
+    "afvsc_projection": LineStyle("C8", "-."),
+    "afvsc_conditional": LineStyle("C9", ":"),
+    "afvsc_dead_zone": LineStyle("C7", (0, (3, 1, 1, 1, 1, 1))),
+}
+_SPARE = [
+    LineStyle(f"C{i}", ls)
+    for ls in ("--", "-.", ":", (0, (5, 1)))
+    for i in (1, 2, 4, 5, 6, 7, 8, 9)
+]
+
+
+def controller_styles(controllers: list[str]) -> list[LineStyle]:
+    """Each controller's colour and line style: fixed for the configured ones, else picked
+    from its name (the same name gets the same style wherever no other takes it first);
+    no two of the list share one."""
+    taken = {_FIXED[c] for c in controllers if c in _FIXED}
+    out = []
+    for c in controllers:
+        if c in _FIXED:
+            out.append(_FIXED[c])
+            continue
+        start = zlib.crc32(c.encode()) % len(_SPARE)
+        free = [
+            s for k in range(len(_SPARE)) if (s := _SPARE[(start + k) % len(_SPARE)]) not in taken
+        ]
+        style = free[0] if free else _SPARE[start]
+        taken.add(style)
+        out.append(style)
+    return out
+
+
+# column -> mathtext label with its unit in brackets
+LABELS: dict[str, str] = {
+    "t": r"$t$ [s]",
+    "x": r"$x$ [m]",
+    "y": r"$y$ [m]",
+    "x_e": r"$x_e$ [m]",
+    "y_e": r"$y_e$ [m]",
+    "xy_e": r"$\|(x_e, y_e)\|$ [m]",
+    "theta_e": r"$\theta_e$ [rad]",
+    "v_r": r"$v_r$ [m/s]",
+    "omega_r": r"$\omega_r$ [rad/s]",
+    "v_c": r"$v_c$ [m/s]",
+    "omega_c": r"$\omega_c$ [rad/s]",
+    "v": r"$v$ [m/s]",
+    "omega": r"$\omega$ [rad/s]",
+    "sigma1": r"$\sigma_1,\ \sigma_1^*$ [m]",
+    "sigma2": r"$\sigma_2,\ \sigma_2^*$ [rad]",
+    "v_e": r"$v_e,\ \mathrm{comp}_1$ [m/s]",
+    "omega_e": r"$\omega_e,\ \mathrm{comp}_2$ [rad/s]",
+}
+# metric column of summary.json / sweep.csv -> mathtext label with its unit
+METRIC_LABELS: dict[str, str] = {
+    "rms_xy_e": r"RMS $\|(x_e, y_e)\|$ [m]",
+    "rms_theta_e": r"RMS $\theta_e$ [rad]",
+    "chattering_v_c": r"TV$(v_c)$ [m/s$^2$]",
+    "chattering_omega_c": r"TV$(\omega_c)$ [rad/s$^2$]",
+}
+# The one chattering index the report quotes in its sentences: TV of omega_c, the index the
+# README, the sweep figures and tune's objective use (the table gives both).
+QUOTED_CHATTERING = "omega_c"
