@@ -73,10 +73,10 @@ def table_rows(path: Path) -> dict[str, dict[str, str]]:
 
 
 def markdown_rows(path: Path) -> dict[str, list[str]]:
-    """Run folder -> cells of each body row of a Markdown table."""
+    """Controller name as printed -> cells of each body row of a Markdown table."""
     lines = [ln for ln in path.read_text().splitlines() if ln.startswith("| ")][1:]
     rows = [[c.strip() for c in ln.strip("|").split(" | ")] for ln in lines]
-    return {row[-1]: row for row in rows}
+    return {row[0]: row for row in rows}
 
 
 def png_size(path: Path) -> tuple[int, int]:
@@ -122,8 +122,10 @@ def test_rms_tables_equal_what_the_csvs_give(results):
             assert float(row["rms_theta_e_rad"]) == pytest.approx(th, rel=1e-12)
             assert int(row["rows"]) == len(cols["t"]) == 1000
             assert float(row["duration_s"]) == pytest.approx(5.0)
-            assert md[rel][3] == f"{xy:.4f}" and md[rel][6] == f"{th:.4f}"
-            assert md[rel][9] == "5" and md[rel][10] == "1000"
+            name = {"vsc": "VSC", "afvsc": "AFVSC"}[row["kind"]]
+            assert md[name][1] == f"{xy:.4f}" and md[name][3] == f"{th:.4f}"
+            assert len(md[name]) == 5  # status, run length, rows, folder: the csv only
+        assert "status" not in (folder / "rms.md").read_text()
 
 
 def test_paper_values_sit_beside_the_matching_scenario(results):
@@ -147,18 +149,24 @@ def test_paper_values_sit_beside_the_matching_scenario(results):
         assert not any(f"{v:.4f}" in md_text for v in others - mine), (scenario, md_text)
         tables = [t for s, (t, _) in PAPER.items() if s != scenario]
         assert not any(t in md_text for t in tables), (scenario, md_text)
-    noisy = markdown_rows(base / "report" / "eight" / "noisy" / "rms.md")["eight/noisy/st"]
-    assert noisy[1:5] == ["super_twisting", "aborted", noisy[3], "-"]
+    noisy = markdown_rows(base / "report" / "eight" / "noisy" / "rms.md")["st"]
+    assert noisy[2] == noisy[4] == "-"
+    assert (
+        table_rows(base / "report" / "eight" / "noisy" / "rms.csv")["eight/noisy/st"]["status"]
+        == "aborted"
+    )
 
 
 def test_latex_tables_use_booktabs_and_our_numbers(results):
     base, _ = results
     tex = (base / "report" / "eight" / "ideal" / "rms.tex").read_text()
     assert all(cmd in tex for cmd in (r"\toprule", r"\midrule", r"\bottomrule", r"\caption"))
-    assert "0.0358" in tex and "Table 4" in tex and r"xy\_e" in tex
-    for line in tex.splitlines():
-        if line.strip().startswith(("vsc", "afvsc")):
-            assert line.count("&") == 11 and line.rstrip().endswith(r"\\")
+    assert "0.0358" in tex and "Table 4" in tex and r"$\theta_e$" in tex and r"\cmidrule" in tex
+    rows = [ln for ln in tex.splitlines() if ln.strip().startswith(("VSC", "AFVSC"))]
+    assert len(rows) == 2
+    for line in rows:  # controller, ours and the paper's per RMS: five columns
+        assert line.count("&") == 4 and line.rstrip().endswith(r"\\")
+    assert "completed" not in tex and "eight/ideal" not in tex
 
 
 def test_chattering_table_is_the_summary_index(results):
@@ -214,7 +222,8 @@ def test_matplotlib_is_only_imported_by_the_report_figures():
     users = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "afvsc_cli").rglob("*.py")
                    if re.search(r"^\s*(import|from) matplotlib", p.read_text(), re.M))  # fmt: skip
     assert users == ["afvsc_cli/report/beta_figures.py", "afvsc_cli/report/comparison_figures.py",
-                     "afvsc_cli/report/figures.py", "afvsc_cli/report/sweep_figures.py"]  # fmt: skip
+                     "afvsc_cli/report/figures.py", "afvsc_cli/report/sweep_figures.py",
+                     "afvsc_cli/report/tune_figures.py"]  # fmt: skip
 
 
 # ---- bad input -------------------------------------------------------------------------

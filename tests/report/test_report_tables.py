@@ -126,15 +126,15 @@ def test_group_folder_is_a_safe_path():
 
 
 def test_chattering_wording_goes_the_way_the_numbers_go():
-    """eight/realistic as measured: the paper has VSC chattering, ours has AFVSC's v_c
-    chattering 56 times more than VSC's: said so, not 'less than 10 times'."""
+    """The sentence quotes TV(omega_c) alone, whatever v_c does, in the direction the numbers
+    go: AFVSC's omega_c chattering 20 times VSC's is said so, not 'less than 10 times'."""
     out = verdicts(
-        run("vsc", "realistic", tv=(0.2611, 1.0)), run("afvsc", "realistic", tv=(14.74, 2.0))
+        run("vsc", "realistic", tv=(50.0, 1.0)), run("afvsc", "realistic", tv=(0.1, 20.0))
     )
     (line,) = [v for v in out if "TV(" in v]
     assert line == (
         "**Differs in kind:** the paper finds VSC's commands chatter and AFVSC's smooth; in ours "
-        "it is the other way round: AFVSC's TV is 56.5 times VSC's (TV(v_c) VSC 0.2611, AFVSC 14.74)."
+        "it is the other way round: AFVSC's TV is 20 times VSC's (TV(omega_c) VSC 1, AFVSC 20)."
     )
     same = verdicts(run("vsc", tv=(3.0, 4.0)), run("afvsc", tv=(1.0, 1.0)))[2]
     assert same.startswith("**Differs in kind:**") and "of the same order" in same
@@ -158,7 +158,7 @@ def test_ours_over_the_paper_is_called_degree_only_within_a_factor_two():
     far = verdicts(run("vsc", xy=0.03, th=1.331, tv=(9, 90)), run("afvsc", xy=0.0317, th=0.0462))
     assert far[-1] == (
         "Ours / paper over the 4 RMS figure(s) the paper gives: 0.56-18.36; 1 of them beyond a "
-        "factor 2, the farthest `vsc`'s RMS theta_e at 18.36 times the paper's: more than a "
+        "factor 2, the farthest vsc's RMS theta_e at 18.36 times the paper's: more than a "
         "difference of degree."
     )
 
@@ -195,7 +195,9 @@ def test_fig12_marks_clipped_runs_and_keeps_six_lines_apart():
     runs.append(_velocity_run("wound", 40.0 * np.sin(3 * t), "afvsc"))
     fig = draw_velocities(Group("e", "realistic", runs))
     labels = [x.get_text() for x in fig.legends[0].get_texts()]
-    assert "wound (clipped)" in labels and "c0" in labels and "c0 (clipped)" not in labels
+    wound = next(x for x in labels if x.startswith("wound"))
+    assert wound.startswith("wound (clipped; $v_c$ in [-40") and wound.endswith("m/s)")
+    assert "c0" in labels and not any(x.startswith("c0 (clipped") for x in labels)
     top = fig.axes[0]
     assert top.get_ylim()[1] < 1.0  # the five calm runs fill the panel
     styles = {(str(ln.get_color()), str(ln.get_linestyle())) for ln in top.get_lines()[:6]}
