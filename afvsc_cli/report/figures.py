@@ -584,6 +584,7 @@ def draw_compensation(group: Group, into: Into = None) -> Figure | SubFigure:
     cols, rows = min(n, PANELS_PER_ROW), -(-n // PANELS_PER_ROW)
     fig, margins = _figure(max(7.0, 5.6 * cols), 1.6 + 4.9 * rows, 2, into)
     margins["wspace"] = 0.45
+    margins["hspace"] = 0.38 if rows == 1 else 0.55  # room for a row's time axis and titles
     gs = fig.add_gridspec(2 * rows, 2 * cols, width_ratios=(2.6, 1) * cols, **margins)
     span = zoom_span([(r.column("t"), r.column("omega_c")) for r in group.runs])
     t_end = transient_end(group)

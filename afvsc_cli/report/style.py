@@ -55,29 +55,33 @@ _FIXED: dict[str, LineStyle] = {
     "afvsc_conditional": LineStyle("C9", ":"),
     "afvsc_dead_zone": LineStyle("C7", (0, (3, 1, 1, 1, 1, 1))),
 }
-_SPARE = [
-    LineStyle(f"C{i}", ls)
-    for ls in ("--", "-.", ":", (0, (5, 1)))
-    for i in (1, 2, 4, 5, 6, 7, 8, 9)
-]
+_SPARE_COLOURS = ("C1", "C2", "C4", "C5", "C6", "C7", "C8", "C9")
+_SPARE_DASHES: tuple[str | tuple[int, tuple[int, ...]], ...] = (
+    "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)),
+)  # fmt: skip
+# 8 colours x 5 dashes, neighbours differing in both (8 and 5 are coprime)
+_SPARE = [LineStyle(_SPARE_COLOURS[i % 8], _SPARE_DASHES[i % 5]) for i in range(40)]
 
 
 def controller_styles(controllers: list[str]) -> list[LineStyle]:
     """Each controller's colour and line style: fixed for the configured ones, else picked
-    from its name (the same name gets the same style wherever no other takes it first);
-    no two of the list share one."""
-    taken = {_FIXED[c] for c in controllers if c in _FIXED}
+    from its name (the same name gets the same style wherever no other takes it first),
+    preferring a colour and a dash pattern no other controller of the list has."""
+    taken = [_FIXED[c] for c in controllers if c in _FIXED]
     out = []
     for c in controllers:
         if c in _FIXED:
             out.append(_FIXED[c])
             continue
         start = zlib.crc32(c.encode()) % len(_SPARE)
-        free = [
-            s for k in range(len(_SPARE)) if (s := _SPARE[(start + k) % len(_SPARE)]) not in taken
-        ]
-        style = free[0] if free else _SPARE[start]
-        taken.add(style)
+        order = [_SPARE[(start + k) % len(_SPARE)] for k in range(len(_SPARE))]
+        colours, dashes = {s.color for s in taken}, {s.linestyle for s in taken}
+        style = next(
+            (s for s in order if s.color not in colours and s.linestyle not in dashes),
+            next((s for s in order if s.color not in colours),
+                 next((s for s in order if s not in taken), order[0])),
+        )  # fmt: skip
+        taken.append(style)
         out.append(style)
     return out
 

@@ -122,7 +122,7 @@ def test_rms_tables_equal_what_the_csvs_give(results):
             assert float(row["rms_theta_e_rad"]) == pytest.approx(th, rel=1e-12)
             assert int(row["rows"]) == len(cols["t"]) == 1000
             assert float(row["duration_s"]) == pytest.approx(5.0)
-            name = {"vsc": "VSC", "afvsc": "AFVSC"}[row["kind"]]
+            name = {"vsc": "VSC", "afvsc": "AFVSC"}.get(row["kind"], row["controller"])
             assert md[name][1] == f"{xy:.4f}" and md[name][3] == f"{th:.4f}"
             assert len(md[name]) == 5  # status, run length, rows, folder: the csv only
         assert "status" not in (folder / "rms.md").read_text()

@@ -9,6 +9,7 @@ from afvsc_cli.report.build import parse_formats
 from afvsc_cli.report.figures import MAX_POINTS, _thin
 from afvsc_cli.report.index import findings
 from afvsc_cli.report.runs import Run, find_run_folders
+from afvsc_cli.report.style import controller_styles
 from afvsc_cli.report.tables import Group, Table, group_runs, rms_table, to_latex, to_markdown
 from afvsc_cli.sim.simulator import COLUMNS
 
@@ -200,8 +201,10 @@ def test_fig12_marks_clipped_runs_and_keeps_six_lines_apart():
     assert "c0" in labels and not any(x.startswith("c0 (clipped") for x in labels)
     top = fig.axes[0]
     assert top.get_ylim()[1] < 1.0  # the five calm runs fill the panel
-    styles = {(str(ln.get_color()), str(ln.get_linestyle())) for ln in top.get_lines()[:6]}
-    assert len(styles) == 6 and len({s[1] for s in styles}) >= 4
+    colours = {str(ln.get_color()) for ln in top.get_lines()[:6]}
+    assert len(colours) == 6  # six lines, six colours
+    styles = controller_styles([r.label for r in runs])  # and apart by their dash pattern
+    assert len({s.linestyle for s in styles}) >= 4
 
 
 def test_beta_figure_labels_its_y_axes():
