@@ -290,9 +290,14 @@ def test_a_figure_drawn_into_ones_own(eight):
     assert afvsc.tracking_figure(results, fig=left) is left
     assert len(left.axes) == 4 and fig.axes[:4] == left.axes
     labels = left.legends[0].get_texts()
-    assert [t.get_text() for t in labels] == ["reference", "vsc", "afvsc"]
+    assert [t.get_text() for t in labels] == ["reference", "VSC", "AFVSC", "start", "end"]
     renamed = afvsc.tracking_figure({"m = 120 kg": results["vsc"]}, fig=right)
-    assert [t.get_text() for t in renamed.legends[0].get_texts()] == ["reference", "m = 120 kg"]
+    assert [t.get_text() for t in renamed.legends[0].get_texts()] == [
+        "reference",
+        "m = 120 kg",
+        "start",
+        "end",
+    ]
 
 
 def _public_members(obj: object) -> list[tuple[str, object]]:
