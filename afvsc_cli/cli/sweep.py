@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -60,9 +61,7 @@ def sweep_command(
     aggregate.csv, aggregate.md and sweep.yaml under OUT/<experiment>/sweep/<name>/."""
     experiment = load_experiment(config)
     # imported here: a bad config answers before numpy and the models load
-    from rich.console import Console
-
-    from ..sim.budget import check_study, duration_field
+    from ..sim.budget import check_duration, check_study, duration_field
     from ..sim.run_folders import check_out_dir
     from ..studies.executors import evaluate, make_executor, plan
     from ..studies.sweep import build_spec, variants
@@ -71,14 +70,19 @@ def sweep_command(
         aggregate,
         check_sweep_dir,
         dump_yaml,
+        no_effect,
         rows,
         spec_document,
         to_csv,
         to_markdown,
     )
-    from .progress import progress_console, run_progress
+    from .progress import progress_console, results_console, run_progress
 
     spec = build_spec(str(config), experiment.sweep, set_ or (), seeds, controller or (), name)
+    try:
+        check_duration(experiment, duration)
+    except ConfigError as exc:
+        raise ConfigError(f"{config}: {exc}") from None
     runs = variants(experiment, spec, str(config), duration)
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers: must be >= 1, got {workers}")
@@ -113,16 +117,20 @@ def sweep_command(
                 close()
         table = rows(spec, runs, outcomes)
         agg = aggregate(spec, table)
+        unchanged = no_effect(spec, table)
         title = f"{experiment.name}: sweep {target.name} ({len(runs)} runs)"
         folder.write_text("sweep.csv", to_csv(table))
         folder.write_text("aggregate.csv", to_csv(agg))
-        folder.write_text("aggregate.md", to_markdown(spec, agg, title))
-        folder.write_text(
-            "sweep.yaml", dump_yaml(spec_document(spec, str(config), experiment, len(runs)))
-        )
+        folder.write_text("aggregate.md", to_markdown(spec, agg, title, unchanged))
+        document = spec_document(spec, str(config), experiment, len(runs), unchanged)
+        folder.write_text("sweep.yaml", dump_yaml(document))
         folder.commit()
     wall = time.perf_counter() - started
-    _print_summary(Console(), spec, runs, outcomes, table, agg, reasons, target, wall, title)
+    _print_summary(
+        results_console(), spec, runs, outcomes, table, agg, reasons, target, wall, title
+    )
+    for u in unchanged:  # after the table: the last thing read
+        print(f"afvsc: warning: {u['note']}", file=sys.stderr, flush=True)
 
 
 SHOWN = (("rms_xy_e", "RMS xy_e\n[m]"), ("rms_theta_e", "RMS theta_e\n[rad]"),
@@ -150,15 +158,17 @@ def summary_table(
 
     axes = [a.path for a in spec.axes if len(a.values) > 1]  # one value: in the caption
     table = Table(title=title)
-    table.add_column("controller", overflow="fold", min_width=10)
+    table.add_column("controller", no_wrap=True, min_width=10)  # names never broken or cut
     for path in axes:
-        table.add_column(escape(path), overflow="fold")
+        table.add_column(escape(path), no_wrap=True)
     if spec.seeds:
-        table.add_column("runs", justify="right")
+        table.add_column("runs", justify="right", no_wrap=True)
     for _, header in SHOWN:
-        table.add_column(escape(header), justify="right")
+        table.add_column(escape(header), justify="right", no_wrap=True)
     if spec.seeds:
-        table.add_column("lost", justify="right")  # xy_e above 0.5 m for > 10 s (summary.py)
+        table.add_column(
+            "lost", justify="right", no_wrap=True
+        )  # xy_e above 0.5 m for > 10 s (summary.py)
         groups: dict[tuple[Any, ...], dict[str, dict[str, Any]]] = {}
         for r in agg:
             groups.setdefault(tuple(r[k] for k in ("controller", *axes)), {})[r["metric"]] = r
@@ -207,7 +217,9 @@ def _print_summary(
     wall: float,
     title: str,
 ) -> None:
-    console.print(summary_table(spec, table_rows, agg, title))
+    from .progress import print_table
+
+    print_table(console, summary_table(spec, table_rows, agg, title))
     failed = [o for o in outcomes if o.status == "failed"]
     single = sum(o.engine == "single" for o in outcomes)
     if single and reasons:
@@ -220,4 +232,4 @@ def _print_summary(
             f"first: run {failed[0].index}: {failed[0].message}",
             highlight=False,
         )
-    console.print(f"{len(runs)} runs in {wall:.1f} s: {target}", highlight=False)
+    console.print(f"{len(runs)} runs in {wall:.1f} s: {target}", highlight=False, soft_wrap=True)
