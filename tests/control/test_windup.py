@@ -10,7 +10,7 @@ from afvsc_cli.config import Experiment, load_experiment
 from afvsc_cli.control.afvsc import AfvscController, Remedies
 from afvsc_cli.control.kanayama import KanayamaController
 from afvsc_cli.control.registry import build_controller
-from afvsc_cli.errors import ConfigError, OutputError
+from afvsc_cli.errors import ConfigError, OutputError, SimulationError
 from afvsc_cli.ops import ARRAY
 from afvsc_cli.report.beta_figures import draw_beta
 from afvsc_cli.report.build import build_report
@@ -71,13 +71,17 @@ def limits_runs(windup):
 
 
 def test_on_amrisim_like_handling_the_outcome_depends_on_the_timing(windup):
-    """Seeds draw the timing: VSC tracks in every one, AFVSC as published not in all."""
+    """Seeds draw the timing: VSC tracks in every one, AFVSC as published not in all. A run
+    stopped at the singular region of (18) counts as lost, as it does in a sweep."""
     lost = {"vsc": [], "afvsc": []}
     for seed in range(12):
         data = apply_overrides(windup.as_dict(), [("disturbances.seed", seed)])
         exp = Experiment.model_validate(data)
         for name in lost:
-            lost[name].append(simulate(exp.for_controller(name)).summary()["lost"])
+            try:
+                lost[name].append(simulate(exp.for_controller(name)).summary()["lost"])
+            except SimulationError:
+                lost[name].append(True)
     assert sum(lost["vsc"]) == 0
     assert 0 < sum(lost["afvsc"]) < 12
 
