@@ -14,20 +14,13 @@ from rich.text import Text
 
 from ..errors import ConfigError
 from ..robot.client import Peer
+from ..robot.clock import CLOCK, rate_from_environment
 from ..robot.control_loop import LiveStatus
 from ..robot.session import Interrupted, SessionOptions, SessionResult, Tracking, run_session
 from ..sim.budget import check_duration, check_robot_run, duration_field
-from .common import SetOption, fail, load_config, reports_errors
+from .error_exit import fail, reports_errors
+from .options import BaudOption, DurationOption, PortOption, ResultsOption, SetOption, load_config
 from .progress import LiveLine, progress_console
-
-# the robot options that run-robot and probe share
-PortOption = Annotated[
-    str, typer.Option("--port", help="device (/dev/ttyS0), tcp://HOST:PORT or a pyserial URL")
-]
-BaudOption = Annotated[
-    int | None,
-    typer.Option("--baud", min=1, help="serial baud rate (default: run_robot.baud, else 9600)"),
-]
 
 
 @reports_errors
@@ -41,8 +34,8 @@ def run_robot_command(
         str | None,
         typer.Option("--controller", help="controller to run (default: the first in the file)"),
     ] = None,
-    duration: Annotated[float | None, typer.Option("--duration", help="run length, s")] = None,
-    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
+    duration: DurationOption = None,
+    out: ResultsOption = Path("results"),
     baud: BaudOption = None,
     dry_run: Annotated[
         bool,
@@ -66,6 +59,7 @@ def run_robot_command(
     Every way out stops the robot; the console says in red when it was not seen at rest;
     a second Ctrl-C during the stop's wait cuts it short (motors off, then close).
     """
+    CLOCK.set_rate(rate_from_environment())
     experiment, source = load_config(config, set_)
     name = controller or experiment.controllers[0].name
     try:

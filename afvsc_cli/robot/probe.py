@@ -9,18 +9,18 @@ the run aborted when odometry puts it farther than `max_distance` from where it 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .. import __version__
 from ..config import Experiment
 from ..errors import RobotLinkError
 from ..model.command_link import CommandLink
 from ..protocol_units import acceleration_command
 from ..sim.run_folders import new_stamped_dir, utc_stamp
+from ..version import __version__
 from .client import Peer, prepare_motion
+from .clock import CLOCK
 from .control_loop import LoopResult, StopFlag, loop_timing, settled_sips
 from .excitation import Excitation, Limits, excitation
 from .port import Link
@@ -28,7 +28,7 @@ from .protocol import codec
 from .protocol.codec import Cmd
 from .protocol.parser import PacketParser
 from .protocol.sip import ModelFactors
-from .protocol.sip_odometry import Odometry, velocities
+from .protocol.sip_odometry import SipOdometry, velocities
 from .run_log import RunLog
 
 # timeseries.csv of a probe: the SIP's readings in its own units beside the command sent after
@@ -163,7 +163,7 @@ def probe_loop(
     """Per SIP: read it, send the schedule's command for its cycle, log both."""
     plan, rr, res = probe.plan, probe.experiment.run_robot, LoopResult()
     assert plan is not None
-    odo = Odometry(factors)
+    odo = SipOdometry(factors)
     t0 = t_prev = None
     v_mm = w_deg = 0  # the command in force
     try:
@@ -193,7 +193,7 @@ def probe_loop(
                 vel, rvel = wire.to_wire(v_cmd, w_cmd)  # round, then clamp: run-robot's rule
                 v_mm, w_deg = int(vel), int(rvel)
                 link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
-                latency = time.monotonic() - t_rx
+                latency = CLOCK.monotonic() - t_rx
                 res.latencies.append(latency)
             v, w = velocities(sip, factors)
             log.append((

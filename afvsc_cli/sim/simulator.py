@@ -19,12 +19,12 @@ from typing import Any
 import numpy as np
 
 from ..config import Experiment
-from ..control.controllers import build_controller
+from ..control.registry import build_controller
 from ..errors import SimulationError
 from ..model.command_link import CommandLink
 from ..model.command_timing import draw_timing
 from ..model.disturbances import step_disturbances
-from ..model.firmware import Firmware
+from ..model.firmware import SimulatedFirmware
 from ..model.plant import build_plant
 from ..model.posture import pose_from_error
 from ..ops import SCALAR
@@ -144,7 +144,7 @@ def _drive(e: Experiment, grid: Grid, ref: SampledReference) -> tuple[Drive, dic
         plant = build_plant(e.plant, e.robot, e.disturbances)
         dist = step_disturbances(e.disturbances, grid.cycles * grid.substeps, grid.dt)
         return IdealDrive(plant, plant.initial_state(*start), grid, dist, SCALAR), {}
-    fw = Firmware(e.robot, e.firmware, e.disturbances)
+    fw = SimulatedFirmware(e.robot, e.applied_firmware, e.disturbances)
     steps, step_dt = fw.steps_per_cycle(grid.substeps, grid.dt, grid.control_period)
     timing = draw_timing(
         e.realistic.firmware.timing, e.disturbances.seed, grid.cycles, steps, grid.delay
