@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from afvsc_cli.config import Sampling, load_experiment
-from afvsc_cli.control.controllers import build_controller
+from afvsc_cli.control.registry import build_controller
 from afvsc_cli.robot.control_loop import columns_for
 from afvsc_cli.sim.batch import batch_key, simulate_batch
 from afvsc_cli.sim.loop import Bounds, Grid
