@@ -12,14 +12,7 @@ import yaml
 from rich.console import Console
 from rich.table import Table
 
-from ..config import (
-    FIRMWARE_PRESETS,
-    Firmware,
-    FirmwareTiming,
-    dump_experiment,
-    load_experiment,
-    parse_experiment,
-)
+from ..config import Firmware, FirmwareTiming, dump_experiment, load_experiment, parse_experiment
 from ..errors import ConfigError, OutputError
 from ..model.identification import (
     AXIS_PARAMS,
@@ -34,7 +27,8 @@ from ..model.identification import (
 )
 from ..robot.run_log import read_velocity_log
 from ..sim.run_folders import write_text_atomic
-from .common import reports_errors
+from .error_exit import reports_errors
+from .options import check_preset
 
 CONTINUOUS = tuple(k for keys in AXIS_PARAMS.values() for k in keys)
 PAPER_CONTROLLERS = [
@@ -135,8 +129,7 @@ def identify_command(
     through the firmware model; print each parameter before and after, the replay error, the
     per-run timing with the spread's fit against the runs, and a config fragment (or write a
     config with --out)."""
-    if preset is not None and preset not in FIRMWARE_PRESETS:
-        raise ConfigError(f"--preset: {preset!r} is not one of {', '.join(FIRMWARE_PRESETS)}")
+    check_preset(preset)
     if out is not None and out.exists() and not force:
         raise OutputError(f"--out {out}: exists already (use --force to replace it)")
     if config_file is not None and out is None:

@@ -35,7 +35,7 @@ from ..config import Experiment, RunRobot
 from ..control.sliding_surfaces import SINGULAR_FRACTION, singular_margin
 from ..errors import SimulationError
 from ..model.command_link import CommandLink
-from ..model.firmware import Firmware
+from ..model.firmware import SimulatedFirmware
 from ..model.plant import PlantModel, PlantState
 from ..model.posture import posture_error
 from ..model.trajectory import reference
@@ -211,7 +211,7 @@ class RealisticDrive:
 
     def __init__(
         self,
-        firmware: Firmware,
+        firmware: SimulatedFirmware,
         loop: Any,
         link: CommandLink,
         state: Any,

@@ -14,7 +14,6 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .. import __version__
 from ..errors import OutputError
 from ..sim.batch import METRICS
 from ..sim.loop import Bounds
@@ -27,6 +26,7 @@ from ..sim.run_folders import (
 )
 from ..sim.summary import ended_summary
 from ..statistics import wilson_interval
+from ..version import __version__
 from .executors import RUN_METRICS, Outcome
 from .sweep import SweepSpec, Variant
 

@@ -12,7 +12,13 @@ from pathlib import Path
 
 import pytest
 from faulty_robot import Faults, Robot, faulty_robot
-from robot_helpers import EIGHT, ROOT, afvsc_cmd, config_with, run_afvsc, the_run, wait_for_rows
+from robot_helpers import EIGHT, ROOT, afvsc_cmd, config_with, the_run, wait_for_rows
+from robot_helpers import run_afvsc as _run_afvsc
+
+
+def run_afvsc(*args, **kw):
+    """run-robot on the wall clock: the faulty robot here runs on it in this process."""
+    return _run_afvsc(*args, rate=1, **kw)
 
 
 def _summary(out: Path) -> dict:

@@ -1,4 +1,4 @@
-"""What every subcommand shares: one-line errors with exit code 2, no tracebacks."""
+"""One-line errors with exit code 2 and no traceback, for every subcommand."""
 
 from __future__ import annotations
 
@@ -6,42 +6,15 @@ import functools
 import sys
 import warnings
 from collections.abc import Callable
-from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, TypeVar
+from typing import Any, TypeVar
 
 import typer
 
 from ..errors import AfvscError, PlausibilityWarning
 
-if TYPE_CHECKING:
-    from ..config import Experiment
-
 F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_BAD_INPUT = 2
-
-# simulate, run-robot and probe: single values (sweep's --set adds ranges and draws)
-SetOption = Annotated[
-    list[str] | None,
-    typer.Option(
-        "--set", help="PATH=VALUE: set one config field, e.g. robot.mass=150 (repeatable)"
-    ),
-]
-
-
-PAPERS_EXPERIMENT = "the paper's experiment"
-
-
-def load_config(config: Path | None, settings: list[str] | None) -> tuple[Experiment, str]:
-    """The experiment of CONFIG (default: the paper's, shipped in the package) with its
-    `--set` values, and how messages name it (never the package's internal path)."""
-    from ..config import default_experiment_path, load_experiment
-    from ..config.overrides import with_settings
-
-    if config is not None:
-        return load_experiment(config, settings or ()), str(config)
-    paper = load_experiment(default_experiment_path())
-    return with_settings(paper, settings or (), PAPERS_EXPERIMENT), PAPERS_EXPERIMENT
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:

@@ -1,0 +1,65 @@
+"""The commands of README.md and docs/: each one listed in scripts/doc_commands.py (run as
+written, run shortened, or not run for a stated reason), and the runner's verdicts real:
+a command that fails or writes nothing fails the check. CI runs them all (--check)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import ModuleType
+
+from script_helpers import load_script
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _script() -> ModuleType:
+    return load_script("doc_commands")
+
+
+def test_every_documented_command_is_listed_and_every_listed_one_is_documented() -> None:
+    commands = _script()
+    assert commands.unlisted() == []
+    assert len(commands.documented()) >= 40  # the pages' ```bash blocks were read
+
+
+def test_not_run_says_why_and_shortened_variants_stay_the_same_command() -> None:
+    commands = _script()
+    for command, mode in commands.COMMANDS.items():
+        if isinstance(mode, commands.NotRun):
+            assert len(mode.reason) > 10, command
+        if isinstance(mode, commands.Short):
+            assert mode.variant.split()[:2] == command.split()[:2], command
+
+
+def test_a_run_command_is_checked_by_what_it_wrote(tmp_path: Path) -> None:
+    commands = _script()
+    schema = commands.COMMANDS["afvsc schema > afvsc.schema.json"]
+    assert commands.run_one("afvsc schema > afvsc.schema.json", schema) is None
+    wrong = commands.Run(commands.json_with("afvsc.schema.json", "no-such-key"))
+    assert "no no-such-key" in commands.run_one("afvsc schema > afvsc.schema.json", wrong)
+    failing = commands.Short("afvsc simulate configs/no-such.yaml")
+    error = commands.run_one("afvsc simulate configs/no-such.yaml", failing)
+    assert "exited 2" in error and "no such file" in error
+
+
+def test_a_command_missing_from_the_listing_is_named(tmp_path: Path, monkeypatch) -> None:
+    commands = _script()
+    page = tmp_path / "page.md"
+    page.write_text("```bash\nafvsc simulate \\\n  configs/eight.yaml --frobnicate  # new\n```\n")
+    monkeypatch.setattr(commands, "ROOT", tmp_path)
+    monkeypatch.setattr(commands, "PAGES", [page])
+    problems = commands.unlisted()
+    assert "page.md: not in COMMANDS: afvsc simulate configs/eight.yaml --frobnicate" in problems
+    assert any(p.startswith("in COMMANDS but on no page: ") for p in problems)
+
+
+def test_a_study_whose_metric_never_changes_measures_nothing(tmp_path: Path) -> None:
+    commands = _script()
+    sweep = tmp_path / "sweep.csv"
+    sweep.write_text(
+        "controller,seed,rms_xy_e\nvsc,0,0.039\nvsc,1,0.039\nafvsc,0,0.03\nafvsc,1,0.031\n"
+    )
+    message = commands.varies("sweep.csv", "rms_xy_e")(tmp_path, None)
+    assert message == "rms_xy_e is the same in every run of vsc: measures nothing"
+    sweep.write_text("controller,seed,rms_xy_e\nvsc,0,0.039\nvsc,1,0.041\n")
+    assert commands.varies("sweep.csv", "rms_xy_e")(tmp_path, None) is None
