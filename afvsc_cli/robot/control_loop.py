@@ -30,7 +30,7 @@ from ..model.posture import wrap_angle
 from ..model.trajectory import reference
 from ..sim.loop import Bounds, control_step
 from ..sim.rows import tracking_columns, tracking_row
-from ..sim.summary import signal_metrics
+from ..sim.summary import ended_summary, signal_metrics
 from .alarms import AlarmRule, alarm_mask
 from .client import prepare_motion
 from .clock import CLOCK
@@ -139,6 +139,7 @@ class LoopResult:
     last_speeds: tuple[float, float] | None = None  # (v, omega) of the last valid SIP
     elapsed: float = 0.0  # s on the client's clock: the last row's t plus one period
     series: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in SUMMARY_SERIES})
+    ended_at: float | None = None  # t of the row beyond run_robot's bounds (sim/loop.Bounds)
 
     def abort(self, reason: str) -> None:
         self.status, self.reason = "aborted", reason
@@ -313,6 +314,7 @@ def control_loop(
                 return res
             if too_far:
                 res.abort(bounds.reason(t, xy))
+                res.ended_at = t
                 return res
         return res  # interrupted or the link lost (settled_sips said which)
     except RobotLinkError as exc:
@@ -338,6 +340,8 @@ def loop_summary(res: LoopResult, cycle: float, caps: tuple[float, float]) -> di
         keys = ("rms_xy_e", "rms_theta_e", "chattering_v_c", "chattering_omega_c")
         metrics = dict.fromkeys((*keys, "max_abs_v_c", "max_abs_omega_c"))
     metrics.update(loop_timing(res, cycle))
+    if res.ended_at is not None and res.reason is not None:  # as a simulated run's: lost
+        metrics.update(ended_summary(Bounds.name, res.ended_at, res.reason))
     return metrics
 
 
