@@ -34,7 +34,8 @@ from ..paper import paper_rms
 from ..robot.run_log import read_velocity_log
 from ..sim.batch import check_supported, simulate_batch
 from ..sim.simulator import simulate
-from ..studies.sweep import apply_overrides, overridden
+from ..studies.sweep import apply_overrides, overridden, seeded
+from ..studies.sweep_results import lost_cell, lost_share_of
 
 ROOT = Path(__file__).resolve().parents[2]  # the repository: configs/, data/, the pages
 
@@ -178,23 +179,31 @@ SEEDS = 200  # runs per controller and setting in the distribution tables
 
 
 def _over_seeds(exp: Experiment, name: str, seeds: int = SEEDS) -> dict[str, list[float]]:
-    """Each metric of `name`'s runs over seeds 0..seeds-1 (disturbances.seed: the timing), by
-    the batch engine (equal to single runs to 1e-9); a run stopped by the singular region
-    counts as lost, with NaN errors."""
+    """Each metric of `name`'s runs over sweep seeds 0..seeds-1, by the batch engine (equal to
+    single runs to 1e-9): the runs of `afvsc sweep CONFIG --controller NAME --seeds N`, seed
+    for seed. A run stopped by the singular region has NaN errors and NaN in `lost` (a sweep
+    counts it failed, outside the lost share); `aborted` marks the runs ended at run-robot's
+    bounds."""
     base = exp.for_controller(name)
-    runs = [
-        Experiment.model_validate(apply_overrides(base.as_dict(), [("disturbances.seed", s)]))
-        for s in range(seeds)
-    ]
+    runs = [seeded(base, s) for s in range(seeds)]
     res = simulate_batch(runs)
-    out: dict[str, list[float]] = {
-        k: [] for k in ("rms_xy_e", "rms_theta_e", "chattering_omega_c", "lost")
-    }
+    keys = ("rms_xy_e", "rms_theta_e", "chattering_omega_c", "lost")
+    out: dict[str, list[float]] = {k: [] for k in (*keys, "aborted")}
     for i in range(seeds):
         summary = res.summary(i)
-        for k in out:
-            out[k].append(1.0 if k == "lost" and res.failed[i] else float(summary[k]))
+        for k in keys:
+            out[k].append(float(summary[k]))
+        out["aborted"].append(float(res.ended(i)))
     return out
+
+
+def _share(lost: list[float]) -> str:
+    """The lost share with its 95% Wilson interval, as `afvsc sweep` prints it (aggregate.md);
+    runs stopped at the singular region are named apart."""
+    finished = [x for x in lost if math.isfinite(x)]
+    cell = lost_cell(lost_share_of([{"lost": x} for x in finished]))
+    stopped = len(lost) - len(finished)
+    return cell + (f"; {stopped} stopped at (18)" if stopped else "")
 
 
 def _dist(values: list[float], digits: int = 3) -> str:
@@ -284,7 +293,7 @@ def distributions() -> str:
                     _dist(d["rms_xy_e"]),
                     _dist(d["rms_theta_e"]),
                     _dist(d["chattering_omega_c"], 2),
-                    f"{100 * np.mean(d['lost']):.0f}%",
+                    _share(d["lost"]),
                 ]
             )
         parts.append(f"{label}, {SEEDS} seeds:\n\n" + _table(header, rows))
@@ -568,15 +577,6 @@ def _with_timing(exp: Experiment, timing: Any) -> Experiment:
     return Experiment.model_validate(data)
 
 
-def _share(lost: list[float]) -> str:
-    """The lost share with its 95% Wilson interval."""
-    from scipy.stats import binomtest
-
-    k, n = int(sum(lost)), len(lost)
-    ci = binomtest(k, n).proportion_ci(method="wilson")
-    return f"{k / n:.0%} [{ci.low:.0%}, {ci.high:.0%}]"
-
-
 def timing() -> str:
     """How the findings depend on the drawn timing: the fitted one beside alternatives."""
     own = _load("eight-amrisim.yaml")
@@ -598,7 +598,7 @@ def timing() -> str:
     header = [
         "timing",
         "VSC, own ramps: median / recorded lap - 1 (xy_e / theta_e)",
-        "AFVSC, own ramps: lost or stopped [95% interval]",
+        "AFVSC, own ramps: lost [95% interval]",
         "AFVSC, run-robot's SETA/SETRA: theta_e [rad] median [10-90%]",
     ]
     return f"{SEEDS} seeds each:\n\n" + _table(header, rows)
