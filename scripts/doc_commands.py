@@ -188,6 +188,12 @@ COMMANDS: dict[str, Mode] = {
         "afvsc sweep configs/eight-amrisim.yaml --seeds 6",
         varies("results/eight-amrisim/sweep/*/sweep.csv", "rms_theta_e")),
     "afvsc identify data/amrisim/probes/*.csv": Run(prints(r"reversal")),
+    "afvsc identify data/amrisim/laps/vsc-ramps-0* --config configs/eight-amrisim.yaml --out calibrated.yaml": Run(
+        exists("calibrated.yaml")),
+    "afvsc sweep calibrated.yaml --seeds 200 --name from-vsc": Short(
+        "afvsc sweep calibrated.yaml --seeds 6 --name from-vsc",
+        all_of(exists("results/eight-amrisim/sweep/from-vsc/aggregate.md"), prints(r"lost \[95%\]")),
+        before=("afvsc identify data/amrisim/laps/vsc-ramps-0* --config configs/eight-amrisim.yaml --out calibrated.yaml",)),
     "afvsc simulate configs/eight-compare.yaml": Run(
         exists("results/eight-compare/realistic/kanayama_sampled/summary.json")),
     "python scripts/readme_tables.py": NotRun(TABLES),
