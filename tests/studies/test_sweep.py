@@ -176,9 +176,10 @@ def test_single_engine_and_batch_engine_agree(eight):
     single, _ = evaluate(runs, InProcess(), "single")
     for b, s in zip(batch, single):
         assert (b.engine, s.engine) == ("batch", "single")
-        assert all(
-            math.isclose(b.metrics[m], s.metrics[m], abs_tol=1e-9, rel_tol=0) for m in b.metrics
-        )
+        assert (b.status, b.message) == (s.status, s.message)
+        for m in b.metrics:  # ended_at: NaN in both for a run that went to the end
+            x, y = b.metrics[m], s.metrics[m]
+            assert (math.isnan(x) and math.isnan(y)) or math.isclose(x, y, abs_tol=1e-9, rel_tol=0)
 
 
 def test_afvsc_report_draws_sweeps_and_leaves_their_kept_runs_to_them(tiny, tmp_path):
