@@ -216,6 +216,12 @@ def test_tracking_error_bound_aborts(tmp_path):
     ]
     summary, _, _ = check_run_folder(robot_run(tmp_path / "o"))
     assert summary["status"] == "aborted" and summary["steps"] == 1
+    # named as a simulated run ended at the same bound names it, and lost as that one is
+    assert (summary["bound"], summary["ended_at"], summary["lost"]) == (
+        "max_position_error",
+        0.0,
+        1.0,
+    )
 
 
 def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
