@@ -71,6 +71,9 @@ robot_settings:             # what the client sets on the robot: run-robot sends
   trans_decel: null
   rot_accel: null
   rot_decel: null
+run_robot:
+  in_simulation: false      # a windup study watches each lap to its end; run-robot (and by
+                            # default simulate) would end it at xy_e above 1 m
 disturbances:               # none here; docs/realistic.md says what each does
   seed: 0
   payload_mass: 0.0         # kg, 0-100 (Table 6)
