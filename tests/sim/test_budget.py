@@ -38,7 +38,9 @@ def _peak(exp):
      ("eight-realistic.yaml", "afvsc", 40.0), ("eight-windup.yaml", "vsc", 40.0)],
 )  # fmt: skip
 def test_the_estimate_bounds_the_measured_peak(config, controller, duration):
-    exp = load_experiment(ROOT / "configs" / config).for_controller(controller, duration)
+    # the budget is for the whole run: a run ended early at run-robot's bound would use less
+    settings = ["run_robot.in_simulation=false"]
+    exp = load_experiment(ROOT / "configs" / config, settings).for_controller(controller, duration)
     peak, estimate = _peak(exp), run_bytes(exp)
     assert peak <= estimate <= 2.5 * peak, (peak, estimate)
 

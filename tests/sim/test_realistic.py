@@ -199,9 +199,20 @@ def test_vsc_tracks_the_eight_with_larger_rms_than_ideal(runs, eight):
 def test_afvsc_as_published_loses_the_eight_in_the_realistic_scenario(runs):
     # A finding, not the paper's Table 5: (35) winds up under the ramps, limits and delay
     # (docs/windup.md); VSC's run above is fine.
+    # By default the run ends where run-robot would stop the robot, and is lost; watched to
+    # the end, it stays off the eight with its consequents wound up.
     r = runs["afvsc"]
-    beta = r.data[:, [i for i, c in enumerate(r.columns) if c.startswith("beta")]]
-    assert r.summary()["rms_xy_e"] > 0.5 and np.abs(beta).max() > 10.0
+    s = r.summary()
+    assert r.status == "aborted" and s["lost"] == 1.0 and s["bound"] == "max_position_error"
+    assert s["ended_at"] < 10.0
+    whole = simulate(
+        r.experiment.model_copy(
+            update={"run_robot": r.experiment.run_robot.model_copy(update={"in_simulation": False})}
+        )
+    )
+    beta = whole.data[:, [i for i, c in enumerate(whole.columns) if c.startswith("beta")]]
+    assert whole.status == "completed" and whole.summary()["lost"] == 1.0
+    assert whole.summary()["rms_xy_e"] > 0.5 and np.abs(beta).max() > 10.0
 
 
 def test_from_the_reference_pose_both_track_and_vsc_chatters_far_more(realistic):
