@@ -16,7 +16,7 @@ from afvsc_cli.report.runs import Run
 from afvsc_cli.report.sweep_figures import _box_figure, lost_share
 from afvsc_cli.report.tables import Group
 from afvsc_cli.report.tune_figures import tune_figure
-from afvsc_cli.sim.simulator import COLUMNS
+from afvsc_cli.sim.rows import COLUMNS
 
 T = np.arange(0.0, 20.0, 0.01)
 
