@@ -150,6 +150,14 @@ COMMANDS: dict[str, Mode] = {
         exists("results/eight/sweep/*/sweep.csv")),
     "afvsc report results/": Run(exists("results/report/index.md", "results/report/*/*/rms.md"),
                                  before=(SIM5,)),
+    "afvsc report results/ --out /tmp/aimed --window 20:30 --controllers vsc,afvsc --only 'eight/*'": Short(
+        "afvsc report results/ --out aimed --window 2:4 --controllers vsc,afvsc --only 'eight/*'",
+        all_of(exists("aimed/index.md"), prints(r"")),
+        before=(SIM5,),
+    ),
+    "python scripts/report_figures.py": NotRun(
+        "draws docs/figures/ from fresh 50 s runs; tests/report/test_figures.py checks each figure"
+    ),
     "afvsc simulate results/eight/ideal/vsc/config.yaml --out /tmp/again": Short(
         "afvsc simulate results/eight/ideal/vsc/config.yaml --out again",
         same_bytes("results/eight/ideal/vsc/timeseries.csv", "again/eight/ideal/vsc/timeseries.csv"),

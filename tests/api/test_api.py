@@ -186,7 +186,7 @@ def test_read_run_of_a_robot_run(tmp_path):
         from robot_helpers import emulator
     finally:
         sys.path.remove(str(ROOT / "tests" / "robot"))
-    with emulator(tmp_path / "emu", "--tcp", "0") as emu:
+    with emulator(tmp_path / "emu", "--tcp", "0", rate=1) as emu:  # run_cli: the wall clock
         done = run_cli("run-robot", EIGHT, "--port", emu.where, "--controller", "vsc",
                        "--duration", 1, "--out", tmp_path / "out")  # fmt: skip
     assert done.returncode == 0, done.stderr

@@ -54,7 +54,7 @@ def report(tmp_path_factory):
     assert r.returncode == 0, r.stderr
     sim = base / "eight" / "realistic" / "afvsc"
     rms = [as_robot_run(sim, base / "lab" / f"day{k}" / "run", scale) for k, scale in enumerate((0.5, 1.0, 1.5, 2.0))]  # fmt: skip
-    with emulator(base / "emu", "--tcp", "0") as emu:
+    with emulator(base / "emu", "--tcp", "0", rate=1) as emu:  # afvsc(): the wall clock
         r = afvsc("run-robot", REALISTIC, "--controller", "vsc", "--port", emu.where,
                   "--duration", 4, "--out", base / "robot-vsc")  # fmt: skip
         assert r.returncode == 0, r.stderr
