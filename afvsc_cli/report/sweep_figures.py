@@ -20,6 +20,7 @@ import yaml
 
 from ..errors import OutputError
 from ..statistics import wilson_interval
+from ..studies.sweep_results import FINISHED
 from .comparison import SweepSample
 from .style import METRIC_LABELS, controller_styles, display_name
 
@@ -91,7 +92,7 @@ def _save(fig: Figure, out_dir: Path, stem: str, formats: Sequence[str]) -> list
 
 
 def _failed_note(rows: Sequence[dict[str, str]]) -> str:
-    failed = sum(r["status"] != "completed" for r in rows)
+    failed = sum(r["status"] not in FINISHED for r in rows)
     return f" ({failed} failed run(s) not shown)" if failed else ""
 
 
@@ -112,7 +113,7 @@ def _axis_figure(rows: list[dict[str, str]], axis: str, values: list[Any], title
                 vals = [
                     _value(r[metric])
                     for r in rows
-                    if r["controller"] == c and r["status"] == "completed" and _same(r[axis], label)
+                    if r["controller"] == c and r["status"] in FINISHED and _same(r[axis], label)
                 ]
                 vals = [v for v in vals if math.isfinite(v)]
                 seen += vals
@@ -183,7 +184,7 @@ def _box_figure(rows: list[dict[str, str]], axes_paths: list[str], title: str) -
         else:
             data = []
             for members in groups.values():
-                vals = [_value(r[metric]) for r in members if r["status"] == "completed"]
+                vals = [_value(r[metric]) for r in members if r["status"] in FINISHED]
                 data.append([v for v in vals if math.isfinite(v)] or [math.nan])
             ax.boxplot(data)
             _log_if_spread(ax, [v for d in data for v in d])
@@ -195,8 +196,9 @@ def _box_figure(rows: list[dict[str, str]], axes_paths: list[str], title: str) -
 
 
 def lost_share(members: Sequence[dict[str, str]]) -> tuple[int, int]:
-    """(lost, completed) among a box's runs; a run with no lost value is not counted."""
-    flags = [_value(r.get("lost", "")) for r in members if r["status"] == "completed"]
+    """(lost, finished) among a box's runs (completed, or aborted at run-robot's bound and
+    lost, as sweep's aggregate counts them); a run with no lost value is not counted."""
+    flags = [_value(r.get("lost", "")) for r in members if r["status"] in FINISHED]
     known = [f for f in flags if math.isfinite(f)]
     return sum(f > 0.5 for f in known), len(known)
 

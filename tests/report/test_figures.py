@@ -194,3 +194,9 @@ def test_tune_figure_shows_convergence_and_both_gains(tmp_path):
         "*",
     ] * 2
     assert tick_overlaps(fig) == []
+
+
+def test_the_sweep_figures_count_an_aborted_run_as_finished_and_lost():
+    rows = [{"status": "aborted", "lost": "1.0"}, {"status": "completed", "lost": "0.0"},
+            {"status": "failed", "lost": ""}]  # fmt: skip
+    assert lost_share(rows) == (1, 2)
