@@ -167,6 +167,14 @@ class Experiment(Model):
         return TRANSPORT_DELAY if self.scenario == "realistic" else 0
 
     @property
+    def robot_bounds(self) -> bool:
+        """Whether simulate and sweep end a run at run-robot's bounds (run_robot.in_simulation,
+        by default in the realistic scenario)."""
+        if self.run_robot.in_simulation is not None:
+            return self.run_robot.in_simulation
+        return self.scenario == "realistic"
+
+    @property
     def substeps(self) -> int:
         """Integration steps per control period."""
         return int(round(self.control_period / self.sampling.dt))
