@@ -41,9 +41,11 @@ def test_simulate_and_run_robot_agree(tmp_path, config):
             )  # fmt: skip
             for emu, ctrl in ((a, "vsc"), (b, "afvsc"))
         ]
-        for p in procs:
+        ended = {}
+        for p, ctrl in zip(procs, ("vsc", "afvsc"), strict=True):
             out, err = p.communicate(timeout=60)
-            assert p.returncode == 0, err
+            assert p.returncode in (0, 1), err  # 1: the run ended at a bound
+            ended[ctrl] = p.returncode
         lines = a.lines()
     r = run_afvsc("simulate", config, "--duration", SECONDS, "--out", tmp_path / "sim")
     assert r.returncode == 0, r.stderr
@@ -52,7 +54,10 @@ def test_simulate_and_run_robot_agree(tmp_path, config):
         robot = json.loads((robot_run / "summary.json").read_text())
         sim_run = tmp_path / "sim" / name / "realistic" / ctrl
         sim = json.loads((sim_run / "summary.json").read_text())
-        assert robot["steps"] == sim["steps"] == SECONDS * 10
+        # a lap lost on the robot is lost in the model too, at the same bound and row
+        assert robot["status"] == sim["status"] == ("aborted" if ended[ctrl] else "completed")
+        assert robot.get("bound") == sim.get("bound")
+        assert robot["steps"] == sim["steps"] <= SECONDS * 10
         for metric in ("rms_xy_e", "rms_theta_e"):
             assert robot[metric] == pytest.approx(sim[metric], abs=1e-3), (ctrl, metric)
     sent = [x for x in lines if x.startswith(("SETA", "SETRA"))]
