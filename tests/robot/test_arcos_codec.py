@@ -209,7 +209,32 @@ def test_negative_velocities_encode_as_signed_wheels():
     sip = decode_sip(encode_sip(sip_from_motion(-0.1, -0.2, -0.5, -0.4, -0.3, f))[1])
     v, w = velocities(sip, f)
     assert v == pytest.approx(-0.4, abs=1e-3) and w == pytest.approx(-0.3, abs=2e-3)
-    assert sip.left < 0 and sip.right < 0 and sip.th == round(-0.5 / f.angle_conv) % 4096
+    assert sip.left < 0 and sip.right < 0 and sip.th == round(-0.5 / f.angle_conv)
+
+
+# ARIA's params/powerbot.p AngleConvFactor, 0.26 % short of 2 pi / 4096
+ARIA_POWERBOT_ANGLE_CONV = 0.00153
+
+
+def aria_heading(headings: list[int]) -> float:
+    """The heading ARIA's ArRobot shows, degrees: the raw th differences summed (not
+    normalised, as processMotorPacket does) times AngleConvFactor, then put in [-180, 180)."""
+    total = sum(b - a for a, b in zip(headings, headings[1:]))
+    deg = math.degrees(ARIA_POWERBOT_ANGLE_CONV * total)
+    return (deg + 180.0) % 360.0 - 180.0
+
+
+def test_heading_through_zero_reads_in_aria_without_a_jump():
+    """+50 deg and back to -50 deg (simpleMotionCommands' turns): the SIP heading is signed
+    about 0, as AMRISim's, so ARIA's unnormalised sum never meets a 4096-unit jump, which
+    its AngleConvFactor would turn into 359.06 deg, 0.94 deg off."""
+    f = model_factors("powerbot")
+    turn = [math.radians(d) for d in (*range(0, 51), *range(49, -51, -1))]
+    sips = [decode_sip(encode_sip(sip_from_motion(0.0, 0.0, th, 0.0, 0.0, f))[1]) for th in turn]
+    assert min(s.th for s in sips) == round(math.radians(-50) / f.angle_conv)
+    scale = ARIA_POWERBOT_ANGLE_CONV / f.angle_conv
+    assert aria_heading([s.th for s in sips]) == pytest.approx(-50.0 * scale, abs=0.05)
+    assert all(-2048 <= s.th < 2048 for s in sips)
 
 
 def test_identity_strings_and_config_round_trip():

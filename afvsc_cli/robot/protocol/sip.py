@@ -23,6 +23,7 @@ model_factors = robot_model
 
 # --- the standard SIP ------------------------------------------------------------------
 
+HALF_TURN = 2048  # heading units in half a turn (4096 a turn)
 _HEAD = struct.Struct("<HHhhhBHhHBb")  # fields 1-11: x, y, th, L, R, battery ... sonar count
 _SONAR = struct.Struct("<BH")
 _BLOCK = struct.Struct("<HBBB")  # fields 13-16, read together: gripper/port, analog, in, out
@@ -139,15 +140,16 @@ def sip_from_motion(
 ) -> Sip:
     """The SIP a robot at this odometric pose and velocity sends (section 7.1, emulator side).
 
-    x = round(x_mm / DistConv) mod 2^15, th = round(theta / AngleConv) mod 4096, wheels
-    v -+ omega / DiffConv (mm/s) in VelConv units, rot_vel in deg/s x 10.
+    x = round(x_mm / DistConv) mod 2^15, th = round(theta / AngleConv) in [-2048, 2048) as
+    AMRISim sends it (a heading through 0 never jumps by 4096 units), wheels v -+ omega /
+    DiffConv (mm/s) in VelConv units, rot_vel in deg/s x 10.
     """
     f = factors
     v_mm, spread = 1000.0 * v, omega / f.diff_conv  # v_R - v = v - v_L, mm/s
     return Sip(
         x=round(1000.0 * x_m / f.dist_conv) % 0x8000,
         y=round(1000.0 * y_m / f.dist_conv) % 0x8000,
-        th=round(theta / f.angle_conv) % 4096,
+        th=(round(theta / f.angle_conv) + HALF_TURN) % (2 * HALF_TURN) - HALF_TURN,
         left=round((v_mm - spread) / f.vel_conv),
         right=round((v_mm + spread) / f.vel_conv),
         rot_vel=round(10.0 * math.degrees(omega)),
