@@ -124,6 +124,9 @@ class Drive(Protocol):
 
     truth: PlantState  # the plant's state at t_j
     columns: tuple[str, ...]  # the columns of `advance`'s values after the controller's
+    # Where a cycle is one plain step of the plant (no delay, one integration step, no
+    # disturbance): the plant's step and dt, which the loop calls in place of `advance`.
+    plain_step: tuple[Callable[..., tuple[Any, PlantState]], float] | None
 
     @property
     def measured(self) -> Callable[[], tuple[Any, Any, Any]] | None:
@@ -158,6 +161,8 @@ class IdealDrive:
         self._fixed = (plant.step, grid.dt, ops, dist, grid.substeps)
         self.pending: deque[tuple[Any, Any]] = deque([(0.0, 0.0)] * grid.delay)
         self.columns: tuple[str, ...] = plant.extra_columns
+        plain = grid.delay == 0 and grid.substeps == 1 and dist is None
+        self.plain_step = (plant.step, grid.dt) if plain else None
 
     def advance(self, j: int, ref: Ref, v_c: Any, w_c: Any) -> tuple[Any, Any, tuple[Any, ...]]:
         if self.pending:
@@ -183,6 +188,8 @@ class RealisticDrive:
     cycles, the switch step within a cycle), then the firmware (per cycle on the kinematic
     drive, at dt on the dynamic); the controller sees odometry or the truth. `late[j]` and
     `switch[j]` are floats or arrays of runs, like the state."""
+
+    plain_step: tuple[Callable[..., tuple[Any, PlantState]], float] | None = None
 
     def __init__(
         self,
@@ -346,6 +353,7 @@ def run_loop(
     each row: `rows.tracking_columns(ctrl) + drive.columns`."""
     ts, at = ref.t, ref.at
     measured, advance = drive.measured, drive.advance
+    plant_step, dt = drive.plain_step or (None, 0.0)
     finite, hypot, cycle = watch.finite, ops.hypot, watch.cycle
     for j in range(len(ts)):
         p, r = drive.truth, at[j]
@@ -356,7 +364,10 @@ def run_loop(
             xe, ye, te, cmd, cs = control_step(ctrl, cs, x, y, th, r, period, ops)
         except SimulationError as exc:
             raise watch.control_failed(j, p, exc) from None
-        v, w, tail = advance(j, r, cmd.v_c, cmd.omega_c)
+        if plant_step is None:
+            v, w, tail = advance(j, r, cmd.v_c, cmd.omega_c)
+        else:  # the cycle is one step of the plant: its output is (v, omega, extra)
+            (v, w, tail), drive.truth = plant_step(p, cmd.v_c, cmd.omega_c, dt, ops)
         row = tracking_row(ts[j], x, y, th, r, xe, ye, te, hypot(xe, ye), cmd, v, w, tail)
         if cycle is not None and not cycle(j, row, p):
             return

@@ -13,7 +13,6 @@ import gc
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -96,8 +95,9 @@ def _simulate(
     grid = Grid.of(e)
     ref = SampledReference.of(e, grid)
     drive, extra_summary = _drive(e, grid, ref)
-    rows: list[Row] = []
-    keep = rows.append if progress is None else _reporting(rows, progress)
+    columns = tracking_columns(ctrl) + drive.columns
+    values: list[Any] = []  # the rows one after another: one list of floats
+    keep = values.extend if progress is None else _reporting(values, len(columns), progress)
     collecting = gc.isenabled()
     gc.disable()  # the loop makes no reference cycles: the collector would only re-scan rows
     try:
@@ -107,30 +107,23 @@ def _simulate(
     finally:
         if collecting:
             gc.enable()
-    data = _as_array(rows)
+    data = np.array(values, dtype=float).reshape(-1, len(columns))
     if not np.all(np.isfinite(data)):
         k = int(np.argmax(~np.all(np.isfinite(data), axis=1)))
         raise SimulationError(f"t={ref.t[k]:.4f} s: a logged value is not finite")
-    columns = tracking_columns(ctrl) + drive.columns
     wall = time.perf_counter() - started
     return SimulationResult(e, columns, data, wall, extra_summary=extra_summary)
 
 
-def _as_array(rows: list[Row]) -> np.ndarray:
-    """The rows as one float array (np.fromiter: faster than np.array on tuples)."""
-    if not rows:
-        return np.array(rows, dtype=float)
-    width = len(rows[0])
-    flat = np.fromiter(chain.from_iterable(rows), dtype=float, count=len(rows) * width)
-    return flat.reshape(len(rows), width)
-
-
-def _reporting(rows: list[Row], progress: Callable[[int], None]) -> Callable[[Row], None]:
-    """rows.append, telling `progress` of every PROGRESS_EVERY rows."""
+def _reporting(
+    values: list[Any], width: int, progress: Callable[[int], None]
+) -> Callable[[Row], None]:
+    """values.extend, telling `progress` of every PROGRESS_EVERY rows."""
+    every = PROGRESS_EVERY * width
 
     def keep(row: Row) -> None:
-        rows.append(row)
-        if len(rows) % PROGRESS_EVERY == 0:
+        values.extend(row)
+        if len(values) % every == 0:
             progress(PROGRESS_EVERY)
 
     return keep
