@@ -150,6 +150,14 @@ COMMANDS: dict[str, Mode] = {
         exists("results/eight/sweep/*/sweep.csv")),
     "afvsc report results/": Run(exists("results/report/index.md", "results/report/*/*/rms.md"),
                                  before=(SIM5,)),
+    "afvsc report results/ --out /tmp/aimed --window 20:30 --controllers vsc,afvsc --only 'eight/*'": Short(
+        "afvsc report results/ --out aimed --window 2:4 --controllers vsc,afvsc --only 'eight/*'",
+        all_of(exists("aimed/index.md"), prints(r"")),
+        before=(SIM5,),
+    ),
+    "python scripts/report_figures.py": NotRun(
+        "draws docs/figures/ from fresh 50 s runs; tests/report/test_figures.py checks each figure"
+    ),
     "afvsc simulate results/eight/ideal/vsc/config.yaml --out /tmp/again": Short(
         "afvsc simulate results/eight/ideal/vsc/config.yaml --out again",
         same_bytes("results/eight/ideal/vsc/timeseries.csv", "again/eight/ideal/vsc/timeseries.csv"),
@@ -188,6 +196,12 @@ COMMANDS: dict[str, Mode] = {
         "afvsc sweep configs/eight-amrisim.yaml --seeds 6",
         varies("results/eight-amrisim/sweep/*/sweep.csv", "rms_theta_e")),
     "afvsc identify data/amrisim/probes/*.csv": Run(prints(r"reversal")),
+    "afvsc identify data/amrisim/laps/vsc-ramps-0* --config configs/eight-amrisim.yaml --out calibrated.yaml": Run(
+        exists("calibrated.yaml")),
+    "afvsc sweep calibrated.yaml --seeds 200 --name from-vsc": Short(
+        "afvsc sweep calibrated.yaml --seeds 6 --name from-vsc",
+        all_of(exists("results/eight-amrisim/sweep/from-vsc/aggregate.md"), prints(r"lost \[95%\]")),
+        before=("afvsc identify data/amrisim/laps/vsc-ramps-0* --config configs/eight-amrisim.yaml --out calibrated.yaml",)),
     "afvsc simulate configs/eight-compare.yaml": Run(
         exists("results/eight-compare/realistic/kanayama_sampled/summary.json")),
     "python scripts/readme_tables.py": NotRun(TABLES),
