@@ -71,7 +71,9 @@ def test_simulate_equals_the_cli_run_folders_bit_for_bit(config, cli_runs):
         assert dump_experiment(result.experiment) == (folder / "config.yaml").read_text()
         on_disk = json.loads((folder / "summary.json").read_text())
         assert comparable(result.summary) == comparable(on_disk)
-        assert result.status == "completed" and result.controller == name
+        # a realistic lap that loses the eight ends at run_robot's bound, as on a robot
+        assert result.status == on_disk["status"] in ("completed", "aborted")
+        assert result.controller == name
         # read back: the same series and summary, and to_csv gives the file's bytes again
         back = afvsc.read_run(folder)
         assert np.array_equal(back.data, np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2))
