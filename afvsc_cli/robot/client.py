@@ -18,6 +18,7 @@ from typing import Any
 from ..config import RobotSettings
 from ..errors import ProtocolError, RobotLinkError
 from ..model.command_link import round_half_away
+from ..protocol_units import ACCELERATION_KEYS, from_units
 from .port import Link
 from .protocol import codec
 from .protocol.codec import CONFIG_PACKET, SIP_IDS
@@ -150,6 +151,46 @@ def prepare_motion(link: Link, settings: RobotSettings, dry_run: bool) -> None:
             link.send(codec.seta(sign * int(round_half_away(1000.0 * value))))
         else:
             link.send(codec.setra(sign * int(round_half_away(math.degrees(value)))))
+
+
+def ramps_in_force(
+    settings: RobotSettings, peer: Peer, dry_run: bool
+) -> dict[str, dict[str, float | str | None]]:
+    """The ramps the run drove under, per key (SI): what prepare_motion sent, else the value
+    the robot's CONFIG reported, else unknown. A simulator (AMRISim, the emulator) keeps the
+    ramps an earlier session sent while its CONFIG reports its defaults (docs/robot.md), so a
+    `config` value is only what the robot claims."""
+    sent = {} if dry_run else settings.sent_accelerations()
+    out: dict[str, dict[str, float | str | None]] = {}
+    for key in ACCELERATION_KEYS:
+        reported = peer.config.get(key)
+        if key in sent:
+            out[key] = {"value": sent[key], "source": "sent"}
+        elif isinstance(reported, int) and reported > 0:
+            out[key] = {"value": from_units(key, reported), "source": "config"}
+        else:
+            out[key] = {"value": None, "source": "unknown"}
+    return out
+
+
+def unsent_ramps_warning(ramps: dict[str, dict[str, float | str | None]], peer: Peer) -> str | None:
+    """One line when some ramps were not sent: which, what CONFIG claims, and the caveat."""
+    unsent = {k: r for k, r in ramps.items() if r["source"] != "sent"}
+    if not unsent:
+        return None
+    said = ", ".join(
+        f"{k} {r['value']:.4g}" if isinstance(r["value"], float) else f"{k} unknown"
+        for k, r in unsent.items()
+    )
+    caveat = (
+        "; a simulator keeps the ramps an earlier session sent, which its CONFIG does not show"
+        if peer.is_simulator
+        else ""
+    )
+    return (
+        f"robot_settings sends no {', '.join(unsent)}: the robot's own ramps are in force "
+        f"(CONFIG: {said}){caveat}; set them in robot_settings to be sure"
+    )
 
 
 def _send_quietly(link: Link, data: bytes) -> bool:

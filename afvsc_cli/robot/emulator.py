@@ -8,6 +8,11 @@ reads from the robot model's table, the firmware's caps and the settings in forc
 (docs/protocol.md section 8). Every command ARIA sends is obeyed or ignored as the firmware
 would, and the log names each ignored or unknown command once a session. Time only
 advances through `advance(dt)`.
+
+Settings across sessions, as AMRISim does (docs/robot.md): the caps and ramps a client sets
+with SETV/SETRV/SETA/SETRA stay in the robot model after CLOSE and act in the next session,
+while each new session's CONFIG reports the session defaults again (AMRISim keeps them in its
+Stage model, and its CONFIG reads a per-session record that starts from the defaults).
 """
 
 from __future__ import annotations
@@ -81,11 +86,11 @@ class EmulatedRobot:
         self.rvel_top = int(round_half_away(to_units("omega", fw.max_omega)))  # deg/s
         self.vel_cap: int | None = None  # SETV, mm/s (None: the firmware's own cap)
         self.rvel_cap: int | None = None  # SETRV, deg/s
-        self.reported_ramps: dict[str, int] = {  # CONFIG's ramps in force, protocol units
+        self.default_ramps: dict[str, int] = {  # CONFIG's ramps at a session's start
             key: int(round_half_away(to_units(key, getattr(fw, key)))) for key in ACCELERATION_KEYS
         }
         if fw.preset == "amrisim":
-            self.reported_ramps = dict(AMRISIM_CONFIG_RAMPS)
+            self.default_ramps = dict(AMRISIM_CONFIG_RAMPS)
         self._loop = self.firmware.loop
         self.state: FirmwareState = self.firmware.initial_state(0.0, 0.0, 0.0)
         self.command_delay = command_delay
@@ -99,7 +104,10 @@ class EmulatedRobot:
         self.reset_session()
 
     def reset_session(self) -> None:
-        """Back to waiting for SYNC0: not open, motors off, no velocity command."""
+        """Back to waiting for SYNC0: not open, motors off, no velocity command. The caps and
+        ramps in force are kept (the robot model's); CONFIG reports the defaults again."""
+        self.reported_ramps = dict(self.default_ramps)  # CONFIG's ramps, protocol units
+        self.reported_caps: tuple[int | None, int | None] = (None, None)  # CONFIG's SETV, SETRV
         self.sync_done = False
         self.is_open = False
         self.closed = False  # set by CLOSE: a TCP transport then drops the connection
@@ -218,8 +226,10 @@ class EmulatedRobot:
             self.events.append(f"ignored: {Cmd(pid).name} {arg} (not a positive cap)")
         elif pid == Cmd.SETV:
             self.vel_cap = min(arg, self.vel_top)
+            self.reported_caps = (self.vel_cap, self.reported_caps[1])
         else:
             self.rvel_cap = min(arg, self.rvel_top)
+            self.reported_caps = (self.reported_caps[0], self.rvel_cap)
 
     def _ramp(self, pid: int, arg: int) -> None:
         """SETA / SETRA: a ramp, never above CONFIG's acceleration top."""
@@ -286,7 +296,7 @@ class EmulatedRobot:
 
     def config_data(self) -> bytes:
         """CONFIG (0x20): tops from the firmware's caps and the model's table, the caps and
-        ramps in force; fields the emulator has no counterpart for are 0 (no gyro, sonar,
+        ramps this session set (else the defaults, whatever an earlier session left); fields the emulator has no counterpart for are 0 (no gyro, sonar,
         gripper, charger, lateral axis or PID gains to report)."""
         m = self.factors
         return encode_config({
@@ -296,8 +306,8 @@ class EmulatedRobot:
             "pwm_max": m.pwm_max,
             "name": self.name, "sip_cycle": round(1000 * SIP_PERIOD),
             "host_baud": HOST_BAUD_CODES.get(m.baud, 0), "watchdog": round(1000 * self.watchdog),
-            "rot_vel_max": self.rvel_cap or self.rvel_top,
-            "trans_vel_max": self.vel_cap or self.vel_top,
+            "rot_vel_max": self.reported_caps[1] or self.rvel_top,
+            "trans_vel_max": self.reported_caps[0] or self.vel_top,
             **self.reported_ramps,
             "front_bumps": m.front_bumpers, "rear_bumps": m.rear_bumpers,
             "reset_baud": 2,  # like AMRISim: the host port returns to 9600 on disconnect

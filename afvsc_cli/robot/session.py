@@ -29,7 +29,16 @@ from ..config import Experiment
 from ..errors import ConfigError, OutputError, ProtocolError
 from ..model.command_link import CommandLink
 from ..sim.run_folders import check_out_dir, check_writable, robot_run_dir, summary_document
-from .client import Peer, StopReport, handshake, open_session, rest_wait, safe_stop
+from .client import (
+    Peer,
+    StopReport,
+    handshake,
+    open_session,
+    ramps_in_force,
+    rest_wait,
+    safe_stop,
+    unsent_ramps_warning,
+)
 from .control_loop import (
     NOMINAL_CYCLE,
     LiveStatus,
@@ -270,6 +279,9 @@ def run_session(
             if peer.sip_cycle is not None and not refused and peer.sip_cycle != cycle:
                 warn(f"the robot's CONFIG gives a SIP cycle of {1000 * peer.sip_cycle:g} ms, the "
                      f"control period is {1000 * cycle:g} ms")  # fmt: skip
+            ramps = ramps_in_force(experiment.robot_settings, peer, opts.dry_run)
+            if (unsent := unsent_ramps_warning(ramps, peer)) and not opts.dry_run:
+                warn(unsent)
             wire = drive.command_link(factors, peer.config)
             caps = wire.caps
             signals.arm(True)  # from here a signal only ends the loop: the stop below always runs
@@ -306,6 +318,7 @@ def run_session(
                 conversion_model=factors.subclass,
                 control_period_s=cycle,
                 velocity_caps={"v": caps[0], "omega": caps[1]},
+                ramps_in_force=ramps,
                 stop=stop.summary,
                 **stop.as_dict(),
                 packets_received=link.parser.packets,

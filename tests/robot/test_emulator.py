@@ -166,3 +166,33 @@ def test_the_timing_follows_the_seed_and_a_late_cycle_holds_the_command():
     a = EmulatedRobot(model_factors("powerbot"), seed=1).timing.phase
     b = EmulatedRobot(model_factors("powerbot"), seed=2).timing.phase
     assert a[0] != b[0]
+
+
+def reopen(robot):
+    replies = send(robot, codec.sync(0), codec.sync(1), codec.sync(2), codec.open_())
+    assert [r.id for r in replies] == [0, 1, 2] and robot.is_open
+
+
+def test_settings_outlive_close_while_config_reports_the_defaults():
+    """As AMRISim: SETA/SETRA/SETV/SETRV stay in the robot after CLOSE; a new session's
+    CONFIG reports the defaults (docs/robot.md, settings across sessions)."""
+    robot = opened(firmware=ON_TIME)
+    (cfg,) = send(robot, codec.config_request())
+    defaults = decode_config(cfg.data)
+    assert (defaults["trans_accel"], defaults["rot_accel"]) == (300, 100)  # AMRISim's CONFIG
+    send(robot, codec.seta(1000), codec.setra(300), codec.setv(500), codec.setrv(50))
+    (cfg,) = send(robot, codec.config_request())
+    this_session = decode_config(cfg.data)
+    assert (this_session["trans_accel"], this_session["rot_accel"]) == (1000, 300)
+    assert (this_session["trans_vel_max"], this_session["rot_vel_max"]) == (500, 50)
+    send(robot, codec.close())
+    reopen(robot)
+    (cfg,) = send(robot, codec.config_request())
+    after = decode_config(cfg.data)
+    keys = ("trans_accel", "trans_decel", "rot_accel", "rot_decel", "trans_vel_max", "rot_vel_max")
+    assert {k: after[k] for k in keys} == {k: defaults[k] for k in keys}
+    send(robot, codec.enable(True), codec.vel(900))
+    run(robot, 0.2)  # one cycle in flight, then one step at the kept 1 m/s^2
+    assert robot.state.v_set == pytest.approx(0.1, abs=1e-9)
+    run(robot, 0.8)  # within the watchdog's 2 s
+    assert robot.state.plant.v == pytest.approx(0.5, abs=1e-9)  # the kept SETV 500 mm/s

@@ -414,3 +414,25 @@ def test_run_robot_shows_a_live_line_on_a_terminal_only(tmp_path):
     assert re.search(line, text), text
     assert piped.returncode == 0 and piped.stderr == "" and "latency" not in piped.stdout
     assert len(piped.stdout.splitlines()) == 2  # connected, completed: nothing else
+
+
+def test_each_run_records_the_ramps_in_force_and_warns_of_unsent_ones(tmp_path):
+    """eight.yaml sends SETA/SETRA; eight-amrisim.yaml sends none, so on the same emulator it
+    runs under the ramps the first session left while CONFIG reports the defaults."""
+    amrisim = EIGHT.parent / "eight-amrisim.yaml"
+    with emulator(tmp_path, "--tcp", "0") as emu:
+        first = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--out", tmp_path / "a")  # fmt: skip
+        second = run_afvsc("run-robot", amrisim, "--port", emu.where, "--controller", "vsc",
+                           "--duration", 1, "--out", tmp_path / "b")  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    assert second.returncode == 0, second.stderr
+    sent = json.loads((robot_run(tmp_path / "a") / "summary.json").read_text())["ramps_in_force"]
+    assert {k: r["source"] for k, r in sent.items()} == dict.fromkeys(sent, "sent")
+    assert sent["trans_accel"]["value"] == pytest.approx(1.0)
+    (run,) = (tmp_path / "b").glob("eight-amrisim/*/vsc/*")
+    kept = json.loads((run / "summary.json").read_text())["ramps_in_force"]
+    assert {k: r["source"] for k, r in kept.items()} == dict.fromkeys(kept, "config")
+    assert kept["trans_accel"]["value"] == pytest.approx(0.3)  # what CONFIG claims
+    assert "robot_settings sends no trans_accel" in second.stderr
+    assert "a simulator keeps the ramps an earlier session sent" in second.stderr
+    assert "robot_settings sends no" not in first.stderr
