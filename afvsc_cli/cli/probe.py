@@ -8,11 +8,18 @@ from typing import Annotated
 import typer
 
 from ..robot.client import Peer
-from ..robot.excitation import PARTS, parse_parts
+from ..robot.clock import CLOCK, rate_from_environment
+from ..robot.excitation import PARTS
 from ..robot.probe import DEFAULT_MAX_DISTANCE, Probe
 from ..robot.session import Interrupted, SessionOptions, run_session
-from .common import SetOption, fail, load_config, reports_errors
-from .run_robot import BaudOption, PortOption, end_of_run, warn
+from .error_exit import fail, reports_errors
+from .options import BaudOption, PortOption, ResultsOption, SetOption, comma_list, load_config
+from .run_robot import end_of_run, warn
+
+
+def parse_parts(text: str) -> tuple[str, ...]:
+    """'chatter,random' -> ('chatter', 'random'); 'all' -> every part; ValueError if unknown."""
+    return comma_list(text, "--schedule", "part", PARTS, every="all")
 
 
 @reports_errors
@@ -35,7 +42,7 @@ def probe_command(
             "--max-distance", min=0.1, help="stop if the robot gets this far from its start, m"
         ),
     ] = DEFAULT_MAX_DISTANCE,
-    out: Annotated[Path, typer.Option("--out", help="results folder")] = Path("results"),
+    out: ResultsOption = Path("results"),
     baud: BaudOption = None,
     set_: SetOption = None,
 ) -> None:
@@ -47,6 +54,7 @@ def probe_command(
     completed, 1 aborted (distance bound, link lost, error) or the robot not seen at rest,
     2 bad input or no connection, 128+N on signal N.
     """
+    CLOCK.set_rate(rate_from_environment())
     try:
         parts = parse_parts(schedule)
     except ValueError as exc:

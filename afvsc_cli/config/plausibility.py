@@ -12,9 +12,10 @@ from typing import Annotated, Any, get_args, get_origin
 
 from pydantic import BaseModel, BeforeValidator
 
+from ..config_types import _angle
 from ..errors import ConfigError, PlausibilityWarning
-from .base import _angle
-from .experiment import Experiment, json_schema, parse_experiment
+from .experiment import Experiment
+from .loading import json_schema, parse_experiment
 from .overrides import near, with_settings
 
 

@@ -17,10 +17,9 @@ Stage model, and its CONFIG reads a per-session record that starts from the defa
 
 from __future__ import annotations
 
-from ..config import Firmware as FirmwareConfig
-from ..config import FirmwareTiming, Robot
+from ..config import Firmware, FirmwareTiming, Robot
 from ..model.command_timing import CycleTiming, draw_timing
-from ..model.firmware import Firmware, FirmwareState
+from ..model.firmware import FirmwareState, SimulatedFirmware
 from ..model.posture import posture_error
 from ..protocol_units import (
     ACCELERATION_KEYS,
@@ -68,7 +67,7 @@ class EmulatedRobot:
         self,
         factors: RobotModel,
         robot: Robot | None = None,
-        firmware: FirmwareConfig | None = None,
+        firmware: Firmware | None = None,
         name: str = EMULATOR_NAME,
         watchdog: float = WATCHDOG,
         ignore_stop: float = 0.0,
@@ -80,7 +79,7 @@ class EmulatedRobot:
         self.name = name
         self.watchdog = watchdog
         self.ignore_stop = ignore_stop  # s: a faulty robot that ignores STOP (and its watchdog)
-        self.firmware = Firmware(robot or Robot(), firmware or FirmwareConfig())
+        self.firmware = SimulatedFirmware(robot or Robot(), firmware or Firmware())
         fw = self.firmware.config
         self.vel_top = int(round_half_away(to_units("v", fw.max_v)))  # mm/s
         self.rvel_top = int(round_half_away(to_units("omega", fw.max_omega)))  # deg/s

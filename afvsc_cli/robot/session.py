@@ -39,6 +39,7 @@ from .client import (
     safe_stop,
     unsent_ramps_warning,
 )
+from .clock import CLOCK
 from .control_loop import (
     NOMINAL_CYCLE,
     LiveStatus,
@@ -263,6 +264,7 @@ def run_session(
         link = Link(open_port(opts.port, opts.baud or rr.baud or configured.baud), opts.port)
         try:
             peer = handshake(link, rr.sync_timeout, rr.sync_attempts)
+            CLOCK.check_peer(peer.name)
             named = _scenario(peer)  # from the SYNC2 name; CONFIG may still say SIM
             path = drive.folder(peer, named)
             check_writable(path, opts.force)  # before OPEN: nothing has moved
