@@ -15,8 +15,8 @@ from .aim import Aim, aim_groups, windowed
 from .beta_figures import beta_columns, draw_beta_runs
 from .comparison import Comparison, comparison_table, pair_runs
 from .index import GroupFiles, comparison_section, index_markdown, tune_section
-from .runs import Loaded, load_runs
-from .sweep_figures import draw_sweep, find_sweep_folders, sweep_samples
+from .runs import Loaded, Run, load_kept_runs, load_runs
+from .sweep_figures import draw_sweep, find_sweep_folders, sweep_spec
 from .tables import (
     Group,
     Table,
@@ -85,9 +85,9 @@ def build_report(
                 tune_dirs.append((d, read_tune(d)))
             except OutputError as exc:  # left out, said, the rest reported
                 loaded.problems.append(str(exc))
-    samples = [s for folder in sweep_dirs for s in sweep_samples(folder, root)]
     kept = {id(r) for g in groups for r in g.runs}
-    comparisons = pair_runs([r for r in loaded.runs if id(r) in kept], samples)
+    model_runs, notes = _sweep_runs(sweep_dirs, root, loaded)
+    comparisons = pair_runs([r for r in loaded.runs if id(r) in kept] + model_runs, notes)
     if not groups and not sweep_dirs and not tune_dirs:
         if aim.only and (loaded.runs or find_sweep_folders(root, exclude=target)):
             raise ValueError(f"--only {aim.only!r}: matches no experiment, scenario or sweep")
@@ -102,6 +102,22 @@ def build_report(
     report.files = [target / p.relative_to(out) for p in report.files]
     report.out = target
     return report
+
+
+def _sweep_runs(sweep_dirs: list[Path], root: Path, loaded: Loaded) -> tuple[list[Run], list[str]]:
+    """The runs sweeps kept (model runs beside robot runs; their problems added to
+    loaded's) and one note per sweep that kept none ('EXPERIMENT: sweep ... not compared')."""
+    runs: list[Run] = []
+    notes: list[str] = []
+    for folder in sweep_dirs:
+        kept = load_kept_runs(folder, root)
+        runs += kept.runs
+        loaded.problems.extend(kept.problems)
+        if not kept.runs:
+            experiment = str(sweep_spec(folder).get("experiment", ""))
+            notes.append(f"{experiment}: sweep {_rel(folder, root)} kept no run folders (run it "
+                         "with --keep-runs), so its runs' configs are unknown: not compared")  # fmt: skip
+    return runs, notes
 
 
 def _rel(folder: Path, root: Path) -> str:
@@ -214,8 +230,9 @@ def _draw_comparisons(
     paths = _write_table(table, folder, "rms", f"tab:{safe_name(experiment)}-model-vs-robot")
     figures = []
     names = [c.controller for c in comparisons]
-    for c in comparisons:  # a controller compared at two run lengths: one folder per length
+    for c in comparisons:  # a controller compared twice (lengths, models): one folder each
         name = c.controller if names.count(c.controller) == 1 else f"{c.controller}-{c.duration:g}s"
+        name += f"-model{c.variant}" if c.variant else ""
         drawn = draw_comparison(c, folder / safe_name(name), formats)
         figures.append((name, {t: [p.relative_to(out).as_posix() for p in ps]
                                for t, ps in drawn.items()}))  # fmt: skip

@@ -1,21 +1,37 @@
-"""The model beside the robot: simulated runs and robot runs of one experiment, paired by
-experiment name and controller, compared as distributions. Pure (no files, no drawing).
+"""The model beside the robot: simulated runs and robot runs of one experiment, paired like
+with like, compared as distributions. Pure (no files, no drawing).
 
-A robot run is one whose summary.json says plant `robot` (`afvsc run-robot`); the model's
-side is every simulated run folder of the same experiment and controller (the realistic
-scenario's where there are any, else all) and every seeds-only sweep of that experiment
-(`afvsc sweep --seeds N` without a grid: one sample of the model per seed).
+A robot run is one whose summary.json says plant `robot` (`afvsc run-robot`). Its model runs
+are the simulated run folders (`afvsc simulate`, a sweep's `--keep-runs` folders) of the same
+experiment: their config.yaml equals the robot run's apart from what only the model or only
+the robot run uses (EXPERIMENT_ONLY_MODEL: the firmware's fitted parameters, the seed, the
+integration step, the length, the run_robot section), in the realistic scenario with the same
+firmware preset and drive, the same controller. Model runs that differ among themselves in
+what the model assumes (e.g. two fits of the timing) are separate comparisons; one model
+and seed is one run, counted once however many folders hold it.
+
+A run is lost when its xy_e passes the robot run's `run_robot.max_position_error` (run-robot
+aborts there; a model run is judged by the same test on its series). Lost runs count in the
+lost share (with its 95% Wilson interval) and are left out of the RMS distributions on both
+sides; the RMS of every other run is taken over the comparison's window, the length of the
+robot runs compared (a longer model run is cut to it, a shorter one set apart). Robot runs
+that ended for another reason (a fault, a signal) and dry runs are set apart and named.
 """
 
 from __future__ import annotations
 
+import copy
+import json
 import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from ..sim.metrics import rms
+from ..statistics import wilson_interval
 from .runs import Run
 from .tables import KIND_ORDER, Table, _f, _raw
 
@@ -23,9 +39,16 @@ METRICS = (("rms_xy_e", "RMS xy_e [m]"), ("rms_theta_e", "RMS theta_e [rad]"))
 BAND = (10.0, 90.0)  # percentiles of the ranges drawn and tabled
 LINES_UP_TO = 3  # runs drawn as separate lines; more as a median and a 10-90% band
 GRID_DT = 0.1  # s, the common time grid of the bands (the robot's cycle)
-
-
 LENGTH_RTOL, LENGTH_ATOL = 0.02, 0.25  # runs of one length: 50 s simulated, 49.9 s on a robot
+DEFAULT_BOUND = 1.0  # m, run_robot.max_position_error where a config does not say
+
+# Keys that only the model (or only the robot run) uses: runs differing only here are of
+# the same experiment. The firmware keeps `preset` and `drive` (which robot is modelled).
+EXPERIMENT_ONLY_MODEL = (
+    ("name",), ("scenario",), ("plant",), ("run_robot",), ("sampling", "dt"),
+    ("sampling", "duration"), ("sampling", "command_delay"), ("disturbances", "seed"),
+)  # fmt: skip
+FIRMWARE_KEPT = ("preset", "drive")
 
 
 def same_length(a: float, b: float) -> bool:
@@ -34,65 +57,129 @@ def same_length(a: float, b: float) -> bool:
     return abs(a - b) <= max(LENGTH_ATOL, LENGTH_RTOL * max(abs(a), abs(b)))
 
 
-@dataclass(frozen=True)
-class SweepSample:
-    """The runs of one controller in a seeds-only sweep: one sample of the model per seed."""
+def _without(config: dict[str, Any], paths: Sequence[tuple[str, ...]]) -> dict[str, Any]:
+    out = copy.deepcopy(config)
+    for path in paths:
+        node: Any = out
+        for key in path[:-1]:
+            node = node.get(key) if isinstance(node, dict) else None
+        if isinstance(node, dict):
+            node.pop(path[-1], None)
+    return out
 
-    folder: str  # relative to the results folder
-    experiment: str
-    controller: str
-    rows: tuple[dict[str, float], ...]  # completed runs: duration and each metric
-    failed: tuple[float, ...] = ()  # the durations of the runs that did not complete
 
-    def values(self, metric: str) -> list[float]:
-        return [r[metric] for r in self.rows if math.isfinite(r.get(metric, math.nan))]
+def _one_controller(config: dict[str, Any], controller: str) -> dict[str, Any]:
+    out = dict(config)
+    out["controllers"] = [c for c in config.get("controllers", []) if c.get("name") == controller]
+    return out
 
-    def of_length(self, duration: float) -> SweepSample:
-        """Only the runs of this length."""
-        rows = tuple(r for r in self.rows if same_length(r["duration"], duration))
-        failed = tuple(d for d in self.failed if same_length(d, duration))
-        return SweepSample(self.folder, self.experiment, self.controller, rows, failed)
+
+def experiment_key(config: dict[str, Any], controller: str) -> str:
+    """What makes two runs the same experiment: the config (as_dict) of this controller
+    without EXPERIMENT_ONLY_MODEL, the firmware reduced to its preset and drive."""
+    c = _without(_one_controller(config, controller), EXPERIMENT_ONLY_MODEL)
+    realistic = c.get("realistic")
+    if isinstance(realistic, dict) and isinstance(realistic.get("firmware"), dict):
+        realistic["firmware"] = {k: realistic["firmware"].get(k) for k in FIRMWARE_KEPT}
+    return json.dumps(c, sort_keys=True)
+
+
+def model_key(config: dict[str, Any], controller: str) -> str:
+    """What makes two simulated runs samples of the same model: the whole config of this
+    controller apart from its name, length, seed and run_robot section."""
+    paths = (("name",), ("run_robot",), ("sampling", "duration"), ("disturbances", "seed"))
+    return json.dumps(_without(_one_controller(config, controller), paths), sort_keys=True)
+
+
+def _seed(config: dict[str, Any]) -> Any:
+    d = config.get("disturbances")
+    return d.get("seed") if isinstance(d, dict) else None
+
+
+def run_length(run: Run) -> float:
+    """s: the series' span plus one row (summary.json's duration is not trusted here)."""
+    t = run.column("t")
+    step = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    return float(t[-1] - t[0] + step)
+
+
+def position_bound(config: dict[str, Any] | None) -> float:
+    rr = (config or {}).get("run_robot")
+    value = rr.get("max_position_error") if isinstance(rr, dict) else None
+    return float(value) if isinstance(value, int | float) else DEFAULT_BOUND
+
+
+def _window(run: Run, length: float) -> np.ndarray:
+    """The rows within the first `length` s of the run."""
+    t = run.column("t")
+    return np.asarray(t - t[0] < length - 1e-9)
+
+
+def lost_at(run: Run, bound: float, length: float) -> float | None:
+    """The time xy_e (as the controller saw it, as run-robot tests it) first passed bound
+    within the window; None if it never did."""
+    inside = _window(run, length)
+    over = np.flatnonzero(run.column("xy_e")[inside] > bound)
+    return float(run.column("t")[over[0]]) if over.size else None
+
+
+def window_rms(run: Run, length: float) -> dict[str, float]:
+    """RMS of the true errors (as summary.json's) over the first `length` s."""
+    inside = _window(run, length)
+    return {m: rms(run.error_column(m.removeprefix("rms_"))[inside]) for m, _ in METRICS}
+
+
+def stopped_by_fault(run: Run) -> bool:
+    """A robot run that ended early for a reason other than the tracking bound."""
+    if run.status == "completed":
+        return False
+    return "max_position_error" not in str(run.summary.get("abort_reason") or "")
 
 
 @dataclass
 class Side:
-    """One side of a comparison: run folders (with time series) and sweep samples."""
+    """One side of a comparison: the runs, which of them were lost, the RMS over the window."""
 
     runs: list[Run] = field(default_factory=list)
-    sweeps: list[SweepSample] = field(default_factory=list)
+    lost: list[Run] = field(default_factory=list)  # in runs too
+    rms: list[dict[str, float]] = field(default_factory=list)  # of the runs not lost
+    cut: int = 0  # runs longer than the window, their RMS taken over it
 
     def values(self, metric: str) -> list[float]:
-        """Every completed run's value: the run folders', then the sweeps'."""
-        out = [getattr(r, metric) for r in self.runs if r.status == "completed"]
-        for s in self.sweeps:
-            out += s.values(metric)
-        return [v for v in out if math.isfinite(v)]
+        """Every run's RMS over the window, lost runs left out."""
+        return [v for r in self.rms if math.isfinite(v := r[metric])]
 
     @property
-    def not_completed(self) -> int:
-        runs = sum(r.status != "completed" for r in self.runs)
-        return runs + sum(len(s.failed) for s in self.sweeps)
+    def lost_share(self) -> tuple[int, int, float, float]:
+        """(lost, runs, Wilson 95% low, high)."""
+        low, high = wilson_interval(len(self.lost), len(self.runs))
+        return len(self.lost), len(self.runs), low, high
 
     def describe(self) -> str:
-        """Where the values come from, e.g. `2 runs (realistic), sweep eight/sweep/seeds (200)`."""
-        parts = []
-        if self.runs:
-            scenarios = ", ".join(sorted({r.scenario for r in self.runs}))
-            parts.append(f"{len(self.runs)} run(s) ({scenarios})")
-        parts += [f"sweep {s.folder} ({len(s.rows)})" for s in self.sweeps]
-        return ", ".join(parts) or "none"
+        """Where the values come from, e.g. `20 runs (eight/sweep/s/runs)`."""
+        if not self.runs:
+            return "none"
+        folders = sorted({r.rel.rsplit("/", 1)[0] if "/" in r.rel else r.rel for r in self.runs})
+        shown = ", ".join(folders[:3]) + (
+            f" and {len(folders) - 3} more" if len(folders) > 3 else ""
+        )
+        return f"{len(self.runs)} run(s) in {shown}"
 
 
 @dataclass
 class Comparison:
-    """The model's and the robot's runs of one experiment and controller."""
+    """The model's and the robot's runs of one experiment and controller over one window."""
 
     experiment: str
     controller: str
     kind: str
-    duration: float  # s, the length of the runs compared
+    duration: float  # s, the window: the length of the robot runs compared
     model: Side
     robot: Side
+    bound: float = DEFAULT_BOUND  # m, the position bound that makes a run lost
+    firmware: str = ""  # the model's firmware preset and drive, e.g. `amrisim, kinematic`
+    variant: int = 0  # 1, 2, ... when several models match the robot's experiment, else 0
+    set_apart: list[str] = field(default_factory=list)  # runs not compared, and why
 
 
 @dataclass(frozen=True)
@@ -112,37 +199,79 @@ def distribution(values: Sequence[float]) -> Distribution | None:
     return Distribution(len(a), float(med), float(lo), float(hi))
 
 
-def pair_runs(runs: Sequence[Run], sweeps: Sequence[SweepSample] = ()) -> list[Comparison]:
-    """One comparison per experiment, controller and run length that has completed robot
-    runs and model runs: RMS over runs of different lengths is not compared. Dry runs
-    (the robot did not move) are left out; robot runs that did not complete are counted
-    with the longest comparison of their experiment and controller."""
-    out = []
-    moved = [r for r in runs if r.robot and not r.summary.get("dry_run")]
-    for key in dict.fromkeys((r.experiment, r.controller) for r in moved):
-        robot = [r for r in moved if (r.experiment, r.controller) == key]
-        simulated = [r for r in runs if not r.robot and (r.experiment, r.controller) == key]
-        realistic = [r for r in simulated if r.scenario == "realistic"]
-        samples = [s for s in sweeps if (s.experiment, s.controller) == key]
-        completed = [r for r in robot if r.status == "completed"]
+def _side(runs: Sequence[Run], bound: float, length: float) -> Side:
+    side = Side(list(runs))
+    for r in runs:
+        if lost_at(r, bound, length) is not None or (
+            r.robot and r.status != "completed" and not stopped_by_fault(r)
+        ):
+            side.lost.append(r)
+        else:
+            side.rms.append(window_rms(r, length))
+            side.cut += run_length(r) > length + max(LENGTH_ATOL, LENGTH_RTOL * length)
+    return side
+
+
+def _firmware(config: dict[str, Any]) -> str:
+    fw = (config.get("realistic") or {}).get("firmware") or {}
+    return ", ".join(str(fw.get(k)) for k in FIRMWARE_KEPT)
+
+
+def pair_runs(runs: Sequence[Run], sweep_notes: Sequence[str] = ()) -> list[Comparison]:
+    """One comparison per robot experiment (experiment_key), controller, model and robot
+    run length. `sweep_notes`: sweeps that cannot be paired (no kept runs), said on every
+    comparison of their experiment name."""
+    out: list[Comparison] = []
+    robots = [r for r in runs if r.robot and not r.summary.get("dry_run") and r.config]
+    simulated = [r for r in runs if not r.robot and r.config and r.scenario == "realistic"]
+    keyed = {id(r): experiment_key(r.config or {}, r.controller) for r in [*robots, *simulated]}
+    for key in dict.fromkeys((keyed[id(r)], r.controller) for r in robots):
+        mine = [r for r in robots if (keyed[id(r)], r.controller) == key]
+        first = mine[0]
+        bound = position_bound(first.config)
+        apart = [f"{r.rel}: stopped early ({r.summary.get('abort_reason') or r.status}), not compared"
+                 for r in mine if stopped_by_fault(r)]  # fmt: skip
+        apart += [n for n in sweep_notes if n.startswith(f"{first.experiment}:")]
+        mine = [r for r in mine if not stopped_by_fault(r)]
+        models: dict[str, dict[Any, Run]] = {}  # model -> seed -> its longest run
+        for r in simulated:
+            if (keyed[id(r)], r.controller) != key:
+                continue
+            seeds = models.setdefault(model_key(r.config or {}, r.controller), {})
+            s = _seed(r.config or {})
+            if s not in seeds or run_length(r) > run_length(seeds[s]):
+                seeds[s] = r
+        completed = [r for r in mine if r.status == "completed"]
         lengths: list[float] = []
-        for d in sorted((r.duration for r in completed), reverse=True):
+        for d in sorted((run_length(r) for r in completed), reverse=True):
             if not lengths or not same_length(d, lengths[-1]):
                 lengths.append(d)
-        for i, d in enumerate(lengths):
-            here = [r for r in completed if same_length(r.duration, d)]
-            if i == 0:
-                here += [r for r in robot if r.status != "completed"]
-            model = Side(
-                [r for r in realistic or simulated if same_length(r.duration, d)],
-                [m for m in (s.of_length(d) for s in samples) if m.rows or m.failed],
+        if not lengths and mine:  # only lost runs: judged over the model's full length
+            lengths = (
+                [max(run_length(r) for s in models.values() for r in s.values())] if models else []
             )
-            if model.runs or model.sweeps:
-                out.append(Comparison(*key, robot[0].kind, d, model, Side(here)))
+        for variant, seeds in enumerate(models.values()):
+            for i, d in enumerate(lengths):
+                here = [r for r in completed if same_length(run_length(r), d)]
+                window = min((run_length(r) for r in here), default=d)
+                if i == 0:
+                    here += [r for r in mine if r.status != "completed"]
+                covering = [r for r in seeds.values() if run_length(r) >= window - LENGTH_ATOL]
+                short = len(seeds) - len(covering)
+                notes = list(apart)
+                if short:
+                    notes.append(f"{short} model run(s) shorter than {window:g} s set apart")
+                if covering:
+                    out.append(Comparison(
+                        first.experiment, first.controller, first.kind, window,
+                        _side(covering, bound, window), _side(here, bound, window), bound,
+                        _firmware(next(iter(seeds.values())).config or {}),
+                        variant + 1 if len(models) > 1 else 0, notes,
+                    ))  # fmt: skip
 
-    def order(c: Comparison) -> tuple[str, int, str, float]:
+    def order(c: Comparison) -> tuple[str, int, str, float, int]:
         k = KIND_ORDER.index(c.kind) if c.kind in KIND_ORDER else len(KIND_ORDER)
-        return (c.experiment, k, c.controller, -c.duration)
+        return (c.experiment, k, c.controller, -c.duration, c.variant)
 
     return sorted(out, key=order)
 
@@ -158,12 +287,24 @@ def inside(values: Sequence[float], d: Distribution | None) -> int | None:
     return sum(d.low <= v <= d.high for v in values)
 
 
+def lost_cell(side: Side) -> str:
+    """'7 of 16 (44%, 95% 23-67%)': the lost share with its Wilson interval."""
+    k, n, low, high = side.lost_share
+    if not n:
+        return "-"
+    return f"{k} of {n} ({100 * k / n:.0f}%, 95% {100 * low:.0f}-{100 * high:.0f}%)"
+
+
 def comparison_table(experiment: str, comparisons: Sequence[Comparison]) -> Table:
     """Per controller and metric: the model's prediction and the robot's measurement, each a
-    median with its 10-90% range where there are several runs, and their ratio."""
+    median with its 10-90% range where there are several runs, their ratio, and each side's
+    lost share with its 95% Wilson interval."""
     cells: list[tuple[str, ...]] = []
     raw: list[tuple[str, ...]] = []
     for c in comparisons:
+        name = c.controller + (f" (model {c.variant})" if c.variant else "")
+        mk, mn, mlo, mhi = c.model.lost_share
+        rk, rn, rlo, rhi = c.robot.lost_share
         for metric, _ in METRICS:
             m, r = distribution(c.model.values(metric)), distribution(c.robot.values(metric))
             ratio = r.median / m.median if m and r and m.median > 0 else None
@@ -173,40 +314,48 @@ def comparison_table(experiment: str, comparisons: Sequence[Comparison]) -> Tabl
                 return f"{d.low:.4f}-{d.high:.4f}" if d and d.n > 1 else "-"
 
             hit = f"{k} of {r.n}" if k is not None and r else "-"
-            name = metric.removeprefix("rms_")
+            short = metric.removeprefix("rms_")
             cells.append((
-                c.controller, c.kind, _f(c.duration, ".1f"), name, str(m.n if m else 0), _f(_median(m), ".4f"),
+                name, c.kind, _f(c.duration, ".1f"), short, str(m.n if m else 0), _f(_median(m), ".4f"),
                 rng(m), str(r.n if r else 0), _f(_median(r), ".4f"), rng(r),
-                _f(ratio, ".2f"), hit,
+                _f(ratio, ".2f"), hit, lost_cell(c.model), lost_cell(c.robot),
             ))  # fmt: skip
             raw.append((
-                c.controller, c.kind, _raw(c.duration), metric, str(m.n if m else 0), _raw(_median(m)),
-                _raw(m.low if m else None), _raw(m.high if m else None), str(c.model.not_completed),
+                name, c.kind, _raw(c.duration), metric, str(m.n if m else 0), _raw(_median(m)),
+                _raw(m.low if m else None), _raw(m.high if m else None),
                 str(r.n if r else 0), _raw(_median(r)), _raw(r.low if r else None),
-                _raw(r.high if r else None), str(c.robot.not_completed), _raw(ratio),
-                "" if k is None else str(k), c.model.describe(), c.robot.describe(),
+                _raw(r.high if r else None), _raw(ratio),
+                "" if k is None else str(k), str(mk), str(mn), _raw(mlo), _raw(mhi),
+                str(rk), str(rn), _raw(rlo), _raw(rhi), c.firmware,
+                c.model.describe(), c.robot.describe(),
             ))  # fmt: skip
+    bound = comparisons[0].bound if comparisons else DEFAULT_BOUND
     return Table(
         title=f"{experiment}: the model beside the robot",
         headers=(
-            "controller", "kind", "length [s]", "RMS of", "model n", "predicted", "model 10-90%", "robot n",
-            "measured", "robot 10-90%", "ratio", "robot in model range",
+            "controller", "kind", "window [s]", "RMS of", "model n", "predicted", "model 10-90%",
+            "robot n", "measured", "robot 10-90%", "ratio", "robot in model range",
+            "model lost", "robot lost",
         ),
         csv_headers=(
-            "controller", "kind", "duration_s", "metric", "model_n", "model_median", "model_p10",
-            "model_p90", "model_not_completed", "robot_n", "robot_median", "robot_p10",
-            "robot_p90", "robot_not_completed", "ratio_robot_model", "robot_in_model_p10_p90",
-            "model_sources", "robot_sources",
+            "controller", "kind", "window_s", "metric", "model_n", "model_median", "model_p10",
+            "model_p90", "robot_n", "robot_median", "robot_p10", "robot_p90",
+            "ratio_robot_model", "robot_in_model_p10_p90", "model_lost", "model_runs",
+            "model_lost_ci95_low", "model_lost_ci95_high", "robot_lost", "robot_runs",
+            "robot_lost_ci95_low", "robot_lost_ci95_high", "firmware", "model_sources",
+            "robot_sources",
         ),
         cells=cells,
         raw=raw,
         caption=(
-            "Predicted: the median RMS of the simulated runs of the experiment (realistic "
-            "scenario where there are any) and of its seeds-only sweeps; measured: the median "
-            "RMS of its `afvsc run-robot` runs of the same length (within 2%); 10-90% ranges "
-            "where there are several; m, rad. "
-            "ratio = measured / predicted; the last column counts the robot runs inside the "
-            "model's 10-90% range."
+            "Model: the realistic runs of the same experiment (same config apart from the "
+            "model's own parameters, the seed and run_robot; same firmware preset and drive), "
+            "each model and seed once; robot: its `afvsc run-robot` runs. RMS over the window "
+            "(the robot runs' length; longer runs cut to it) of the runs not lost; m, rad. "
+            f"Lost: xy_e passed run_robot.max_position_error ({bound:g} m) within the window, "
+            "as run-robot aborts; its share with the 95% Wilson interval. "
+            "ratio = measured / predicted; `robot in model range` counts the robot runs "
+            "inside the model's 10-90% range."
         ),
     )  # fmt: skip
 

@@ -8,11 +8,23 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .comparison import LINES_UP_TO, Comparison, Side, anchor_of, band, in_frame, on_grid, time_grid
+from .comparison import (
+    LINES_UP_TO,
+    METRICS,
+    Comparison,
+    Side,
+    anchor_of,
+    band,
+    in_frame,
+    lost_cell,
+    on_grid,
+    time_grid,
+)
 from .figures import REF_STYLE, save_atomic
 from .runs import Run
 
@@ -118,7 +130,39 @@ def draw_velocities(c: Comparison) -> Figure:
     return _stack(c, panels, "commanded (v_c, omega_c) and executed (v, omega) velocities")
 
 
-DRAW = {"path": draw_paths, "errors": draw_errors, "velocities": draw_velocities}
+def draw_rms_ecdf(c: Comparison) -> Figure:
+    """The RMS distributions side by side: each side's empirical CDF over its runs not lost
+    (RMS over the comparison's window), the lost shares in the legend."""
+    fig = _new_figure(11, 4.2)
+    axes = fig.subplots(1, len(METRICS), squeeze=False)[0]
+    for ax, (metric, label) in zip(axes, METRICS):
+        for name, side in _sides(c):
+            values = np.sort(np.asarray(side.values(metric), dtype=float))
+            if not values.size:
+                continue
+            share = np.arange(1, values.size + 1) / values.size
+            ax.step(values, share, where="post", color=COLOURS[name], linestyle=STYLES[name],
+                    marker="o" if values.size <= 30 else None, markersize=3,
+                    label=f"{name}: {values.size} runs not lost; lost {lost_cell(side)}")  # fmt: skip
+        ax.set_xlabel(f"{label}, first {c.duration:g} s")
+        ax.set_ylabel("share of runs not lost")
+        ax.set_ylim(0.0, 1.02)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    fig.suptitle(
+        f"{c.experiment} / {c.controller}: RMS over runs, model beside robot "
+        f"(lost: xy_e above {c.bound:g} m)",
+        fontsize=11,
+    )
+    return fig
+
+
+DRAW = {
+    "path": draw_paths,
+    "errors": draw_errors,
+    "velocities": draw_velocities,
+    "rms_ecdf": draw_rms_ecdf,
+}
 
 
 def draw_comparison(c: Comparison, folder: Path, formats: Sequence[str]) -> dict[str, list[Path]]:

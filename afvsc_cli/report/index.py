@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 from ..paper import Claim, paper_figure
 from ..version import __version__
-from .comparison import Comparison
+from .comparison import Comparison, lost_cell
 from .runs import Run
 from .style import DISPLAY_NAMES, QUOTED_CHATTERING
 from .tables import Group, Table, chattering_table, rms_table, run_name, to_markdown
@@ -289,13 +289,16 @@ def comparison_section(
     """index.md's section on one experiment's model beside its robot runs."""
     lines = [f"## {experiment}: the model beside the robot", ""]
     for c in comparisons:
+        model = f"model {c.variant}" if c.variant else "model"
+        cut = [f"{side.cut} {name} run(s) cut to it" for name, side in (("model", c.model), ("robot", c.robot)) if side.cut]  # fmt: skip
         lines.append(
-            f"- `{c.controller}`, {c.duration:g} s runs: model from {c.model.describe()}; robot from "
-            f"{c.robot.describe()}"
-            + (f", {c.robot.not_completed} not completed (left out of the figures' RMS)"
-               if c.robot.not_completed else "")
-            + "."
-        )  # fmt: skip
+            f"- `{c.controller}` over the first {c.duration:g} s"
+            + (f" ({', '.join(cut)})" if cut else "")
+            + f": {model} ({c.firmware}) from {c.model.describe()}, lost "
+            f"{lost_cell(c.model)}; robot from {c.robot.describe()}, lost {lost_cell(c.robot)}"
+            f" (lost: xy_e above {c.bound:g} m; lost runs are left out of the RMS)."
+        )
+        lines += [f"  - set apart: {note}" for note in c.set_apart]
     lines += ["", to_markdown(table).split("\n", 2)[2], "Table: " + _links(tables) + ".", ""]
     for controller, topics in figures:
         lines.append(f"Figures, `{controller}`: " + "; ".join(

@@ -13,12 +13,13 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import RunFolderError
+from ..errors import ConfigError, RunFolderError
 from ..sim.metrics import rms, total_variation_rate
 from ..sim.simulator import COLUMNS
 
 CSV_NAME = "timeseries.csv"
 SUMMARY_NAME = "summary.json"
+CONFIG_NAME = "config.yaml"
 # The CSV holds values to 10 significant digits (outputs.CSV_FORMAT); RMS recomputed from it
 # agrees with summary.json's to about 1e-9, far inside this tolerance.
 RMS_RTOL = 1e-6
@@ -46,6 +47,7 @@ class Run:
     chattering_omega_c: float
     duration: float
     label: str = field(default="")
+    config: dict[str, Any] | None = None  # config.yaml as plain data (as_dict); None: none readable
 
     def column(self, name: str) -> np.ndarray:
         return self.data[:, self.columns.index(name)]
@@ -135,6 +137,7 @@ def load_run(folder: Path, root: Path) -> Run:
         )
     rel = folder.relative_to(root).as_posix() if folder != root else "."
     run = make_run(folder, rel, summary, columns, data)
+    run.config = read_config(folder / CONFIG_NAME)
     for key, ours in (("rms_xy_e", run.rms_xy_e), ("rms_theta_e", run.rms_theta_e)):
         theirs = _number(summary, key, folder / SUMMARY_NAME)
         if not math.isclose(ours, theirs, rel_tol=RMS_RTOL, abs_tol=RMS_ATOL):
@@ -142,6 +145,37 @@ def load_run(folder: Path, root: Path) -> Run:
                 f"{folder / SUMMARY_NAME}: {key} is {theirs:.10g} but {csv_path} gives {ours:.10g}"
             )
     return run
+
+
+def read_config(path: Path) -> dict[str, Any] | None:
+    """A run folder's config.yaml as plain data (validated and filled as on loading, so two
+    files that load alike compare equal); None if it is missing or does not load (the run is
+    then reported but not paired with a robot run, report/comparison.py)."""
+    import yaml
+
+    from ..config import parse_experiment
+
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        return parse_experiment(data, str(path)).as_dict()
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, ConfigError):
+        return None
+
+
+def load_kept_runs(sweep_dir: Path, root: Path) -> Loaded:
+    """The run folders a sweep kept (`afvsc sweep --keep-runs`: SWEEP/runs/*), for the model
+    beside the robot; they are not report groups of their own."""
+    runs: list[Run] = []
+    problems: list[str] = []
+    kept = sweep_dir / "runs"
+    for folder in sorted(p for p in kept.iterdir() if p.is_dir()) if kept.is_dir() else []:
+        if folder.name.startswith("."):
+            continue
+        try:
+            runs.append(load_run(folder, root))
+        except BadRun as exc:
+            problems.append(str(exc))
+    return Loaded(runs, problems)
 
 
 def make_run(

@@ -20,7 +20,6 @@ import yaml
 
 from ..errors import OutputError
 from ..statistics import wilson_interval
-from .comparison import SweepSample
 from .style import METRIC_LABELS, controller_styles, display_name
 
 if TYPE_CHECKING:  # matplotlib is imported only when drawing
@@ -32,7 +31,6 @@ PANELS: tuple[tuple[str, str], ...] = tuple(
 # A panel whose positive values span more than this factor is drawn on a log scale.
 LOG_SPREAD = 30.0
 MAX_BOXES = 24
-METRICS = ("rms_xy_e", "rms_theta_e")  # what a sweep gives the model beside the robot
 
 
 def find_sweep_folders(root: Path, exclude: Path | None = None) -> list[Path]:
@@ -235,28 +233,13 @@ def draw_sweep(sweep_dir: Path, out_dir: Path, formats: Sequence[str] = ("png",)
     return written
 
 
-def sweep_samples(sweep_dir: Path, root: Path) -> list[SweepSample]:
-    """A seeds-only sweep's runs per controller, as samples of the model; [] for a sweep
-    with a grid (its runs are different experiments) or one that cannot be read."""
+def sweep_spec(sweep_dir: Path) -> dict[str, Any]:
+    """sweep.yaml as a mapping ({} if it cannot be read)."""
     try:
-        rows, spec = _read(Path(sweep_dir))
-    except (OutputError, OSError, UnicodeDecodeError, ValueError, yaml.YAMLError):
-        return []
-    grid = [p for p, vals in (spec.get("set") or {}).items() if len(vals) > 1]
-    if grid or not (spec.get("seeds") or 0) or not rows:
-        return []
-    rel = Path(sweep_dir).relative_to(root).as_posix() if Path(sweep_dir) != root else "."
-    out = []
-    for controller in dict.fromkeys(r.get("controller", "") for r in rows):
-        members = [r for r in rows if r.get("controller") == controller]
-        done = tuple(
-            {k: _value(r.get(k, "")) for k in ("duration", *METRICS)}
-            for r in members
-            if r.get("status") == "completed"
-        )
-        failed = tuple(_value(r.get("duration", "")) for r in members if r.get("status") != "completed")  # fmt: skip
-        out.append(SweepSample(rel, str(spec.get("experiment", "")), controller, done, failed))
-    return out
+        spec = yaml.safe_load((Path(sweep_dir) / "sweep.yaml").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return {}
+    return spec if isinstance(spec, dict) else {}
 
 
 def sweep_title(spec: dict[str, Any]) -> str:
