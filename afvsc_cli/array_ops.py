@@ -13,6 +13,7 @@ class ArrayOps:
     sin = staticmethod(np.sin)
     cos = staticmethod(np.cos)
     sqrt = staticmethod(np.sqrt)
+    hypot = staticmethod(np.hypot)
     atan2 = staticmethod(np.arctan2)
     minimum = staticmethod(np.minimum)
     maximum = staticmethod(np.maximum)

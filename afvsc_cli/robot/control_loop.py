@@ -26,9 +26,10 @@ from ..config import Experiment, RunRobot
 from ..control.registry import build_controller
 from ..errors import OutputError, ProtocolError, RobotLinkError, SimulationError
 from ..model.command_link import CommandLink
-from ..model.posture import posture_error, wrap_angle
+from ..model.posture import wrap_angle
 from ..model.trajectory import reference
-from ..sim.simulator import COLUMNS
+from ..sim.loop import Bounds, control_step
+from ..sim.rows import tracking_columns, tracking_row
 from ..sim.summary import signal_metrics
 from .alarms import AlarmRule, alarm_mask
 from .client import prepare_motion
@@ -248,6 +249,7 @@ def control_loop(
     """Track the reference until its duration has elapsed or something aborts the run;
     `live` is told each row's status (a display: it must not raise)."""
     rr, res, caps = experiment.run_robot, LoopResult(), wire.caps
+    bounds = Bounds.of(rr)
     ctrl = build_controller(experiment.controllers[0], caps)  # caps: conditional integration
     cs: Any = ctrl.initial_state()
     odo = SipOdometry(factors)
@@ -272,19 +274,18 @@ def control_loop(
             if t_prev is not None:
                 res.periods.append(t_rx - t_prev)
             t_prev = t_rx
-            xr, yr, thr, vr, wr = ref.at(t)
-            xe, ye, te = posture_error(odo.x, odo.y, odo.theta, xr, yr, thr)  # (7)
-            xy = math.hypot(xe, ye)
-            v, w = velocities(sip, factors)
+            r = ref.at(t)  # x_r, y_r, theta_r, v_r, omega_r
             try:
-                cmd, cs = ctrl.step(cs, xe, ye, te, vr, wr, step)
+                xe, ye, te, cmd, cs = control_step(ctrl, cs, odo.x, odo.y, odo.theta, r, step)
             except SimulationError as exc:
-                res.abort(f"t={t:.2f} s, x_e={xe:.4g}: {exc}")
+                res.abort(f"t={t:.2f} s, {exc}")
                 return res
             if not math.isfinite(cmd.v_c + cmd.omega_c):
                 res.abort(f"t={t:.2f} s: the controller's command is not finite")
                 return res
-            too_far = not dry_run and xy > rr.max_position_error
+            xy = math.hypot(xe, ye)
+            v, w = velocities(sip, factors)
+            too_far = not dry_run and bounds.exceeded(xy)
             v_mm = w_deg = 0
             latency = math.nan
             if not (dry_run or too_far):
@@ -293,12 +294,10 @@ def control_loop(
                 link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
                 latency = CLOCK.monotonic() - t_rx
                 res.latencies.append(latency)
-            log.append((
-                t, odo.x, odo.y, odo.theta, xr, yr, thr, vr, wr, xe, ye, te, xy,
-                cmd.v_c, cmd.omega_c, v, w, cmd.v_c - v, cmd.omega_c - w,
-                cmd.sigma1, cmd.sigma2, cmd.sigma1_star, cmd.sigma2_star, cmd.comp1, cmd.comp2,
-                *cmd.extra, v_mm / 1000.0, math.radians(w_deg), latency, sip.battery / 10.0,
-                sip.stall, sip.flags, alarm_mask(sip),
+            sent = (v_mm / 1000.0, math.radians(w_deg), latency)
+            robot = (sip.battery / 10.0, sip.stall, sip.flags, alarm_mask(sip))
+            log.append(tracking_row(
+                t, odo.x, odo.y, odo.theta, r, xe, ye, te, xy, cmd, v, w, (*sent, *robot)
             ))  # fmt: skip
             res.rows += 1
             res.elapsed = t + cycle
@@ -313,10 +312,7 @@ def control_loop(
                 res.abort(alarm)
                 return res
             if too_far:
-                res.abort(
-                    f"t={t:.2f} s: tracking error xy_e = {xy:.3f} m is above "
-                    f"run_robot.max_position_error = {rr.max_position_error:g} m"
-                )
+                res.abort(bounds.reason(t, xy))
                 return res
         return res  # interrupted or the link lost (settled_sips said which)
     except RobotLinkError as exc:
@@ -370,4 +366,4 @@ def loop_timing(res: LoopResult, cycle: float) -> dict[str, Any]:
 def columns_for(experiment: Experiment) -> tuple[str, ...]:
     """simulate's columns, the controller's own (AFVSC betas), then the robot's."""
     ctrl = build_controller(experiment.controllers[0], experiment.command_caps())
-    return COLUMNS + ctrl.extra_columns + ROBOT_COLUMNS
+    return tracking_columns(ctrl) + ROBOT_COLUMNS

@@ -25,6 +25,7 @@ from .metrics import (
     sign_changes_per_second,
     total_variation_rate,
 )
+from .rows import row_period
 
 # A run has lost the trajectory when its xy_e (true) is above LOST_BOUND for more than
 # LOST_TIME of the run in all (a robot that winds up leaves the eight and may wander back):
@@ -90,7 +91,7 @@ def run_summary(
         return data[:, columns.index(name)]
 
     e = experiment
-    period = e.control_period if e.substeps > 1 else e.sampling.dt
+    period = row_period(e)
     duration = period * len(data)
     out = signal_metrics(col, columns, period, len(data), e.command_limits)
     out.update(_adaptation(e, columns, data))
