@@ -1,13 +1,15 @@
-"""The model beside the robot, pure parts: pairing, distributions, the table, the frames."""
+"""The model beside the robot, pure parts: pairing like with like, lost shares, windows,
+distributions, the table, the frames."""
 
+import copy
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from afvsc_cli.config import load_experiment
 from afvsc_cli.report.comparison import (
-    SweepSample,
     band,
     comparison_table,
     distribution,
@@ -18,70 +20,107 @@ from afvsc_cli.report.comparison import (
 from afvsc_cli.report.runs import Run
 from afvsc_cli.report.tables import group_runs
 from afvsc_cli.sim.rows import COLUMNS
+from afvsc_cli.statistics import wilson_interval
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIG = load_experiment(ROOT / "configs" / "eight-amrisim.yaml").as_dict()
 
 
-def run(controller="afvsc", robot=False, scenario="realistic", experiment="e", xy=0.1, th=0.2,
-        rel=None, status="completed", data=None, duration=50.0, dry_run=False):  # fmt: skip
+def config(seed=0, **changes):
+    """eight-amrisim's config as run folders hold it; changes as dotted paths."""
+    c = copy.deepcopy(CONFIG)
+    c["disturbances"]["seed"] = seed
+    for path, value in changes.items():
+        node = c
+        *parts, last = path.split(".")
+        for key in parts:
+            node = node[int(key)] if key.isdigit() else node[key]
+        node[last] = value
+    return c
+
+
+def run(controller="afvsc", robot=False, xy=0.1, th=0.2, rel=None, status="completed",
+        data=None, duration=50.0, dry_run=False, cfg=None, seed=0, late=None, reason=None):  # fmt: skip
+    """A run folder as loaded: constant errors xy, th (xy_e above 1 m from t = late on)."""
     summary = {"plant": "robot", "dry_run": dry_run} if robot else {"plant": "firmware"}
+    if reason:
+        summary["abort_reason"] = reason
+    if data is None:
+        t = np.arange(0.0, duration - 1e-9, 0.1)
+        data = np.zeros((len(t), len(COLUMNS)))
+        data[:, COLUMNS.index("t")] = t
+        data[:, COLUMNS.index("xy_e")] = xy
+        data[:, COLUMNS.index("theta_e")] = th
+        if late is not None:
+            data[t >= late, COLUMNS.index("xy_e")] = 1.5
+    cfg = cfg or config(seed)
     return Run(
-        path=Path("x"), rel=rel or f"{experiment}/{scenario}/{controller}", summary=summary,
-        columns=COLUMNS, data=np.zeros((4, len(COLUMNS))) if data is None else data,
-        experiment=experiment, scenario=scenario, controller=controller, kind=controller,
-        trajectory="eight", status=status, rms_xy_e=xy, rms_theta_e=th, chattering_v_c=1.0,
-        chattering_omega_c=1.0, duration=duration, label=controller,
+        path=Path("x"), rel=rel or f"e/realistic/{controller}/{seed}", summary=summary,
+        columns=COLUMNS, data=data, experiment="e", scenario=cfg["scenario"],
+        controller=controller, kind=controller, trajectory="eight", status=status, rms_xy_e=xy,
+        rms_theta_e=th, chattering_v_c=1.0, chattering_omega_c=1.0, duration=duration,
+        label=controller, config=cfg,
     )  # fmt: skip
 
 
-def test_pairing_goes_by_experiment_and_controller_not_by_folder():
-    sim = run(rel="anywhere/1")
-    ideal = run(scenario="ideal", rel="anywhere/2")
-    other = run(experiment="f", rel="anywhere/3")
-    robots = [run(robot=True, rel="lab/monday"), run(robot=True, rel="e/realistic/afvsc")]
-    vsc_robot = run("vsc", robot=True, rel="lab/tuesday")  # no simulated VSC: nothing to pair
-    (c,) = pair_runs([sim, ideal, other, *robots, vsc_robot])
-    assert (c.experiment, c.controller) == ("e", "afvsc")
-    assert c.model.runs == [sim]  # the realistic scenario's runs, where there are any
-    assert c.robot.runs == robots
-    (c,) = pair_runs([ideal, robots[0]])
-    assert c.model.runs == [ideal]  # else every simulated run
-    assert pair_runs([sim, ideal]) == []  # no robot run
+def test_a_robot_run_meets_only_model_runs_of_its_experiment_and_firmware():
+    robot = run(robot=True, rel="lab/monday")
+    same = run(rel="a", seed=1)
+    renamed = run(rel="b", seed=2, cfg=config(2, name="other"))  # the name is no part of it
+    refit = run(rel="c", seed=3, cfg=config(3, **{"realistic.firmware.timing.start_late": 0.5}))
+    ideal = run(rel="d", cfg=config(0, scenario="ideal"))
+    physical = run(rel="f", cfg=config(0, **{"realistic.firmware.drive": "dynamic"}))
+    gains = run(rel="g", cfg=config(0, **{"controllers.1.k": [0.2, 0.2]}))
+    vsc = run("vsc", rel="h")  # another controller
+    comparisons = pair_runs([robot, same, renamed, refit, ideal, physical, gains, vsc])
+    assert [c.variant for c in comparisons] == [1, 2]  # the refit timing is another model
+    assert [c.model.runs for c in comparisons] == [[same, renamed], [refit]]
+    assert all(c.robot.runs == [robot] and c.firmware == "amrisim, kinematic" for c in comparisons)
+    assert pair_runs([robot, ideal, physical, gains]) == []
+    assert pair_runs([same, ideal]) == []  # no robot run
 
 
-def sample(folder, experiment, xy, th=None, duration=50.0, failed=()):
-    th = th or xy
-    rows = tuple({"duration": duration, "rms_xy_e": a, "rms_theta_e": b} for a, b in zip(xy, th))
-    return SweepSample(folder, experiment, "afvsc", rows, tuple(failed))
+def test_one_model_and_seed_is_one_run_however_many_folders_hold_it():
+    robot = run(robot=True)
+    first, again = run(rel="sweep-a/runs/00", seed=7), run(rel="sweep-b/runs/00", seed=7)
+    other = run(rel="sweep-b/runs/01", seed=8)
+    (c,) = pair_runs([robot, first, again, other])
+    assert c.model.runs == [first, other] and c.model.values("rms_xy_e") == pytest.approx(
+        [0.1, 0.1]
+    )
 
 
-def test_a_seeds_only_sweep_is_part_of_the_model():
-    seeds = sample("e/sweep/s", "e", [0.3, 0.5], [1.0, 2.0], failed=[50.0])
-    wrong = sample("f/sweep/s", "f", [9.0])
-    (c,) = pair_runs([run(robot=True)], [seeds, wrong])
-    assert c.model.runs == [] and c.model.values("rms_xy_e") == [0.3, 0.5]
-    assert c.model.not_completed == 1 and "sweep e/sweep/s (2)" in c.model.describe()
-    (c,) = pair_runs([run(xy=0.1), run(robot=True)], [seeds])
-    assert c.model.values("rms_xy_e") == [0.1, 0.3, 0.5]
+def test_lost_runs_count_in_the_share_with_its_interval_not_in_the_rms():
+    model = [run(seed=k, late=20.0 if k < 7 else None, xy=0.1 + 0.01 * k) for k in range(16)]
+    robots = [run(robot=True, rel="lap1", xy=0.2),
+              run(robot=True, rel="lap2", status="aborted", duration=4.7, late=4.6,
+                  reason="t=4.60 s: tracking error xy_e = 1.105 m is above run_robot.max_position_error = 1 m"),
+              run(robot=True, rel="lap3", status="aborted", duration=3.0, reason="the link was lost"),
+              run(robot=True, rel="dry", dry_run=True)]  # fmt: skip
+    (c,) = pair_runs([*model, *robots])
+    assert c.model.lost_share == (7, 16, *wilson_interval(7, 16))
+    assert c.model.lost_share[2:] == pytest.approx((0.2310, 0.6682), abs=1e-4)
+    assert c.model.values("rms_xy_e") == pytest.approx([0.1 + 0.01 * k for k in range(7, 16)])
+    assert [r.rel for r in c.robot.runs] == ["lap1", "lap2"] and c.robot.lost_share[:2] == (1, 2)
+    assert c.robot.values("rms_xy_e") == pytest.approx([0.2])
+    assert c.set_apart == ["lap3: stopped early (the link was lost), not compared"]
+    assert "1 of 2 (50%, 95% 9-91%)" in comparison_table("e", [c]).cells[0]
 
 
-def test_only_runs_of_one_length_are_compared():
-    lap = run(duration=50.0)
-    short = run(duration=10.0, xy=5.0)
-    seeds = sample("s", "e", [0.3], duration=50.0)
-    robot = run(robot=True, duration=49.9)  # a cycle short, as run-robot logs it
-    (c,) = pair_runs([lap, short, robot], [seeds, sample("t", "e", [7.0], duration=20.0)])
-    assert c.duration == 49.9 and c.model.runs == [lap] and c.model.values("rms_xy_e") == [0.1, 0.3]
-    assert pair_runs([short, robot]) == []  # a 10 s simulation says nothing of a 50 s lap
-    two = pair_runs([lap, short, robot, run(robot=True, duration=10.0)])
-    assert [(c.duration, c.model.runs) for c in two] == [(49.9, [lap]), (10.0, [short])]
-
-
-def test_dry_runs_are_left_out_and_aborted_runs_counted():
-    lost = run(robot=True, status="aborted", duration=12.3)
-    dry = run(robot=True, dry_run=True)
-    (c,) = pair_runs([run(), run(robot=True), lost, dry])
-    assert c.robot.runs[1:] == [lost] and c.robot.not_completed == 1
-    assert dry not in c.robot.runs
-    assert pair_runs([run(), dry]) == []
+def test_runs_are_compared_over_the_robot_runs_window():
+    t = np.arange(0.0, 50.0 - 1e-9, 0.1)
+    long = run(seed=1)
+    long.data[t >= 30.0, COLUMNS.index("theta_e")] = 5.0  # after the window: not counted
+    short = run(seed=2, duration=20.0)
+    robot = run(robot=True, duration=30.0)
+    (c,) = pair_runs([long, short, robot])
+    assert c.duration == pytest.approx(30.0) and c.model.runs == [long] and c.model.cut == 1
+    assert c.model.values("rms_theta_e") == pytest.approx([0.2])
+    assert c.set_apart == ["1 model run(s) shorter than 30 s set apart"]
+    two = pair_runs([long, robot, run(robot=True, rel="full", duration=49.9)])
+    assert [(round(c.duration, 1), len(c.robot.runs)) for c in two] == [(49.9, 1), (30.0, 1)]
+    # the 49.9 s window holds 499 of the model run's 500 rows
+    assert two[0].model.values("rms_theta_e") == pytest.approx([math.sqrt((0.04 * 300 + 25 * 199) / 499)])  # fmt: skip
 
 
 def test_distribution_is_median_and_10_90_percent():
@@ -93,22 +132,25 @@ def test_distribution_is_median_and_10_90_percent():
 
 
 def test_table_one_prediction_against_several_measurements():
-    robots = [run(robot=True, xy=x, th=2 * x) for x in (0.1, 0.2, 0.3, 0.4, 0.5)]
-    robots.append(run(robot=True, xy=7.0, status="aborted"))  # left out of the statistics
+    robots = [run(robot=True, xy=x, th=2 * x, rel=f"r{x}") for x in (0.1, 0.2, 0.3, 0.4, 0.5)]
     (c,) = pair_runs([run(xy=0.1, th=0.2), *robots])
     t = comparison_table("e", [c])
     xy, th = t.cells
-    assert xy[2:] == ("50.0", "xy_e", "1", "0.1000", "-", "5", "0.3000", "0.1400-0.4600", "3.00", "-")  # fmt: skip
+    assert xy[2:12] == ("50.0", "xy_e", "1", "0.1000", "-", "5", "0.3000", "0.1400-0.4600", "3.00", "-")  # fmt: skip
     assert th[8] == "0.6000" and th[10] == "3.00"
     raw = dict(zip(t.csv_headers, t.raw[0]))
     assert float(raw["ratio_robot_model"]) == pytest.approx(3.0)
-    assert raw["robot_not_completed"] == "1" and raw["robot_in_model_p10_p90"] == ""
+    assert (
+        raw["robot_lost"] == "0"
+        and raw["robot_runs"] == "5"
+        and raw["robot_in_model_p10_p90"] == ""
+    )
 
 
 def test_table_distribution_against_distribution():
-    values = [0.1 * k for k in range(1, 11)]  # the model's 10-90%: 0.19-0.91
-    robots = [run(robot=True, xy=x, th=x) for x in (0.05, 0.5, 0.95)]
-    (c,) = pair_runs(robots, [sample("s", "e", values)])
+    model = [run(xy=0.1 * k, th=0.1 * k, seed=k) for k in range(1, 11)]  # 10-90%: 0.19-0.91
+    robots = [run(robot=True, xy=x, th=x, rel=f"r{x}") for x in (0.05, 0.5, 0.95)]
+    (c,) = pair_runs([*model, *robots])
     xy = comparison_table("e", [c]).cells[0]
     assert xy[4:7] == ("10", "0.5500", "0.1900-0.9100")
     assert xy[10] == f"{0.5 / 0.55:.2f}" and xy[11] == "1 of 3"
