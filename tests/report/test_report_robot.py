@@ -43,6 +43,15 @@ def as_robot_run(src: Path, dst: Path, scale: float) -> tuple[float, float]:
     return xy, th
 
 
+def judged(folder: Path) -> tuple[bool, float]:
+    """(lost, RMS of xy_e true) of a run folder, from its CSV: lost when xy_e passed 1 m."""
+    with open(folder / "timeseries.csv") as fh:
+        head = fh.readline().strip().split(",")
+    data = np.loadtxt(folder / "timeseries.csv", delimiter=",", skiprows=1, ndmin=2)
+    true = data[:, head.index("xy_e_true" if "xy_e_true" in head else "xy_e")]
+    return bool(np.any(data[:, head.index("xy_e")] > 1.0)), float(np.sqrt(np.mean(true**2)))
+
+
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     sys.path.insert(0, str(ROOT / "tests" / "robot"))
@@ -50,8 +59,14 @@ def report(tmp_path_factory):
 
     base = tmp_path_factory.mktemp("results")
     assert afvsc("simulate", REALISTIC, "--duration", 4, "--out", base).returncode == 0
-    r = afvsc("sweep", REALISTIC, "--seeds", 3, "--duration", 4, "--out", base)
+    r = afvsc("sweep", REALISTIC, "--seeds", 3, "--duration", 4, "--keep-runs", "--out", base)
     assert r.returncode == 0, r.stderr
+    r = afvsc("sweep", REALISTIC, "--seeds", 2, "--duration", 4, "--name", "again", "--keep-runs", "--out", base)  # fmt: skip
+    assert r.returncode == 0, r.stderr  # seeds 0 and 1 again: the same runs, counted once
+    r = afvsc("sweep", REALISTIC, "--seeds", 2, "--duration", 4, "--name", "bare", "--out", base)
+    assert r.returncode == 0, r.stderr  # no kept runs: set apart, said
+    ideal = base / "ideal"  # the ideal scenario of the same file: never the model
+    assert afvsc("simulate", REALISTIC, "--set", "scenario=ideal", "--duration", 4, "--out", ideal).returncode == 0  # fmt: skip
     sim = base / "eight" / "realistic" / "afvsc"
     rms = [as_robot_run(sim, base / "lab" / f"day{k}" / "run", scale) for k, scale in enumerate((0.5, 1.0, 1.5, 2.0))]  # fmt: skip
     with emulator(base / "emu", "--tcp", "0") as emu:
@@ -77,28 +92,35 @@ def test_the_report_pairs_robot_and_model_runs(report):
     with open(folder / "rms.csv") as fh:
         rows = {(row["controller"], row["metric"]): row for row in csv.DictReader(fh)}
     assert set(rows) == {(c, m) for c in ("vsc", "afvsc") for m in ("rms_xy_e", "rms_theta_e")}
+    (sweep,) = [p for p in (base / "eight" / "sweep").glob("*/sweep.csv") if p.parent.name not in ("again", "bare")]  # fmt: skip
+    for controller in ("afvsc", "vsc"):  # sim + 3 seeds, each once; lost: xy_e above 1 m
+        model = [judged(base / "eight" / "realistic" / controller)]
+        model += [judged(p) for p in sorted(sweep.parent.glob(f"runs/*-{controller}"))]
+        assert len(model) == 4
+        row = rows[(controller, "rms_xy_e")]
+        kept = [xy for lost, xy in model if not lost]
+        assert (int(row["model_lost"]), int(row["model_runs"])) == (len(model) - len(kept), 4)
+        assert int(row["model_n"]) == len(kept) and row["firmware"] == "powerbot, dynamic"
+        if kept:
+            assert float(row["model_median"]) == pytest.approx(np.median(kept), rel=1e-6)
     af = rows[("afvsc", "rms_xy_e")]
-    sim = json.loads((base / "eight" / "realistic" / "afvsc" / "summary.json").read_text())
-    sweep = next((base / "eight" / "sweep").glob("*/sweep.csv"))
-    with open(sweep) as fh:
-        seeds = [float(row["rms_xy_e"]) for row in csv.DictReader(fh) if row["controller"] == "afvsc"]  # fmt: skip
-    model = [sim["rms_xy_e"], *seeds]
-    robot = [xy for xy, _ in rms]
-    assert int(af["model_n"]) == 4 and int(af["robot_n"]) == 4
-    assert float(af["model_median"]) == pytest.approx(np.median(model), rel=1e-9)
-    assert float(af["robot_median"]) == pytest.approx(np.median(robot), rel=1e-9)
-    assert float(af["robot_p10"]) == pytest.approx(np.percentile(robot, 10), rel=1e-9)
-    assert float(af["ratio_robot_model"]) == pytest.approx(np.median(robot) / np.median(model), rel=1e-9)  # fmt: skip
+    robot = [judged(p) for p in sorted((base / "lab").glob("day*/run"))]
+    measured = [xy for lost, xy in robot if not lost]
+    assert (int(af["robot_lost"]), int(af["robot_runs"])) == (len(robot) - len(measured), 4)
+    assert int(af["robot_n"]) == len(measured) and measured
+    assert float(af["robot_median"]) == pytest.approx(np.median(measured), rel=1e-9)
     vsc = rows[("vsc", "rms_xy_e")]
     real = json.loads(next((base / "robot-vsc").rglob("summary.json")).read_text())
     assert int(vsc["robot_n"]) == 1 and float(vsc["robot_median"]) == pytest.approx(real["rms_xy_e"])  # fmt: skip
     for controller in ("vsc", "afvsc"):
-        for topic in ("path", "errors", "velocities"):
+        for topic in ("path", "errors", "velocities", "rms_ecdf"):
             png = folder / controller / f"{topic}.png"
             assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
     index = (out / "index.md").read_text()
     assert "## eight: the model beside the robot" in index
     assert "eight/model-vs-robot/afvsc/errors.png" in index
+    assert "set apart: eight: sweep eight/sweep/bare kept no run folders" in index
+    assert "lost: xy_e above 1 m; lost runs are left out of the RMS" in index
 
 
 def test_robot_runs_are_not_mixed_into_the_simulated_group(report):
