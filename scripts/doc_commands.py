@@ -154,6 +154,12 @@ COMMANDS: dict[str, Mode] = {
         "afvsc simulate results/eight/ideal/vsc/config.yaml --out again",
         same_bytes("results/eight/ideal/vsc/timeseries.csv", "again/eight/ideal/vsc/timeseries.csv"),
         before=(SIM5,)),
+    # docs/probe.md: the laps beside the model
+    "mkdir -p results && cp -r data/amrisim/laps results/laps": Run(
+        exists("results/laps/afvsc-ramps-01/summary.json")),
+    "afvsc sweep configs/eight-amrisim.yaml --seeds 20 --keep-runs": Short(
+        "afvsc sweep configs/eight-amrisim.yaml --seeds 2 --keep-runs",
+        exists("results/eight-amrisim/sweep/*/runs/*-afvsc/timeseries.csv")),
     # docs/protocol.md, docs/robot.md
     "afvsc emulate-robot --tcp 0": NotRun(SERVER),
     "afvsc emulate-robot --pty": NotRun(SERVER),

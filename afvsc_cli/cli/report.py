@@ -135,10 +135,10 @@ SHORT = {"controller": "controller", "RMS xy_e [m]": "xy_e [m]", "paper [m]": "p
          "RMS θ_e [rad]": "θ_e [rad]", "paper [rad]": "paper"}  # fmt: skip
 
 
-COMPARISON_SHORT = {"controller": "controller", "length [s]": "length [s]", "RMS of": "RMS of",
+COMPARISON_SHORT = {"controller": "controller", "window [s]": "window [s]", "RMS of": "RMS of",
                     "model n": "n", "predicted": "model", "model 10-90%": "10-90%",
                     "robot n": "n", "measured": "robot", "robot 10-90%": "10-90%",
-                    "ratio": "ratio", "robot in model range": "in range"}  # fmt: skip
+                    "ratio": "ratio", "model lost": "model lost", "robot lost": "robot lost"}  # fmt: skip
 
 
 def _rich(table: Table, short: dict[str, str] = SHORT) -> RichTable:
