@@ -98,6 +98,9 @@ def test_the_whole_schedule_over_a_pty(probes):
     assert summary["commands_sent"] == ["STOP", "ENABLE 0", "CLOSE"]
     assert summary["settings_sent"]["commands"][2:] == ["SETA 1000", "SETA -1000", "SETRA 286", "SETRA -286"]  # fmt: skip
     assert summary["settings_sent"]["trans_accel"] == 1.0
+    ramps = summary["ramps_in_force"]  # every ramp sent: known, whatever came before
+    assert ramps["trans_accel"] == {"value": 1.0, "source": "sent"}
+    assert {r["source"] for r in ramps.values()} == {"sent"}
     # the commands in the log are the ones the robot received, in order
     lines = r["lines"]
     assert sent(lines, "VEL") == list(col["cmd_vel_mm_s"].astype(int))
