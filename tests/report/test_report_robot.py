@@ -17,9 +17,9 @@ ROOT = Path(__file__).resolve().parents[2]
 REALISTIC = ROOT / "configs" / "eight-realistic.yaml"
 
 
-def afvsc(*args, timeout=300, env=None):
+def afvsc(*args, timeout=300):
     return subprocess.run([sys.executable, "-m", "afvsc_cli", *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout, env=env)  # fmt: skip
+                          capture_output=True, text=True, timeout=timeout)  # fmt: skip
 
 
 def as_robot_run(src: Path, dst: Path, scale: float) -> tuple[float, float]:
@@ -55,7 +55,7 @@ def judged(folder: Path) -> tuple[bool, float]:
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     sys.path.insert(0, str(ROOT / "tests" / "robot"))
-    from robot_helpers import clock_env, emulator
+    from robot_helpers import emulator
 
     base = tmp_path_factory.mktemp("results")
     assert afvsc("simulate", REALISTIC, "--duration", 4, "--out", base).returncode == 0
@@ -71,7 +71,7 @@ def report(tmp_path_factory):
     rms = [as_robot_run(sim, base / "lab" / f"day{k}" / "run", scale) for k, scale in enumerate((0.5, 1.0, 1.5, 2.0))]  # fmt: skip
     with emulator(base / "emu", "--tcp", "0", rate=1) as emu:  # afvsc(): the wall clock
         r = afvsc("run-robot", REALISTIC, "--controller", "vsc", "--port", emu.where,
-                  "--duration", 4, "--out", base / "robot-vsc", env=clock_env())  # the emulator's clock  # fmt: skip
+                  "--duration", 4, "--out", base / "robot-vsc")  # fmt: skip
         assert r.returncode == 0, r.stderr
         time.sleep(0.2)
     probe = base / "eight" / "probe" / "p1"  # what `afvsc probe` writes: not a run to report
