@@ -13,7 +13,8 @@ and seed is one run, counted once however many folders hold it.
 A run is lost when its xy_e passes the robot run's `run_robot.max_position_error` (run-robot
 aborts there; a model run is judged by the same test on its series). Lost runs count in the
 lost share (with its 95% Wilson interval) and are left out of the RMS distributions on both
-sides; the RMS of every other run is taken over the comparison's window, the length of the
+sides (a simulation that ended at run_robot's bounds is lost too); the RMS of every other
+run is taken over the comparison's window, the length of the
 robot runs compared (a longer model run is cut to it, a shorter one set apart). Robot runs
 that ended for another reason (a fault, a signal) and dry runs are set apart and named.
 """
@@ -130,10 +131,20 @@ def window_rms(run: Run, length: float) -> dict[str, float]:
 
 
 def stopped_by_fault(run: Run) -> bool:
-    """A robot run that ended early for a reason other than the tracking bound."""
+    """A run that ended early for a reason other than a bound that makes it lost: on a
+    robot the tracking bound, in a simulation any run_robot bound (summary.json `bound`)."""
     if run.status == "completed":
         return False
+    if not run.robot and run.summary.get("bound"):
+        return False
     return "max_position_error" not in str(run.summary.get("abort_reason") or "")
+
+
+def is_lost(run: Run, bound: float, length: float) -> bool:
+    """Lost within the window: xy_e passed the bound, or the run ended at a bound."""
+    return lost_at(run, bound, length) is not None or (
+        run.status != "completed" and not stopped_by_fault(run)
+    )
 
 
 @dataclass
@@ -202,9 +213,7 @@ def distribution(values: Sequence[float]) -> Distribution | None:
 def _side(runs: Sequence[Run], bound: float, length: float) -> Side:
     side = Side(list(runs))
     for r in runs:
-        if lost_at(r, bound, length) is not None or (
-            r.robot and r.status != "completed" and not stopped_by_fault(r)
-        ):
+        if is_lost(r, bound, length):
             side.lost.append(r)
         else:
             side.rms.append(window_rms(r, length))
@@ -235,7 +244,7 @@ def pair_runs(runs: Sequence[Run], sweep_notes: Sequence[str] = ()) -> list[Comp
         mine = [r for r in mine if not stopped_by_fault(r)]
         models: dict[str, dict[Any, Run]] = {}  # model -> seed -> its longest run
         for r in simulated:
-            if (keyed[id(r)], r.controller) != key:
+            if (keyed[id(r)], r.controller) != key or stopped_by_fault(r):
                 continue
             seeds = models.setdefault(model_key(r.config or {}, r.controller), {})
             s = _seed(r.config or {})
@@ -256,7 +265,8 @@ def pair_runs(runs: Sequence[Run], sweep_notes: Sequence[str] = ()) -> list[Comp
                 window = min((run_length(r) for r in here), default=d)
                 if i == 0:
                     here += [r for r in mine if r.status != "completed"]
-                covering = [r for r in seeds.values() if run_length(r) >= window - LENGTH_ATOL]
+                covering = [r for r in seeds.values()  # a run lost early covers it too
+                            if run_length(r) >= window - LENGTH_ATOL or is_lost(r, bound, window)]  # fmt: skip
                 short = len(seeds) - len(covering)
                 notes = list(apart)
                 if short:

@@ -195,3 +195,14 @@ def test_bands_cover_only_the_runs_that_reach_a_time():
     med, lo, hi = band([a, b])
     assert med[-1] == pytest.approx(2.0) and med[2] == pytest.approx(0.2)  # 0.4 and 0 halved
     assert lo[2] == pytest.approx(0.04) and hi[2] == pytest.approx(0.36)
+
+
+def test_a_simulation_ended_at_the_bound_is_lost_not_set_apart():
+    ended = run(seed=1, status="aborted", duration=5.0, late=4.9)
+    ended.summary.update(bound="max_position_error", ended_at=4.9, lost=1.0)
+    singular = run(seed=2, status="aborted", duration=8.0)  # another bound: lost as well
+    singular.summary.update(bound="singular_surface", ended_at=7.9, lost=1.0)
+    failed = run(seed=3, status="failed", duration=2.0)  # no bound: not the model's sample
+    (c,) = pair_runs([run(seed=0), ended, singular, failed, run(robot=True)])
+    assert c.model.runs == [c.model.runs[0], ended, singular] and c.model.lost == [ended, singular]
+    assert c.model.lost_share[:2] == (2, 3) and c.set_apart == []
