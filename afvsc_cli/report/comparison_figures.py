@@ -148,7 +148,12 @@ def draw_rms_ecdf(c: Comparison) -> Figure:
         ax.set_ylabel("share of runs not lost")
         ax.set_ylim(0.0, 1.02)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, loc="lower right")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="lower right")
+        else:
+            lost = f"model lost {lost_cell(c.model)}, robot lost {lost_cell(c.robot)}"
+            ax.text(0.5, 0.5, f"every run lost:\n{lost}", ha="center", va="center",
+                    transform=ax.transAxes, fontsize=9)  # fmt: skip
     fig.suptitle(
         f"{c.experiment} / {c.controller}: RMS over runs, model beside robot "
         f"(lost: xy_e above {c.bound:g} m)",

@@ -44,12 +44,15 @@ def as_robot_run(src: Path, dst: Path, scale: float) -> tuple[float, float]:
 
 
 def judged(folder: Path) -> tuple[bool, float]:
-    """(lost, RMS of xy_e true) of a run folder, from its CSV: lost when xy_e passed 1 m."""
+    """(lost, RMS of xy_e true) of a run folder: lost when its xy_e passed 1 m or it ended
+    at run_robot's bound (summary.json; a copy keeps it though its errors are scaled)."""
     with open(folder / "timeseries.csv") as fh:
         head = fh.readline().strip().split(",")
     data = np.loadtxt(folder / "timeseries.csv", delimiter=",", skiprows=1, ndmin=2)
     true = data[:, head.index("xy_e_true" if "xy_e_true" in head else "xy_e")]
-    return bool(np.any(data[:, head.index("xy_e")] > 1.0)), float(np.sqrt(np.mean(true**2)))
+    ended = json.loads((folder / "summary.json").read_text()).get("status") == "aborted"
+    lost = ended or bool(np.any(data[:, head.index("xy_e")] > 1.0))
+    return lost, float(np.sqrt(np.mean(true**2)))
 
 
 @pytest.fixture(scope="module")
@@ -107,8 +110,9 @@ def test_the_report_pairs_robot_and_model_runs(report):
     robot = [judged(p) for p in sorted((base / "lab").glob("day*/run"))]
     measured = [xy for lost, xy in robot if not lost]
     assert (int(af["robot_lost"]), int(af["robot_runs"])) == (len(robot) - len(measured), 4)
-    assert int(af["robot_n"]) == len(measured) and measured
-    assert float(af["robot_median"]) == pytest.approx(np.median(measured), rel=1e-9)
+    assert int(af["robot_n"]) == len(measured)
+    if measured:
+        assert float(af["robot_median"]) == pytest.approx(np.median(measured), rel=1e-9)
     vsc = rows[("vsc", "rms_xy_e")]
     real = json.loads(next((base / "robot-vsc").rglob("summary.json")).read_text())
     assert int(vsc["robot_n"]) == 1 and float(vsc["robot_median"]) == pytest.approx(real["rms_xy_e"])  # fmt: skip
