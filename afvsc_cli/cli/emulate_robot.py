@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 import typer
 
-from ..config import FIRMWARE_PRESETS, Firmware, load_experiment
+from ..config import FIRMWARE_PRESETS, firmware_for, load_experiment
 from ..errors import ProtocolError
 from ..robot.emulator import SIP_PERIOD, WATCHDOG, EmulatedRobot
 from ..robot.emulator_transport import PHYSICS_DT, EventLog, Stop, serve_pty, serve_tcp
@@ -19,8 +19,13 @@ from .common import fail, reports_errors
 @reports_errors
 def emulate_robot_command(
     model: Annotated[
-        str, typer.Option("--model", help="ARIA subclass: powerbot, p3dx, ...")
-    ] = "powerbot",
+        str | None,
+        typer.Option(
+            "--model",
+            help="ARIA subclass: powerbot, p3dx, p3at, peoplebot-sh, ... (default: the "
+            "--config's robot.model, else powerbot)",
+        ),
+    ] = None,
     pty: Annotated[bool, typer.Option("--pty", help="serve on a new pseudo-terminal")] = False,
     tcp: Annotated[
         int | None,
@@ -69,7 +74,7 @@ def emulate_robot_command(
     if pty == (tcp is not None):
         raise fail("give exactly one of --pty and --tcp PORT")
     try:
-        factors = model_factors(model)
+        factors = model_factors(model or "powerbot")
     except ProtocolError as exc:
         raise fail(f"--model: {exc}") from None
     if preset is not None and preset not in FIRMWARE_PRESETS:
@@ -78,6 +83,13 @@ def emulate_robot_command(
         raise fail("give at most one of --preset and --config")
     if config is not None:
         e = load_experiment(config)
+        configured = model_factors(e.robot.model)
+        if model is not None and factors is not configured:
+            raise fail(
+                f"--model {model}: --config {config} is for robot.model {e.robot.model!r} "
+                "(give one of them)"
+            )
+        factors = configured
         if abs(e.sampling.dt - PHYSICS_DT) > 1e-12 or abs(e.control_period - SIP_PERIOD) > 1e-12:
             raise fail(
                 f"--config {config}: the emulator steps at {PHYSICS_DT:g} s with a "
@@ -90,7 +102,7 @@ def emulate_robot_command(
             substeps=round(SIP_PERIOD / PHYSICS_DT),
         )  # fmt: skip
     else:
-        firmware = Firmware(preset=preset or "amrisim")
+        firmware = firmware_for(factors.subclass, preset or "amrisim")
         robot = EmulatedRobot(
             factors, firmware=firmware, watchdog=watchdog, ignore_stop=ignore_stop, seed=seed or 0,
             substeps=round(SIP_PERIOD / PHYSICS_DT),

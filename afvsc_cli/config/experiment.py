@@ -20,7 +20,8 @@ from pydantic import (
     model_validator,
 )
 
-from ..errors import ConfigError
+from ..errors import ConfigError, ProtocolError
+from ..robot_models import robot_model
 from .base import Angle, Model, NonNegative, Positive
 from .controllers import (  # noqa: F401 (re-exported: the controller models)
     AfvscController,
@@ -31,6 +32,7 @@ from .controllers import (  # noqa: F401 (re-exported: the controller models)
     VscBoundaryLayerController,
     VscController,
 )
+from .robot_defaults import known_model, robot_section, with_model_defaults, with_model_firmware
 from .scenarios import Disturbances, Odometry
 
 NAME_PATTERN = r"^[A-Za-z0-9_.-]+$"  # experiment names: safe in a folder name
@@ -139,7 +141,8 @@ TRANSPORT_DELAY = 1
 
 
 class Robot(Model):
-    """PowerBot figures (Table 6, docs/model.md, gap 5)."""
+    """The robot: `model` (an ARIA subclass in the model table) fills the keys not given,
+    the PowerBot's from Table 6 (docs/model.md, gap 5), the others' as docs/robot.md says."""
 
     model: str = Field("powerbot", description="robot model name (ARIA's subclass)")
     mass: Positive = Field(120.0, description="body mass, kg")
@@ -152,6 +155,21 @@ class Robot(Model):
     max_wheel_torque: Positive = Field(20.45, description="motor torque limit, N m")
     max_linear_velocity: Positive = Field(2.1, description="m/s")
     max_angular_velocity: Positive = Field(5.24, description="rad/s")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _model_defaults(cls, data: Any) -> Any:
+        m = known_model(data.get("model", "powerbot")) if isinstance(data, dict) else None
+        return {**robot_section(m), **data} if m is not None else data
+
+    @field_validator("model")
+    @classmethod
+    def _known_model(cls, v: str) -> str:
+        try:
+            robot_model(v)
+        except ProtocolError as exc:
+            raise ValueError(str(exc)) from None
+        return v
 
 
 class KinematicPlant(Model):
@@ -344,6 +362,13 @@ class Firmware(Model):
         return data
 
 
+def firmware_for(model: str, preset: str = "amrisim") -> Firmware:
+    """The firmware section of a preset on robot `model` (its caps, ramps and SIP units)."""
+    m = known_model(model)
+    data = {"preset": preset}
+    return Firmware.model_validate(with_model_firmware(data, m) if m is not None else data)
+
+
 ACCELERATION_KEYS = ("trans_accel", "trans_decel", "rot_accel", "rot_decel")
 
 
@@ -521,6 +546,12 @@ class Experiment(Model):
     tune: TuneSection | None = Field(None, exclude=True, description="afvsc tune defaults")
     robot_settings: RobotSettings = Field(RobotSettings(), validate_default=True)
     run_robot: RunRobot = RunRobot()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _model_firmware(cls, data: Any) -> Any:
+        """robot.model's caps, ramps and SIP units under realistic.firmware's missing keys."""
+        return with_model_defaults(data)
 
     @model_validator(mode="before")
     @classmethod

@@ -13,7 +13,7 @@ advances through `advance(dt)`.
 from __future__ import annotations
 
 from ..config import Firmware as FirmwareConfig
-from ..config import FirmwareTiming, Robot
+from ..config import FirmwareTiming, Robot, firmware_for
 from ..model.command_timing import CycleTiming, draw_timing
 from ..model.firmware import Firmware, FirmwareState
 from ..model.posture import posture_error
@@ -75,7 +75,11 @@ class EmulatedRobot:
         self.name = name
         self.watchdog = watchdog
         self.ignore_stop = ignore_stop  # s: a faulty robot that ignores STOP (and its watchdog)
-        self.firmware = Firmware(robot or Robot(), firmware or FirmwareConfig())
+        if robot is None:  # the model's own body and firmware unless given
+            robot = Robot(model=factors.subclass)
+        if firmware is None:
+            firmware = firmware_for(factors.subclass)
+        self.firmware = Firmware(robot, firmware)
         fw = self.firmware.config
         self.vel_top = int(round_half_away(to_units("v", fw.max_v)))  # mm/s
         self.rvel_top = int(round_half_away(to_units("omega", fw.max_omega)))  # deg/s
