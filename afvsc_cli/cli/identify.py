@@ -17,6 +17,7 @@ from ..config import (
     Firmware,
     FirmwareTiming,
     dump_experiment,
+    firmware_for,
     parse_experiment,
 )
 from ..errors import ConfigError, OutputError
@@ -255,8 +256,10 @@ def _print_timing(
 
 def _start(config: dict[str, Any] | None, preset: str | None) -> tuple[Firmware, int]:
     """The starting model: --preset, else the run's own firmware section, else amrisim."""
-    if preset is not None:
-        return Firmware(preset=preset), 1  # type: ignore[arg-type]
+    if preset is not None:  # on the run's robot model
+        robot = (config or {}).get("robot")
+        model = robot.get("model") if isinstance(robot, dict) else None
+        return firmware_for(model if isinstance(model, str) else "powerbot", preset), 1
     if config is not None:
         section = ((config.get("realistic") or {}).get("firmware")) or {}
         delay = (config.get("sampling") or {}).get("command_delay")

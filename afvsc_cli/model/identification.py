@@ -55,6 +55,7 @@ class Log:
     omega: np.ndarray
     cycle: float = 0.1
     sent: dict[str, float] = field(default_factory=dict)
+    half_wheel_separation: float = POWERBOT.half_wheel_separation  # b, m: the robot's model
 
     @property
     def rows(self) -> int:
@@ -273,13 +274,16 @@ def _discrete_scores(
             for ax, (err, delays, snaps) in zip(AXES, per_axis):
                 sel = delays == d
                 i = int(np.argmin(np.where(sel, err, np.inf)))
-                total += float(err[i]) * (1.0 if ax == "v" else WHEEL_WEIGHT)
+                total += float(err[i]) * (1.0 if ax == "v" else wheel_weight(logs))
                 best_snap.append(float(snaps[i]))
             out[(rule, d)] = (total, (best_snap[0], best_snap[1]))
     return out
 
 
-WHEEL_WEIGHT = POWERBOT.half_wheel_separation**2  # omega errors weighed as wheel speed, b omega
+def wheel_weight(logs: Sequence[Log]) -> float:
+    """b^2 (the logs' mean): omega errors weighed as the wheel speed they make, b omega."""
+    weights = [log.half_wheel_separation**2 for log in logs]
+    return weights[0] if len(set(weights)) == 1 else float(np.mean(weights))
 
 
 def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> FitResult:
@@ -319,7 +323,8 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
     start_replays = [replay_log(log, start_all) for log in logs]
     fit_replays = [replay_log(log, fit_all) for log in logs]
     rms_start, rms_fitted = _replay_rms(logs, start_replays), _replay_rms(logs, fit_replays)
-    improved = _weighted(rms_fitted) <= _weighted(rms_start)
+    weight = wheel_weight(logs)
+    improved = _weighted(rms_fitted, weight) <= _weighted(rms_start, weight)
     if not improved:  # too little in the logs to beat the start: keep it, claim nothing
         fit_all, rms_fitted, fit_replays = dict(start_all), rms_start, start_replays
         determined = dict.fromkeys(determined, False)
@@ -377,9 +382,9 @@ def log_timing(log: Log, replays: dict[str, AxisReplay]) -> LogTiming:
     )
 
 
-def _weighted(rms: tuple[float, float]) -> float:
+def _weighted(rms: tuple[float, float], weight: float) -> float:
     """The fit's objective from (v, omega) RMS: omega weighed as wheel speed."""
-    return rms[0] ** 2 + WHEEL_WEIGHT * rms[1] ** 2
+    return rms[0] ** 2 + weight * rms[1] ** 2
 
 
 def _replay_rms(

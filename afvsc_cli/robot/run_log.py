@@ -198,7 +198,7 @@ def read_velocity_log(path: Path) -> tuple[Log, dict[str, Any] | None]:
     cycle = float(np.median(np.diff(t))) if len(t) > 1 else 0.1
     cycle = round(cycle, 2) if abs(cycle - round(cycle, 2)) < 0.01 else cycle
     name = str(path)
-    return Log(name, cmd_v, cmd_w, v, w, cycle, sent), config
+    return Log(name, cmd_v, cmd_w, v, w, cycle, sent, factors.half_wheel_separation), config
 
 
 _PROBE_NAMES = {

@@ -42,7 +42,7 @@ from .control_loop import (
 )
 from .link_checks import cycle_refusal
 from .port import Link, open_port
-from .protocol.sip import MODELS, ModelFactors, model_factors
+from .protocol.sip import ModelFactors, model_factors
 from .run_log import RunLog
 
 EXIT_COMPLETED = 0
@@ -167,17 +167,39 @@ def configured_factors(experiment: Experiment) -> ModelFactors:
 
 
 def peer_factors(peer: Peer, configured: ModelFactors, warn: Callable[[str], None]) -> ModelFactors:
-    """The reported subclass's factors (the robot's encoding wins); warn on a mismatch."""
-    sub = peer.subclass.lower()
-    if sub == configured.subclass:
+    """The reported subclass's factors (the robot's encoding wins). Another robot than the
+    configured one is refused (its caps and body are not the configuration's); the same
+    robot in other SIP units (p3dx and p3dx-sh) or an unknown model is decoded with a note."""
+    try:
+        reported: ModelFactors | None = model_factors(peer.subclass)
+    except ProtocolError:
+        reported = None
+    if reported is configured:
         return configured
-    if sub in MODELS:
-        warn(f"the robot reports model {peer.subclass!r}, the configuration says "
-             f"{configured.subclass!r}: decoding with {sub!r} factors")  # fmt: skip
-        return MODELS[sub]
-    warn(f"the robot reports model {peer.subclass!r}, not one we know: decoding with the "
-         f"configured {configured.subclass!r} factors")  # fmt: skip
-    return configured
+    if reported is None:
+        warn(f"the robot reports model {peer.subclass!r}, not one we know: decoding with the "
+             f"configured {configured.subclass!r} factors")  # fmt: skip
+        return configured
+    if (reported.ramps, reported.body) != (configured.ramps, configured.body):
+        raise ConfigError(
+            f"robot.model: the robot reports model {peer.subclass!r}, the configuration says "
+            f"{configured.subclass!r}: use a configuration for it (robot.model: "
+            f"{reported.subclass}{_shipped_config(reported.subclass)}, or --set "
+            f"robot.model={reported.subclass})"
+        )
+    warn(f"the robot reports model {peer.subclass!r}, the configuration says "
+         f"{configured.subclass!r} (the same robot): decoding with {reported.subclass!r} "
+         "units")  # fmt: skip
+    return reported
+
+
+def _shipped_config(subclass: str) -> str:
+    """', e.g. configs/eight-p3dx.yaml' where the repository ships one for the model."""
+    family = subclass.removesuffix("-sh")
+    return f", e.g. configs/eight-{family}.yaml" if family in SHIPPED_CONFIGS else ""
+
+
+SHIPPED_CONFIGS = ("powerbot", "p3dx")  # configs/eight-<model>.yaml (powerbot: eight.yaml)
 
 
 class Drive(Protocol):
@@ -254,12 +276,12 @@ def run_session(
         link = Link(open_port(opts.port, opts.baud or rr.baud or configured.baud), opts.port)
         try:
             peer = handshake(link, rr.sync_timeout, rr.sync_attempts)
+            factors = peer_factors(peer, configured, warn)  # before OPEN: nothing has moved
             named = _scenario(peer)  # from the SYNC2 name; CONFIG may still say SIM
             path = drive.folder(peer, named)
             check_writable(path, opts.force)  # before OPEN: nothing has moved
             peer = open_session(link, peer)
             opened = True
-            factors = peer_factors(peer, configured, warn)
             scenario = _scenario(peer)
             if scenario != named:
                 path = drive.folder(peer, scenario)

@@ -45,7 +45,11 @@ def test_handshake_and_config_reply():
     values = decode_config(cfg.data)
     assert cfg.id == 0x20 and values["subclass"] == "p3dx" and values["serial"] == "SIM"
     assert values["sip_cycle"] == 100 and values["watchdog"] == 2000
-    assert values["trans_vel_top"] == 2000 and values["rot_vel_top"] == 100  # AMRISim PowerBot caps
+    assert values["trans_vel_top"] == 1000 and values["rot_vel_top"] == 100  # AMRISim's P3-DX caps
+    for model, tops in (("powerbot", (2000, 100)), ("p3at", (600, 43))):
+        (cfg,) = send(opened(model), codec.config_request())
+        values = decode_config(cfg.data)
+        assert (values["trans_vel_top"], values["rot_vel_top"]) == tops
 
 
 def test_commands_before_open_are_ignored():

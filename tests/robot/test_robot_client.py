@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import serial
 
-from afvsc_cli.errors import RobotLinkError
+from afvsc_cli.errors import ConfigError, RobotLinkError
 from afvsc_cli.model.command_link import CommandLink
 from afvsc_cli.model.posture import posture_error
 from afvsc_cli.model.trajectory import reference
@@ -79,13 +79,27 @@ def test_peer_identity_and_simulator_detection():
     assert real.as_dict()["serial"] == "PB0042"
 
 
-def test_peer_model_mismatch_warns_and_decodes_with_the_robots_factors():
+def test_peer_of_the_same_robot_in_other_units_is_decoded_with_its_factors():
     notes = []
     pb = model_factors("powerbot")
-    assert peer_factors(Peer("r", "Pioneer", "p3dx-sh"), pb, notes.append).subclass == "p3dx-sh"
+    assert peer_factors(Peer("r", "Pioneer", "powerbot-sh"), pb, notes.append).dist_conv == 1.0
     assert peer_factors(Peer("r", "Pioneer", "amigo"), pb, notes.append) is pb
     assert peer_factors(Peer("r", "Pioneer", "PowerBot"), pb, notes.append) is pb
-    assert len(notes) == 2 and "'p3dx-sh'" in notes[0] and "not one we know" in notes[1]
+    assert len(notes) == 2 and "'powerbot-sh' units" in notes[0] and "not one we know" in notes[1]
+    dx = model_factors("p3dx")
+    assert peer_factors(Peer("r", "Pioneer", "p3dx-sh"), dx, notes.append).subclass == "p3dx-sh"
+    assert peer_factors(Peer("r", "Pioneer", "peoplebot-sh"), model_factors("peoplebot"), notes.append).subclass == "peoplebot-sh"  # fmt: skip
+    assert len(notes) == 3
+
+
+def test_peer_of_another_robot_is_refused_naming_the_config_to_use():
+    with pytest.raises(ConfigError) as exc:
+        peer_factors(Peer("r", "Pioneer", "p3dx"), model_factors("powerbot"), print)
+    msg = str(exc.value)
+    assert "reports model 'p3dx', the configuration says 'powerbot'" in msg and "\n" not in msg
+    assert "configs/eight-p3dx.yaml" in msg and "--set robot.model=p3dx" in msg
+    with pytest.raises(ConfigError, match="robot.model: p3at, or --set robot.model=p3at"):
+        peer_factors(Peer("r", "Pioneer", "p3at"), model_factors("p3dx"), print)
 
 
 def test_port_urls():
