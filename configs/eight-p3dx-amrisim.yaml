@@ -39,8 +39,16 @@ controllers:
     lambda: [1.5, 6.0, 1.0]   # Table 2
     k: [0.1, 0.1]             # Table 3
     g: [0.1, 0.3]             # Table 3
-  - name: afvsc
-    kind: afvsc               # (35) as published: see docs/windup.md
+  - name: afvsc             # gains from `afvsc tune` on this robot (docs/robot.md):
+    kind: afvsc             # afvsc tune configs/eight-p3dx-amrisim.yaml --controller afvsc
+    lambda: [1.526, 6.0, 1.0]   # --bound 'k[0]=0.02:0.5' --bound 'k[1]=0.02:0.5'
+    k: [0.4731, 0.08006]        # --bound 'adaptation_rate=0.05:2' --bound 'lambda[0]=0.5:3'
+    adaptation_rate: 0.05017    # --seeds 16 --maxiter 20 --popsize 8
+    breakpoints:              # Table 1
+      sigma1: [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3]
+      sigma2: [-0.5, -0.33, -0.16, 0.0, 0.16, 0.33, 0.5]
+  - name: afvsc-paper       # Tables 2-3 gains: lose the eight in some runs (docs/robot.md)
+    kind: afvsc             # (35) as published: see docs/windup.md
     lambda: [1.5, 6.0, 1.0]   # Table 2
     k: [0.1, 0.1]             # Table 3
     adaptation_rate: 1.0      # (35), docs/model.md, gap 9

@@ -12,8 +12,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from ..errors import RunFolderError
+from ..robot_models import POWERBOT
 from ..sim.metrics import rms, total_variation_rate
 from ..sim.simulator import COLUMNS
 
@@ -23,6 +25,7 @@ SUMMARY_NAME = "summary.json"
 # agrees with summary.json's to about 1e-9, far inside this tolerance.
 RMS_RTOL = 1e-6
 RMS_ATOL = 1e-12
+DEFAULT_MODEL = POWERBOT.subclass  # the paper's robot: titles name any other
 
 
 @dataclass
@@ -46,6 +49,7 @@ class Run:
     chattering_omega_c: float
     duration: float
     label: str = field(default="")
+    robot_model: str = DEFAULT_MODEL  # the robot's model: what it reported, or robot.model
 
     def column(self, name: str) -> np.ndarray:
         return self.data[:, self.columns.index(name)]
@@ -184,7 +188,23 @@ def make_run(
         chattering_v_c=chatter["v_c"],
         chattering_omega_c=chatter["omega_c"],
         duration=duration,
+        robot_model=run_robot_model(folder, summary),
     )
+
+
+def run_robot_model(folder: Path, summary: dict[str, Any]) -> str:
+    """The robot a run was on: the model run-robot decoded with (the robot's own answer),
+    else the run's config.yaml robot.model, else the PowerBot."""
+    decoded = summary.get("conversion_model")
+    if isinstance(decoded, str) and decoded:
+        return decoded
+    try:
+        config = yaml.safe_load((folder / "config.yaml").read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError):
+        return DEFAULT_MODEL
+    robot = config.get("robot") if isinstance(config, dict) else None
+    model = robot.get("model") if isinstance(robot, dict) else None
+    return model if isinstance(model, str) and model else DEFAULT_MODEL
 
 
 def read_timeseries(path: Path) -> tuple[tuple[str, ...], np.ndarray]:

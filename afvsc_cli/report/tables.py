@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..paper import CLAIMS, RMS_TABLES, Claim, paper_rms
-from .runs import Run
+from .runs import DEFAULT_MODEL, Run
 
 SCENARIO_ORDER = ("ideal", "realistic", "experimental")
 KIND_ORDER = ("vsc", "afvsc")
@@ -28,7 +28,9 @@ class Group:
 
     @property
     def title(self) -> str:
-        return f"{self.experiment} / {self.scenario}" + (" / robot runs" if self.robot else "")
+        models = sorted({r.robot_model for r in self.runs} - {DEFAULT_MODEL})
+        on = f" / {', '.join(models)}" if models else ""  # the robot, unless the paper's
+        return f"{self.experiment} / {self.scenario}{on}" + (" / robot runs" if self.robot else "")
 
     @property
     def folder(self) -> str:
