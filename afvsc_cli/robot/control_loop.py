@@ -16,7 +16,6 @@ the control period (link_checks.py) end the run.
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -24,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Experiment, RunRobot
-from ..control.controllers import build_controller
+from ..control.registry import build_controller
 from ..errors import OutputError, ProtocolError, RobotLinkError, SimulationError
 from ..model.command_link import CommandLink
 from ..model.posture import posture_error, wrap_angle
@@ -33,12 +32,13 @@ from ..sim.simulator import COLUMNS
 from ..sim.summary import signal_metrics
 from .alarms import AlarmRule, alarm_mask
 from .client import prepare_motion
+from .clock import CLOCK
 from .link_checks import SendBacklog, SipRate
 from .port import READ_CHUNK, Link
 from .protocol import codec
 from .protocol.codec import MAX_COUNT, SIP_IDS
 from .protocol.sip import ModelFactors, Sip, decode_sip
-from .protocol.sip_odometry import Odometry, velocities
+from .protocol.sip_odometry import SipOdometry, velocities
 from .run_log import RunLog
 
 ROBOT_COLUMNS = ("v_sent", "omega_sent", "latency", "battery", "stall", "flags", "alarms")
@@ -195,7 +195,7 @@ def settled_sips(
     reported speeds in `res`; in a dry run sends PULSEs to keep the link open.
     """
     flood, backlog, rate = FloodGuard(cycle), SendBacklog(rr.link_timeout), SipRate(cycle)
-    last_sip = time.monotonic()
+    last_sip = CLOCK.monotonic()
     settled = last_sip + SETTLE_CYCLES * cycle
     while True:
         if stop.signal is not None:
@@ -203,7 +203,7 @@ def settled_sips(
             res.abort(f"interrupted ({stop.name})")
             return
         got = link.receive(0.05)
-        now = time.monotonic()
+        now = CLOCK.monotonic()
         too_much = flood.check(now, link.bytes_in, res.sips) or backlog.check(now, link.unsent())
         if too_much:
             res.abort(too_much)
@@ -250,7 +250,7 @@ def control_loop(
     rr, res, caps = experiment.run_robot, LoopResult(), wire.caps
     ctrl = build_controller(experiment.controllers[0], caps)  # caps: conditional integration
     cs: Any = ctrl.initial_state()
-    odo = Odometry(factors)
+    odo = SipOdometry(factors)
     duration = experiment.sampling.duration
     ref: PlacedReference | None = None
     t0 = t_prev = t_last = None
@@ -291,7 +291,7 @@ def control_loop(
                 vel, rvel = wire.to_wire(cmd.v_c, cmd.omega_c)  # round, then clamp
                 v_mm, w_deg = int(vel), int(rvel)
                 link.send(codec.vel(v_mm) + codec.rvel(w_deg))  # one write: no Nagle delay
-                latency = time.monotonic() - t_rx
+                latency = CLOCK.monotonic() - t_rx
                 res.latencies.append(latency)
             log.append((
                 t, odo.x, odo.y, odo.theta, xr, yr, thr, vr, wr, xe, ye, te, xy,

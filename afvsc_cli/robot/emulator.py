@@ -12,10 +12,9 @@ advances through `advance(dt)`.
 
 from __future__ import annotations
 
-from ..config import Firmware as FirmwareConfig
-from ..config import FirmwareTiming, Robot, firmware_for
+from ..config import Firmware, FirmwareTiming, Robot, firmware_for
 from ..model.command_timing import CycleTiming, draw_timing
-from ..model.firmware import Firmware, FirmwareState
+from ..model.firmware import FirmwareState, SimulatedFirmware
 from ..model.posture import posture_error
 from ..protocol_units import (
     ACCELERATION_KEYS,
@@ -63,7 +62,7 @@ class EmulatedRobot:
         self,
         factors: RobotModel,
         robot: Robot | None = None,
-        firmware: FirmwareConfig | None = None,
+        firmware: Firmware | None = None,
         name: str = EMULATOR_NAME,
         watchdog: float = WATCHDOG,
         ignore_stop: float = 0.0,
@@ -79,7 +78,7 @@ class EmulatedRobot:
             robot = Robot(model=factors.subclass)
         if firmware is None:
             firmware = firmware_for(factors.subclass)
-        self.firmware = Firmware(robot, firmware)
+        self.firmware = SimulatedFirmware(robot, firmware)
         fw = self.firmware.config
         self.vel_top = int(round_half_away(to_units("v", fw.max_v)))  # mm/s
         self.rvel_top = int(round_half_away(to_units("omega", fw.max_omega)))  # deg/s

@@ -15,7 +15,7 @@ from aria_like_client import (
 )
 from test_emulator import opened, send
 
-from afvsc_cli.config import Firmware as FirmwareConfig
+from afvsc_cli.config import Firmware
 from afvsc_cli.protocol_units import as_sent, wire_value
 from afvsc_cli.robot.emulator import EmulatedRobot
 from afvsc_cli.robot.emulator_transport import EventLog, Stop, serve_tcp
@@ -53,7 +53,7 @@ def test_config_has_every_field_and_nonzero_tops():
 
 
 def test_config_reports_the_settings_after_setv_setrv_seta_setra():
-    robot = opened("powerbot", firmware=FirmwareConfig(preset="powerbot"))
+    robot = opened("powerbot", firmware=Firmware(preset="powerbot"))
     before = config_of(robot)
     assert (before["trans_accel"], before["trans_decel"]) == (300, 600)  # the preset's ramps
     send(robot, codec.setv(500), codec.setrv(40), codec.seta(800), codec.seta(-900),
@@ -69,7 +69,7 @@ def test_config_reports_the_settings_after_setv_setrv_seta_setra():
 
 def test_amrisim_preset_reports_amrisims_session_ramps():
     """AMRISim's CONFIG says 300 mm/s^2 down while its robot slows at 600 until told."""
-    robot = opened("powerbot", firmware=FirmwareConfig(preset="amrisim"))
+    robot = opened("powerbot", firmware=Firmware(preset="amrisim"))
     values = config_of(robot)
     assert (values["trans_accel"], values["trans_decel"]) == (300, 300)
     assert robot.firmware.config.trans_decel == pytest.approx(0.6)
@@ -115,7 +115,7 @@ def test_a_half_unit_acceleration_goes_out_and_reads_back_the_same():
 
 def simple_motion_pose(echo_config: bool, seed: int = 0) -> tuple[float, float, float]:
     """simpleMotionCommands against the amrisim preset, in emulator time: (mm, mm, deg)."""
-    robot = EmulatedRobot(model_factors("powerbot"), firmware=FirmwareConfig(), seed=seed)
+    robot = EmulatedRobot(model_factors("powerbot"), firmware=Firmware(), seed=seed)
     client = AriaLikeClient(SIMPLE_MOTION_COMMANDS, echo_config=echo_config)
     for raw in handshake():
         for reply in send(robot, raw):
