@@ -157,6 +157,18 @@ COMMANDS: dict[str, Mode] = {
     # docs/protocol.md, docs/robot.md
     "afvsc emulate-robot --tcp 0": NotRun(SERVER),
     "afvsc emulate-robot --pty": NotRun(SERVER),
+    "afvsc emulate-robot --pty --model p3dx": NotRun(SERVER),
+    "afvsc simulate configs/eight-p3dx.yaml": Run(
+        exists("results/eight-p3dx/ideal/vsc/summary.json")),
+    "afvsc sweep configs/eight-p3dx-amrisim.yaml --seeds 32": Short(
+        "afvsc sweep configs/eight-p3dx-amrisim.yaml --seeds 3",
+        exists("results/eight-p3dx-amrisim/sweep/*/sweep.csv")),
+    "afvsc tune configs/eight-p3dx-amrisim.yaml --controller afvsc --bound 'k[0]=0.02:0.5' "
+    "--bound 'k[1]=0.02:0.5' --bound 'adaptation_rate=0.05:2' --bound 'lambda[0]=0.5:3' "
+    "--seeds 16 --maxiter 20 --popsize 8": Short(
+        "afvsc tune configs/eight-p3dx-amrisim.yaml --controller afvsc --bound 'k[0]=0.02:0.5' "
+        "--seeds 1 --maxiter 1 --popsize 2 --duration 5",
+        exists("results/eight-p3dx-amrisim/tune/afvsc/tune.json")),
     "afvsc run-robot configs/eight.yaml --port tcp://127.0.0.1:8101 --dry-run": NotRun(ROBOT),
     "afvsc run-robot configs/eight.yaml --port 'spy:///dev/ttyUSB0?file=dump.txt'": NotRun(ROBOT),
     "afvsc run-robot configs/eight.yaml --port /dev/pts/3 --controller afvsc": NotRun(ROBOT),

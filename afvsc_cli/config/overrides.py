@@ -19,6 +19,7 @@ import yaml
 
 from ..errors import ConfigError
 from .experiment import Experiment
+from .robot_defaults import without_model_defaults
 
 Key = str | int
 STEP = re.compile(r"(?:^|\.)([A-Za-z_][A-Za-z0-9_]*)|\[([^\]]+)\]")
@@ -150,9 +151,12 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[tuple[str, Any]]) 
     """A copy of an experiment dict with each (path, value) set; setting a `kind` or a
     `preset` first resets its section to that kind's or preset's defaults, so
     `plant.kind=kinematic` drops the PD gains and `realistic.firmware.preset=powerbot`
-    takes the powerbot values."""
+    takes the powerbot values; setting `robot.model` drops the old model's values (those
+    not changed), so `robot.model=p3dx` takes the P3-DX's."""
     data = copy.deepcopy(data)
     ordered = sorted(overrides, key=lambda o: parse_path(o[0])[-1] not in ("kind", "preset"))
+    if any(parse_path(p) == ("robot", "model") for p, _ in ordered):
+        data = without_model_defaults(data)  # the new model fills its own values
     for path, value in ordered:
         keys = parse_path(path)
         for concrete in resolve(data, keys, path):

@@ -83,3 +83,26 @@ def with_model_defaults(data: Any) -> Any:
         return data
     firmware = with_model_firmware(realistic.get("firmware"), m)
     return {**data, "realistic": {**realistic, "firmware": firmware}}
+
+
+def without_model_defaults(data: dict[str, Any]) -> dict[str, Any]:
+    """An experiment mapping with the values its robot model filled in removed (those still
+    equal to the model's), so that a new `robot.model` fills its own; given values stay."""
+    robot = data.get("robot")
+    m = known_model(robot.get("model", "powerbot")) if isinstance(robot, dict) else None
+    if m is None or not isinstance(robot, dict):
+        return data
+    own = robot_section(m)
+    out = {**data, "robot": {k: v for k, v in robot.items() if own.get(k, object()) != v}}
+    realistic = data.get("realistic")
+    firmware = realistic.get("firmware") if isinstance(realistic, dict) else None
+    if isinstance(realistic, dict) and isinstance(firmware, dict):
+        fw_own = firmware_section(m)
+        fw = {k: v for k, v in firmware.items() if k not in FIRMWARE_MODEL_KEYS or fw_own[k] != v}
+        if isinstance(firmware.get("odometry"), dict):
+            odo_own = fw_own["odometry"]
+            fw["odometry"] = {
+                k: v for k, v in firmware["odometry"].items() if odo_own.get(k, object()) != v
+            }
+        out["realistic"] = {**realistic, "firmware": fw}
+    return out

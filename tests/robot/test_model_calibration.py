@@ -10,8 +10,7 @@ import pytest
 from afvsc_cli.config import Experiment, FirmwareTiming, dump_experiment, firmware_for
 from afvsc_cli.model.identification import fit_kinematic
 from afvsc_cli.robot.emulator import SIP_PERIOD, EmulatedRobot
-from afvsc_cli.robot.excitation import PARTS as PROBE_PARTS
-from afvsc_cli.robot.excitation import excitation
+from afvsc_cli.robot.excitation import PARTS, excitation
 from afvsc_cli.robot.probe import MAX_STEP_V, probe_limits
 from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.parser import PacketParser
@@ -21,7 +20,6 @@ from afvsc_cli.robot.run_log import read_velocity_log
 COLUMNS = ("t", "cmd_vel", "cmd_rvel", "x_mm", "y_mm", "th_rad", "lvel", "rvel")
 KEYS = ("max_v", "max_omega", "trans_accel", "trans_decel", "rot_accel", "rot_decel")
 START_FACTOR = 1.35  # the fit starts 35% away from every value it must find
-PARTS = PROBE_PARTS[:-1]  # the probe without its random part: every ramp, the caps, the rules
 SUBSTEPS = 4  # the kinematic drive moves once per cycle: a coarse physics step suffices
 # every command in force one cycle after it is sent: the caps and ramps alone (the timing's
 # fit has tests of its own)
@@ -35,7 +33,7 @@ def _send(robot, *packets):
 
 
 def _probe(tmp_path, model):
-    """The probe's schedule against the model's emulator (the amrisim preset on the model),
+    """The probe's whole schedule against the model's emulator (the amrisim preset on the model),
     written as a probe run folder with the model in its config.yaml."""
     factors = model_factors(model)
     firmware = firmware_for(model).model_copy(update={"timing": ON_TIME})
