@@ -23,6 +23,7 @@ class ScalarOps:
     sin = staticmethod(math.sin)
     cos = staticmethod(math.cos)
     sqrt = staticmethod(math.sqrt)
+    hypot = staticmethod(math.hypot)
     atan2 = staticmethod(math.atan2)
     minimum = staticmethod(min)
     maximum = staticmethod(max)

@@ -17,7 +17,7 @@ import yaml
 from ..errors import RunFolderError
 from ..robot_models import POWERBOT
 from ..sim.metrics import rms, total_variation_rate
-from ..sim.simulator import COLUMNS
+from ..sim.rows import COLUMNS
 
 CSV_NAME = "timeseries.csv"
 SUMMARY_NAME = "summary.json"
