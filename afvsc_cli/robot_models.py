@@ -72,6 +72,15 @@ def scaled_torque(mass: float, wheel_radius: float) -> float:
     return round(TORQUE_PER_KG_M * mass * wheel_radius, 3)
 
 
+def assumed_body(mass: float, length: float, width: float, tyre: float) -> Body:
+    """A body from a data-sheet mass (kg), the parameter file's length and width and the
+    tyre diameter (m): a uniform box's inertia, `scaled_torque`."""
+    r = tyre / 2.0
+    where = f"assumed: data-sheet mass, {tyre * 1000:.0f} mm tyres, a uniform "
+    box = f"{length * 1000:.0f} x {width * 1000:.0f} mm box"
+    return Body(mass, box_inertia(mass, length, width), r, scaled_torque(mass, r), where + box)
+
+
 @dataclass(frozen=True)
 class RobotModel:
     """One robot model: its SIP units (ARIA parameter file), geometry and firmware limits."""
@@ -127,27 +136,9 @@ class RobotModel:
 # P3-AT), inertia a uniform box of the parameter file's RobotLength x RobotWidth, torque
 # limit `scaled_torque`.
 POWERBOT_BODY = Body(120.0, 15.0656, 0.135, 20.45, "the paper's Table 6")
-P3DX_BODY = Body(
-    9.0,
-    box_inertia(9.0, 0.511, 0.425),
-    0.0975,
-    scaled_torque(9.0, 0.0975),
-    "assumed: data-sheet mass, 195 mm tyres, a uniform 511 x 425 mm box",
-)
-P3AT_BODY = Body(
-    12.0,
-    box_inertia(12.0, 0.626, 0.505),
-    0.1075,
-    scaled_torque(12.0, 0.1075),
-    "assumed: data-sheet mass, 215 mm tyres, a uniform 626 x 505 mm box",
-)
-PEOPLEBOT_BODY = Body(
-    19.0,
-    box_inertia(19.0, 0.513, 0.425),
-    0.0975,
-    scaled_torque(19.0, 0.0975),
-    "assumed: data-sheet mass, the P3-DX base's 195 mm tyres, a uniform 513 x 425 mm box",
-)
+P3DX_BODY = assumed_body(9.0, 0.511, 0.425, 0.195)
+P3AT_BODY = assumed_body(12.0, 0.626, 0.505, 0.215)
+PEOPLEBOT_BODY = assumed_body(19.0, 0.513, 0.425, 0.195)  # the P3-DX base's tyres
 
 # AMRISim's caps (max_speed): PowerBot 2 m/s, P3-DX 1 m/s, P3-AT 0.6 m/s and 0.75 rad/s,
 # PeopleBot 0.75 m/s; the rotation 1.74 rad/s unless given.
