@@ -4,9 +4,9 @@ safety and link settings."""
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, model_serializer
 
 from ..config_types import Model, Positive
 
@@ -84,3 +84,20 @@ class RunRobot(Model):
     alarm_sips: int = Field(
         2, ge=1, le=50, description="SIPs in a row that must show an alarm before the run ends"
     )
+    # simulate and sweep end a run where run-robot would (sim/loop.py's Bounds): an ended
+    # run is 'aborted' and lost, as an aborted robot lap; the link and the alarms watch the
+    # robot's hardware, which the model does not have
+    in_simulation: bool | None = Field(
+        None,
+        description="simulate and sweep end a run at max_position_error as run-robot does; "
+        "null: in the realistic scenario, not in the ideal one",
+    )
+
+    @model_serializer(mode="wrap")
+    def _without_unset_in_simulation(self, handler: Any) -> Any:
+        """in_simulation written only when set: a file without it dumps (and hashes) as it
+        did before it existed."""
+        out = handler(self)
+        if out.get("in_simulation", 0) is None:
+            del out["in_simulation"]
+        return out
