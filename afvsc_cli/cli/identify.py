@@ -12,7 +12,14 @@ import yaml
 from rich.console import Console
 from rich.table import Table
 
-from ..config import Firmware, FirmwareTiming, dump_experiment, load_experiment, parse_experiment
+from ..config import (
+    Firmware,
+    FirmwareTiming,
+    dump_experiment,
+    firmware_for,
+    load_experiment,
+    parse_experiment,
+)
 from ..errors import ConfigError, OutputError
 from ..model.identification import (
     AXIS_PARAMS,
@@ -262,8 +269,10 @@ def _print_timing(
 
 def _start(config: dict[str, Any] | None, preset: str | None) -> tuple[Firmware, int]:
     """The starting model: --preset, else the run's own firmware section, else amrisim."""
-    if preset is not None:
-        return Firmware(preset=preset), 1  # type: ignore[arg-type]
+    if preset is not None:  # on the run's robot model
+        robot = (config or {}).get("robot")
+        model = robot.get("model") if isinstance(robot, dict) else None
+        return firmware_for(model if isinstance(model, str) else "powerbot", preset), 1
     if config is not None:
         section = ((config.get("realistic") or {}).get("firmware")) or {}
         delay = (config.get("sampling") or {}).get("command_delay")

@@ -4,7 +4,7 @@ the control laws' own (`afvsc_cli.control.registry`)."""
 
 from .disturbances import Disturbances, TorqueDisturbance, TorqueNoise, TorqueSinusoid, TorqueStep
 from .experiment import Experiment, Realistic
-from .firmware import FIRMWARE_PRESETS, Firmware, FirmwareTiming, Odometry
+from .firmware import FIRMWARE_PRESETS, Firmware, FirmwareTiming, Odometry, firmware_for
 from .loading import (
     default_experiment_path,
     dump_experiment,
@@ -50,6 +50,7 @@ __all__ = [
     "default_experiment_path",
     "describe_validation_error",
     "dump_experiment",
+    "firmware_for",
     "json_schema",
     "load_experiment",
     "parse_experiment",

@@ -15,6 +15,7 @@ from ..errors import ConfigError
 from .disturbances import Disturbances
 from .firmware import Firmware
 from .robot import DynamicPlant, KinematicPlant, Plant, Robot
+from .robot_defaults import with_model_defaults
 from .run_robot import ACCELERATION_KEYS, RobotSettings, RunRobot
 from .sampling import MAX_DURATION, Sampling, check_control_period
 from .studies import SweepSection, TuneSection
@@ -64,6 +65,12 @@ class Experiment(Model):
     tune: TuneSection | None = Field(None, exclude=True, description="afvsc tune defaults")
     robot_settings: RobotSettings = Field(RobotSettings(), validate_default=True)
     run_robot: RunRobot = RunRobot()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _model_firmware(cls, data: Any) -> Any:
+        """robot.model's caps, ramps and SIP units under realistic.firmware's missing keys."""
+        return with_model_defaults(data)
 
     @model_validator(mode="before")
     @classmethod

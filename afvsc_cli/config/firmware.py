@@ -10,6 +10,7 @@ from pydantic import Field, model_serializer, model_validator
 from ..config_types import Model, NonNegative, Positive
 from ..robot_models import POWERBOT
 from .robot import DynamicPlant
+from .robot_defaults import known_model, with_model_firmware
 
 UnitInterval = Annotated[float, Field(ge=0.0, le=1.0)]
 MAX_TIMING_CYCLE = 1_000_000  # packet cycles: 28 h at 100 ms
@@ -203,3 +204,10 @@ class Firmware(Model):
                     out["timing"] = {**own, **timing}
                 return out
         return data
+
+
+def firmware_for(model: str, preset: str = "amrisim") -> Firmware:
+    """The firmware section of a preset on robot `model` (its caps, ramps and SIP units)."""
+    m = known_model(model)
+    data = {"preset": preset}
+    return Firmware.model_validate(with_model_firmware(data, m) if m is not None else data)

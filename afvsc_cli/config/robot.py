@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator, model_validator
 
 from ..config_types import Model, NonNegative, Positive
+from ..errors import ProtocolError
+from ..robot_models import robot_model
+from .robot_defaults import known_model, robot_section
 
 
 class Robot(Model):
-    """PowerBot figures (Table 6, docs/model.md, gap 5)."""
+    """The robot: `model` (an ARIA subclass in the model table) fills the keys not given,
+    the PowerBot's from Table 6 (docs/model.md, gap 5), the others' as docs/robot.md says."""
 
     model: str = Field("powerbot", description="robot model name (ARIA's subclass)")
     mass: Positive = Field(120.0, description="body mass, kg")
@@ -23,6 +27,21 @@ class Robot(Model):
     max_wheel_torque: Positive = Field(20.45, description="motor torque limit, N m")
     max_linear_velocity: Positive = Field(2.1, description="m/s")
     max_angular_velocity: Positive = Field(5.24, description="rad/s")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _model_defaults(cls, data: Any) -> Any:
+        m = known_model(data.get("model", "powerbot")) if isinstance(data, dict) else None
+        return {**robot_section(m), **data} if m is not None else data
+
+    @field_validator("model")
+    @classmethod
+    def _known_model(cls, v: str) -> str:
+        try:
+            robot_model(v)
+        except ProtocolError as exc:
+            raise ValueError(str(exc)) from None
+        return v
 
 
 class KinematicPlant(Model):

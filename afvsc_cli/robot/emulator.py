@@ -17,7 +17,7 @@ Stage model, and its CONFIG reads a per-session record that starts from the defa
 
 from __future__ import annotations
 
-from ..config import Firmware, FirmwareTiming, Robot
+from ..config import Firmware, FirmwareTiming, Robot, firmware_for
 from ..model.command_timing import CycleTiming, draw_timing
 from ..model.firmware import FirmwareState, SimulatedFirmware
 from ..model.posture import posture_error
@@ -79,7 +79,11 @@ class EmulatedRobot:
         self.name = name
         self.watchdog = watchdog
         self.ignore_stop = ignore_stop  # s: a faulty robot that ignores STOP (and its watchdog)
-        self.firmware = SimulatedFirmware(robot or Robot(), firmware or Firmware())
+        if robot is None:  # the model's own body and firmware unless given
+            robot = Robot(model=factors.subclass)
+        if firmware is None:
+            firmware = firmware_for(factors.subclass)
+        self.firmware = SimulatedFirmware(robot, firmware)
         fw = self.firmware.config
         self.vel_top = int(round_half_away(to_units("v", fw.max_v)))  # mm/s
         self.rvel_top = int(round_half_away(to_units("omega", fw.max_omega)))  # deg/s
