@@ -155,8 +155,6 @@ def read_config(path: Path) -> dict[str, Any] | None:
     """A run folder's config.yaml as plain data (validated and filled as on loading, so two
     files that load alike compare equal); None if it is missing or does not load (the run is
     then reported but not paired with a robot run, report/comparison.py)."""
-    import yaml
-
     from ..config import parse_experiment
 
     try:
