@@ -22,6 +22,24 @@ for _number, _handler in (
         signal.signal(_number, _handler)
 
 
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Ready the suite for pytest-xdist's `--dist loadgroup` (pyproject.toml's addopts).
+
+    A module whose tests share a module-scoped fixture runs in one worker, so that the fixture
+    is built once; every other test goes to whichever worker is free. The modules holding slow
+    tests (marked `slow`: real-time runs and long fits) start first, so that no worker is left
+    with one of them at the end while the other waits; a module's tests stay together."""
+    slow = set()
+    for item in items:
+        module = item.nodeid.split("::")[0]
+        fixtures = item._fixtureinfo.name2fixturedefs.values()  # type: ignore[attr-defined]
+        if any(d.scope in ("module", "class") for defs in fixtures for d in defs):
+            item.add_marker(pytest.mark.xdist_group(module))
+        if item.get_closest_marker("slow"):
+            slow.add(module)
+    items.sort(key=lambda item: item.nodeid.split("::")[0] not in slow)
+
+
 @pytest.fixture(scope="session")
 def eight() -> Experiment:
     return load_experiment(ROOT / "configs" / "eight.yaml")

@@ -1,6 +1,7 @@
 """What a new user meets: --out checked before any work, partial failures kept, the table's
 units and width, progress only on a terminal."""
 
+import shutil
 import subprocess
 import sys
 import time
@@ -100,9 +101,19 @@ def test_report_without_a_folder_reports_results_and_needs_force_to_replace(resu
     assert not [p for p in (results / "results").iterdir() if p.name.startswith(".")]
 
 
-def test_an_interrupted_report_leaves_the_previous_one_whole(results, tmp_path):
+@pytest.fixture(scope="module")
+def terminal_report(results, tmp_path_factory):
+    """`afvsc report` of those runs on a terminal: (exit code, what the terminal showed, the
+    report folder)."""
+    out = tmp_path_factory.mktemp("terminal") / "r"
+    code, text = on_a_terminal("report", results / "results", "--out", out)
+    return code, text, out
+
+
+def test_an_interrupted_report_leaves_the_previous_one_whole(terminal_report, results, tmp_path):
     out = tmp_path / "rep"
-    assert afvsc("report", results / "results", "--out", out).returncode == 0
+    assert terminal_report[0] == 0, terminal_report[1]
+    shutil.copytree(terminal_report[2], out)  # a whole report, as a finished run leaves it
     before = sorted(p.relative_to(out) for p in out.rglob("*"))
     proc = subprocess.Popen([sys.executable, "-m", "afvsc_cli", "report", results / "results",
                              "--out", out, "--force", "--format", "png,pdf,svg"],
@@ -122,10 +133,11 @@ def test_an_interrupted_report_leaves_the_previous_one_whole(results, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["rep"]  # no temporary left
 
 
-def test_report_shows_progress_on_a_terminal(results, tmp_path):
-    code, text = on_a_terminal("report", results / "results", "--out", tmp_path / "r")
+def test_report_shows_progress_on_a_terminal(terminal_report):
+    code, text, out = terminal_report
     assert code == 0, text
     assert "report" in text and " steps" in text
+    assert (out / "index.md").is_file()
 
 
 def test_simulate_shows_progress_within_a_run_and_counting_changes_nothing(tmp_path, eight):

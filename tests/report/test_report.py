@@ -45,7 +45,8 @@ def relabel(src: Path, dst: Path, **changes) -> None:
 def results(tmp_path_factory):
     """Short simulated runs: ideal (VSC, AFVSC) as simulated, plus copies standing for a
     realistic pair, an experimental AFVSC and a rival controller in a scenario the paper
-    lacks; then one report in all three formats."""
+    lacks; then one report in PNG and one of the ideal group alone in PDF and SVG (the
+    formats share one drawing and one save path: one group shows them)."""
     base = tmp_path_factory.mktemp("results")
     r = afvsc("simulate", EIGHT, "--out", base, "--duration", "5")
     assert r.returncode == 0, r.stderr
@@ -55,9 +56,12 @@ def results(tmp_path_factory):
     relabel(ideal / "afvsc", base / "eight" / "experimental" / "afvsc", scenario="experimental")
     relabel(ideal / "vsc", base / "eight" / "noisy" / "st", scenario="noisy",
             controller="st", controller_kind="super_twisting", status="aborted")  # fmt: skip
-    r = afvsc("report", base, "--format", "png,pdf,svg")
+    r = afvsc("report", base)
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""
+    vector = afvsc("report", base, "--only", "eight/ideal", "--format", "pdf,svg",
+                   "--out", base.parent / f"{base.name}-vector")  # fmt: skip
+    assert vector.returncode == 0, vector.stderr
     return base, r
 
 
@@ -94,15 +98,22 @@ def test_every_figure_exists_and_is_a_valid_file(results):
     base, _ = results
     for _, folder in group_dirs(base):
         for stem in FIGURES[folder.name]:
-            png, pdf, svg = (folder / f"{stem}.{ext}" for ext in ("png", "pdf", "svg"))
+            png = folder / f"{stem}.png"
             width, height = png_size(png)
             assert width >= 700 and height >= 600, (png, width, height)
             assert png.stat().st_size > 10_000, png
-            head = pdf.read_bytes()
-            assert head.startswith(b"%PDF-") and b"%%EOF" in head[-64:] and len(head) > 5_000
-            root = ET.parse(svg).getroot()
-            assert root.tag.endswith("svg") and svg.stat().st_size > 10_000
-    assert not list(base.rglob("*.partial"))
+            assert sorted(folder.glob(f"{stem}.*")) == [png]  # png only, unless asked
+    vector = base.parent / f"{base.name}-vector"
+    (ideal,) = [p for p in vector.glob("*/*") if p.is_dir()]  # --only: that group alone
+    assert ideal.relative_to(vector).as_posix() == "eight/ideal"
+    for stem in FIGURES["ideal"]:
+        pdf, svg = ideal / f"{stem}.pdf", ideal / f"{stem}.svg"
+        head = pdf.read_bytes()
+        assert head.startswith(b"%PDF-") and b"%%EOF" in head[-64:] and len(head) > 5_000
+        root = ET.parse(svg).getroot()
+        assert root.tag.endswith("svg") and svg.stat().st_size > 10_000
+        assert not (ideal / f"{stem}.png").exists()
+    assert not list(base.rglob("*.partial")) and not list(vector.rglob("*.partial"))
 
 
 def test_rms_tables_equal_what_the_csvs_give(results):

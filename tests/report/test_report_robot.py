@@ -58,7 +58,7 @@ def judged(folder: Path) -> tuple[bool, float]:
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     sys.path.insert(0, str(ROOT / "tests" / "robot"))
-    from robot_helpers import emulator
+    from robot_helpers import emulator, run_afvsc
 
     base = tmp_path_factory.mktemp("results")
     assert afvsc("simulate", REALISTIC, "--duration", 4, "--out", base).returncode == 0
@@ -72,9 +72,9 @@ def report(tmp_path_factory):
     assert afvsc("simulate", REALISTIC, "--set", "scenario=ideal", "--duration", 4, "--out", ideal).returncode == 0  # fmt: skip
     sim = base / "eight" / "realistic" / "afvsc"
     rms = [as_robot_run(sim, base / "lab" / f"day{k}" / "run", scale) for k, scale in enumerate((0.5, 1.0, 1.5, 2.0))]  # fmt: skip
-    with emulator(base / "emu", "--tcp", "0", rate=1) as emu:  # afvsc(): the wall clock
-        r = afvsc("run-robot", REALISTIC, "--controller", "vsc", "--port", emu.where,
-                  "--duration", 4, "--out", base / "robot-vsc")  # fmt: skip
+    with emulator(base / "emu", "--tcp", "0") as emu:  # both on the robot tests' fast clock
+        r = run_afvsc("run-robot", REALISTIC, "--controller", "vsc", "--port", emu.where,
+                      "--duration", 4, "--out", base / "robot-vsc")  # fmt: skip
         assert r.returncode == 0, r.stderr
         time.sleep(0.2)
     probe = base / "eight" / "probe" / "p1"  # what `afvsc probe` writes: not a run to report
