@@ -4,6 +4,12 @@ it RECEIVES with the time it read it, and misbehaves in the ways `Faults` says.
 
 It is not the emulator: it models no drive (the wheels report the last VEL, or whatever
 `report_speed` claims) and exists to check what reaches the robot side when things go wrong.
+
+It runs on a robot clock (afvsc_cli/robot/clock.py) `rate` times the wall clock, as the
+emulator does: its SIP period, the faults' delays and the times it records are on that
+clock, and the client it serves must be given the same rate. A client on a fast clock drives
+only a peer that names itself the emulator, so on a fast clock this robot takes that name
+(on the wall clock it is `faulty`, a robot of no known simulator).
 """
 
 from __future__ import annotations
@@ -11,17 +17,16 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import math
-import select
 import socket
 import struct
 import termios
 import threading
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
-from robot_helpers import fake_peer
+from robot_helpers import FAST, fake_peer
 
+from afvsc_cli.robot.clock import EMULATOR_NAME, Clock
 from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.codec import Cmd, describe_command, frame
 from afvsc_cli.robot.protocol.parser import PacketParser
@@ -48,19 +53,31 @@ class Faults:
     alarm_flags: int = 1  # ... these flags (bit 0 motors on, bit 5 e-stop) ...
     alarm_stall: int = 0  # ... and these stall and bumper bits
     sync_byte_every: float | None = None  # answer the sync one byte at a time, this often
-    rcvbuf: int | None = 1  # SO_RCVBUF of the robot's socket (the smallest: full in ~8 s)
+    rcvbuf: int | None = (
+        1  # SO_RCVBUF of the robot's socket (the smallest: full in ~8 s of commands)
+    )
 
 
 @dataclass
 class Robot:
-    """The server's record: every command received as (time read, text)."""
+    """The server's record: every command received as (time read, text), in seconds of its
+    clock (`now()`)."""
 
     faults: Faults
+    clock: Clock = field(default_factory=Clock)
     url: str = ""
     received: list[tuple[float, str]] = field(default_factory=list)
     first_vel: float | None = None
     resumed_at: float | None = None  # when a deaf robot read again
     closed_by_peer: str = ""  # "eof" or "reset" once the client's side has gone
+
+    @property
+    def name(self) -> str:
+        return "faulty" if self.clock.rate == 1.0 else EMULATOR_NAME
+
+    def now(self) -> float:
+        """The time on the robot's clock (what `received` and `time_of` are in)."""
+        return self.clock.monotonic()
 
     def commands(self) -> list[str]:
         return [text for _, text in self.received]
@@ -71,7 +88,7 @@ class Robot:
 
 
 def _serve(robot: Robot, conn: socket.socket, done: threading.Event) -> None:
-    f = robot.faults
+    f, clock = robot.faults, robot.clock
     parser = PacketParser()
     out = bytearray()  # what is still to be sent (slow sync: byte by byte)
     is_open = enabled = False
@@ -81,7 +98,7 @@ def _serve(robot: Robot, conn: socket.socket, done: threading.Event) -> None:
     queued, grown, resumed = -1, 0.0, False
     conn.setblocking(False)
     while not done.is_set():
-        now = time.monotonic()
+        now = clock.monotonic()
         deaf = (
             not resumed
             and f.deaf_after is not None
@@ -96,7 +113,7 @@ def _serve(robot: Robot, conn: socket.socket, done: threading.Event) -> None:
                 resumed = True
                 robot.resumed_at = now
                 deaf = False
-        ready, _, _ = select.select([] if deaf else [conn], [], [], 0.005)
+        ready = clock.select([] if deaf else [conn], 0.005)
         if ready:
             try:
                 data = conn.recv(4096)
@@ -109,10 +126,10 @@ def _serve(robot: Robot, conn: socket.socket, done: threading.Event) -> None:
                 robot.closed_by_peer = "eof"
                 return
             for p in parser.feed(data or b""):
-                t = time.monotonic()
+                t = clock.monotonic()
                 if not synced and p.id in (codec.SYNC0, codec.SYNC1, codec.SYNC2):
                     reply = (
-                        frame(2, identity_data("faulty", "Pioneer", "powerbot"))
+                        frame(2, identity_data(robot.name, "Pioneer", "powerbot"))
                         if p.id == codec.SYNC2
                         else frame(p.id)
                     )
@@ -124,7 +141,7 @@ def _serve(robot: Robot, conn: socket.socket, done: threading.Event) -> None:
                     is_open, next_sip = True, t
                 elif p.id == Cmd.CONFIG:
                     out += frame(codec.CONFIG_PACKET, encode_config({
-                        "robot_class": "Pioneer", "subclass": "powerbot", "name": "faulty",
+                        "robot_class": "Pioneer", "subclass": "powerbot", "name": robot.name,
                         "sip_cycle": f.claimed_cycle, "trans_vel_top": 2000, "rot_vel_top": 360,
                     }))  # fmt: skip
                 elif p.id == Cmd.ENABLE:
@@ -139,7 +156,7 @@ def _serve(robot: Robot, conn: socket.socket, done: threading.Event) -> None:
                     vel = rvel = 0
                 elif p.id == Cmd.CLOSE:
                     is_open = False
-        now = time.monotonic()
+        now = clock.monotonic()
         if is_open and now >= next_sip:
             next_sip += f.sip_period
             v, w = (vel / 1000.0, math.radians(rvel)) if enabled else (0.0, 0.0)
@@ -168,9 +185,10 @@ def _serve(robot: Robot, conn: socket.socket, done: threading.Event) -> None:
 
 
 @contextlib.contextmanager
-def faulty_robot(faults: Faults | None = None) -> Iterator[Robot]:
-    """A misbehaving robot on 127.0.0.1 (one connection); yields its record (url set)."""
-    robot = Robot(faults or Faults())
+def faulty_robot(faults: Faults | None = None, rate: float = FAST) -> Iterator[Robot]:
+    """A misbehaving robot on 127.0.0.1 (one connection) on a clock `rate` times the wall
+    clock; yields its record (url set)."""
+    robot = Robot(faults or Faults(), Clock(rate))
     done = threading.Event()
     with fake_peer(lambda conn: _serve(robot, conn, done), robot.faults.rcvbuf) as url:
         robot.url = url

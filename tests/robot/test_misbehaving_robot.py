@@ -1,5 +1,10 @@
 """run-robot against a robot that misbehaves (tests/robot/faulty_robot.py), each test
-checking what the ROBOT received: the stop delivered, or honestly reported as not, in time."""
+checking what the ROBOT received: the stop delivered, or honestly reported as not, in time.
+
+The robot and the client run on the tests' fast clock (robot_helpers.FAST): every time here
+is in seconds of that clock, as the robot recorded it (`robot.now()`), never the wall clock.
+What the faults play on is counted in bytes and packets (a full socket buffer, the SIP rate
+against the claimed cycle), not in wall-clock seconds."""
 
 from __future__ import annotations
 
@@ -12,13 +17,16 @@ from pathlib import Path
 
 import pytest
 from faulty_robot import Faults, Robot, faulty_robot
-from robot_helpers import EIGHT, ROOT, afvsc_cmd, config_with, the_run, wait_for_rows
-from robot_helpers import run_afvsc as _run_afvsc
-
-
-def run_afvsc(*args, **kw):
-    """run-robot on the wall clock: the faulty robot here runs on it in this process."""
-    return _run_afvsc(*args, rate=1, **kw)
+from robot_helpers import (
+    EIGHT,
+    ROOT,
+    afvsc_cmd,
+    clock_env,
+    config_with,
+    run_afvsc,
+    the_run,
+    wait_for_rows,
+)
 
 
 def _summary(out: Path) -> dict:
@@ -29,6 +37,13 @@ def _far(tmp: Path) -> Path:
     """eight.yaml whose tracking bound lets a robot that no longer obeys drift far (the
     deaf robot keeps driving its last command)."""
     return config_with(tmp, "  max_position_error: 100\n")
+
+
+def _since_open(robot: Robot) -> float:
+    """Seconds from the client's OPEN to now (its process start-up not counted)."""
+    opened = robot.time_of("OPEN")
+    assert opened is not None, robot.commands()
+    return robot.now() - opened
 
 
 def _ends_with_stop(robot: Robot) -> None:
@@ -44,9 +59,8 @@ def test_a_robot_that_stops_reading_is_stopped_once_it_reads_again(tmp_path):
     reach the robot when it reads again, 1.5 s after its queue filled."""
     faults = Faults(deaf_after=0.5, resume_after_full=1.5)
     with faulty_robot(faults) as robot:
-        t0 = time.monotonic()
         r = run_afvsc("run-robot", _far(tmp_path), "--port", robot.url, "--duration", 30, "--out", tmp_path / "o")  # fmt: skip
-        took = time.monotonic() - t0
+        took = _since_open(robot)
         time.sleep(0.2)
     s = _summary(tmp_path)
     assert r.returncode == 1, r.stderr
@@ -64,9 +78,8 @@ def test_a_robot_that_never_reads_again_is_reported_as_not_stopped(tmp_path):
     nonzero within a bound, and indeed the robot never read a STOP."""
     faults = Faults(deaf_after=0.5)
     with faulty_robot(faults) as robot:
-        t0 = time.monotonic()
         r = run_afvsc("run-robot", _far(tmp_path), "--port", robot.url, "--duration", 30, "--out", tmp_path / "o")  # fmt: skip
-        took = time.monotonic() - t0
+        took = _since_open(robot)
     s = _summary(tmp_path)
     assert r.returncode == 1, r.stderr
     assert "STOP" not in robot.commands()
@@ -100,7 +113,7 @@ def test_a_second_ctrl_c_cuts_the_rest_wait_short_motors_off_first(tmp_path):
         proc = subprocess.Popen(
             afvsc_cmd("run-robot", ROOT / "configs" / "eight-amrisim.yaml", "--port", robot.url,
                       "--duration", 30, "--out", out),
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env(),
         )  # fmt: skip
         try:
             wait_for_rows(the_run(out) / "timeseries.csv", 5)
@@ -109,7 +122,7 @@ def test_a_second_ctrl_c_cuts_the_rest_wait_short_motors_off_first(tmp_path):
             while robot.time_of("STOP") is None and time.monotonic() < end:
                 time.sleep(0.02)
             time.sleep(0.3)
-            second = time.monotonic()
+            second = robot.now()
             proc.send_signal(signal.SIGINT)
             _, err = proc.communicate(timeout=10)
         finally:
@@ -160,9 +173,8 @@ def test_a_fast_sip_rate_is_measured_on_the_clients_clock_and_refused(tmp_path):
     """30 SIPs/s while claiming 100 ms: one controller step per 100 ms of the client's
     clock (not per SIP), the run refused within a few seconds, duration from the clock."""
     with faulty_robot(Faults(sip_period=1 / 30)) as robot:
-        t0 = time.monotonic()
         r = run_afvsc("run-robot", EIGHT, "--port", robot.url, "--duration", 10, "--out", tmp_path)  # fmt: skip
-        took = time.monotonic() - t0
+        took = _since_open(robot)
     s = _summary(tmp_path)
     assert r.returncode == 1, r.stderr
     assert "SIPs/s" in s["abort_reason"] and took < 10
@@ -187,7 +199,7 @@ def test_a_full_disk_mid_run_stops_the_robot_keeps_whole_rows_and_says_so(tmp_pa
     with faulty_robot() as robot:
         r = subprocess.run(
             afvsc_cmd("run-robot", EIGHT, "--port", robot.url, "--duration", 10, "--out", tmp_path),
-            capture_output=True, text=True, timeout=60, preexec_fn=_file_limit(6000),
+            capture_output=True, text=True, timeout=60, preexec_fn=_file_limit(6000), env=clock_env(),
         )  # fmt: skip
     assert r.returncode == 3, r.stderr
     _ends_with_stop(robot)
@@ -216,7 +228,7 @@ def test_ctrl_z_stops_the_robot_before_the_process_suspends(tmp_path):
         out = tmp_path / "o"
         proc = subprocess.Popen(
             afvsc_cmd("run-robot", EIGHT, "--port", robot.url, "--duration", 30, "--out", out),
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env(),
         )  # fmt: skip
         try:
             wait_for_rows(the_run(out) / "timeseries.csv", 5)
@@ -225,7 +237,7 @@ def test_ctrl_z_stops_the_robot_before_the_process_suspends(tmp_path):
             end = time.monotonic() + 10
             while stat.read_text().split(") ")[1][0] != "T" and time.monotonic() < end:
                 time.sleep(0.01)
-            suspended = time.monotonic()
+            suspended = robot.now()
             assert stat.read_text().split(") ")[1][0] == "T"
             cmds = robot.commands()
             time.sleep(0.3)
