@@ -16,8 +16,9 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Hashable, Iterator
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pytest
@@ -30,6 +31,7 @@ EIGHT = ROOT / "configs" / "eight.yaml"
 
 
 FAST = 5.0  # the clock rate of the robot tests: 5 s of a run in 1 s
+K = TypeVar("K", bound=Hashable)
 
 
 def afvsc_cmd(*args: object) -> list[str]:
@@ -50,9 +52,10 @@ def run_afvsc(
 
 
 class Emulator:
-    """`afvsc emulate-robot` in a subprocess; `where` is what it printed (pty path or URL)."""
+    """`afvsc emulate-robot` in a subprocess; `where` is what it printed (pty path or URL).
+    `wait=False` only starts it: `started()` then waits for that line (several start at once)."""
 
-    def __init__(self, tmp: Path, *args: str, rate: float = FAST) -> None:
+    def __init__(self, tmp: Path, *args: str, rate: float = FAST, wait: bool = True) -> None:
         tmp.mkdir(parents=True, exist_ok=True)
         self.log = tmp / "emulator.log"
         self.proc = subprocess.Popen(
@@ -62,16 +65,30 @@ class Emulator:
             text=True,
             env=clock_env(rate),
         )
+        self.where = ""
+        if wait:
+            self.started()
+
+    def started(self) -> Emulator:
         assert self.proc.stdout is not None
-        ready, _, _ = select.select([self.proc.stdout], [], [], 10)
+        ready, _, _ = select.select([self.proc.stdout], [], [], 20)
         assert ready, "the emulator did not start"
         self.where = self.proc.stdout.readline().strip()
         assert self.where, self.proc.stderr.read() if self.proc.stderr else ""
+        return self
 
-    def lines(self) -> list[str]:
-        """The logged commands without their time stamps."""
+    def lines(self, since: int = 0) -> list[str]:
+        """The logged commands without their time stamps (from the since-th on)."""
         text = self.log.read_text() if self.log.exists() else ""
-        return [line.split(" ", 1)[1] for line in text.splitlines() if " " in line]
+        return [line.split(" ", 1)[1] for line in text.splitlines() if " " in line][since:]
+
+    def lines_after_close(self, since: int = 0, timeout: float = 5) -> list[str]:
+        """lines(since) once the last one is CLOSE (the session's end reached the log), or
+        as they are after `timeout` s."""
+        end = time.monotonic() + timeout
+        while (lines := self.lines(since))[-1:] != ["CLOSE 1"] and time.monotonic() < end:
+            time.sleep(0.02)
+        return lines
 
     def stop(self) -> int:
         if self.proc.poll() is None:
@@ -90,6 +107,23 @@ def emulator(tmp: Path, *args: str, rate: float = FAST) -> Iterator[Emulator]:
         yield emu
     finally:
         emu.stop()
+
+
+@contextlib.contextmanager
+def emulators(
+    specs: dict[K, tuple[Path, tuple[str, ...]]], rate: float = FAST
+) -> Iterator[dict[K, Emulator]]:
+    """Several emulators started at once: {key: (folder, options)} -> {key: Emulator}."""
+    emus: dict[K, Emulator] = {}
+    try:
+        for key, (tmp, args) in specs.items():
+            emus[key] = Emulator(tmp, *args, rate=rate, wait=False)
+        for emu in emus.values():
+            emu.started()
+        yield emus
+    finally:
+        for emu in emus.values():
+            emu.stop()
 
 
 @contextlib.contextmanager

@@ -1,5 +1,10 @@
 """`afvsc probe` against `afvsc emulate-robot` over a real pty and over TCP loopback: the
-run folder `afvsc identify` reads, the commands as the robot received them, every stop path."""
+run folder `afvsc identify` reads, the commands as the robot received them, every stop path.
+
+Every probe here runs on the tests' fast clock (robot_helpers.FAST), emulator and client
+alike: what is checked is the schedule sent, the log matching what the robot received and
+the drive's response (caps, steps, rest), none of which depends on the wall clock. The
+real-time end-to-end case is run-robot's (test_robot_e2e.py, ten_second_runs)."""
 
 import json
 import signal
@@ -25,11 +30,6 @@ from afvsc_cli.robot.probe import probe_dir
 REQUIRED = ("t", "cmd_vel_mm_s", "cmd_rvel_deg_s", "x_mm", "y_mm", "th_rad", "lvel_mm_s",
             "rvel_mm_s", "v", "omega", "v_sent", "omega_sent")  # fmt: skip
 EMULATOR_CAP = np.radians(100)  # the emulator's firmware caps omega at 1.74 rad/s (CONFIG 100)
-
-
-# The probe measures the robot's timing (which cycle each command lands in): its runs keep
-# the wall clock, where the client answers well within the emulator's 100 ms cycle.
-RATE = 1.0
 
 
 def read_probe(folder):
@@ -60,14 +60,14 @@ def probes(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
     with (
-        emulator(tmp / "p", "--pty", "--preset", "powerbot", rate=RATE) as pty_emu,
-        emulator(tmp / "t", "--tcp", "0", rate=RATE) as tcp_emu,
+        emulator(tmp / "p", "--pty", "--preset", "powerbot") as pty_emu,
+        emulator(tmp / "t", "--tcp", "0") as tcp_emu,
     ):
         clients = {
             kind: (emu, subprocess.Popen(
                 afvsc_cmd("probe", EIGHT, "--port", emu.where, "--seed", seed, *extra,
                           "--out", tmp / kind),
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env(RATE)))
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env()))
             for kind, emu, seed, extra in (("pty", pty_emu, 3, ()),
                                            ("tcp", tcp_emu, 5, ("--schedule", "chatter")))
         }  # fmt: skip
@@ -139,10 +139,10 @@ def test_chatter_alone_over_tcp(probes):
 
 def test_a_signal_stops_the_probe(tmp_path):
     out = tmp_path / "out"
-    with emulator(tmp_path, "--tcp", "0", rate=RATE) as emu:
+    with emulator(tmp_path, "--tcp", "0") as emu:
         client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  env=clock_env(RATE))  # fmt: skip
+                                  env=clock_env())  # fmt: skip
         end = time.monotonic() + 10
         while not (out / "eight" / "probe").exists() and time.monotonic() < end:
             time.sleep(0.05)
@@ -161,7 +161,7 @@ def test_a_signal_stops_the_probe(tmp_path):
 
 
 def test_leaving_the_area_stops_the_probe(tmp_path):
-    with emulator(tmp_path, "--tcp", "0") as emu:  # on the fast clock
+    with emulator(tmp_path, "--tcp", "0") as emu:
         r = run_afvsc("probe", EIGHT, "--port", emu.where, "--schedule", "translation-steps",
                       "--max-distance", 0.2, "--out", tmp_path / "o")  # fmt: skip
         time.sleep(0.3)
@@ -179,10 +179,10 @@ def test_leaving_the_area_stops_the_probe(tmp_path):
 
 def test_a_lost_link_ends_the_probe(tmp_path):
     out = tmp_path / "out"
-    with emulator(tmp_path, "--pty", rate=RATE) as emu:
+    with emulator(tmp_path, "--pty") as emu:
         client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  env=clock_env(RATE))  # fmt: skip
+                                  env=clock_env())  # fmt: skip
         end = time.monotonic() + 10
         while not (out / "eight" / "probe").exists() and time.monotonic() < end:
             time.sleep(0.05)

@@ -1,66 +1,81 @@
 """`afvsc simulate X.yaml` and `afvsc run-robot X.yaml` against `afvsc emulate-robot --config
 X.yaml` run one experiment: the emulator is the same firmware model with the same timing
-(drawn from disturbances.seed), and run-robot sends what robot_settings says."""
+(drawn from disturbances.seed), and run-robot sends what robot_settings says.
+
+One of the two real-time end-to-end cases (the other: test_robot_e2e.py, ten_second_runs):
+run-robot and the emulator keep the wall clock, where the client answers each SIP well
+within the 100 ms cycle, so each command lands in the cycle the timing model puts it in
+and the lap matches simulate's row for row. The laps of both configurations run at once
+(on the wall clock a lap costs little CPU; the processes' start-up is the cost)."""
 
 import json
 import subprocess
 
 import pytest
-from robot_helpers import ROOT, afvsc_cmd, clock_env, emulator, run_afvsc
+from robot_helpers import ROOT, afvsc_cmd, clock_env, emulators
 
-CONFIG = ROOT / "configs" / "eight-amrisim.yaml"
+CONFIGS = (ROOT / "configs" / "eight-amrisim.yaml", ROOT / "configs" / "eight-amrisim-fast.yaml")
 SECONDS = 10
+CONTROLLERS = {"p": "vsc", "t": "afvsc"}  # over the pty and over TCP
+
+
+def _popen(*args: object) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        afvsc_cmd(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=clock_env(1),  # the wall clock: cycle for cycle as simulate
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def laps(tmp_path_factory):
+    """Per config: the robot laps' exit codes, the emulator's log of the pty lap, and the
+    folders of the robot and the simulated runs."""
+    tmp = tmp_path_factory.mktemp("same")
+    specs = {
+        (c.stem, link): (tmp / c.stem / link, (*options, "--config", str(c)))
+        for c in CONFIGS
+        for link, options in (("p", ("--pty",)), ("t", ("--tcp", "0")))
+    }
+    with emulators(specs, rate=1) as emus:
+        robots = {
+            (name, link): _popen("run-robot", ROOT / "configs" / f"{name}.yaml", "--port",
+                                 emu.where, "--controller", CONTROLLERS[link], "--duration",
+                                 SECONDS, "--out", tmp / "robot")
+            for (name, link), emu in emus.items()
+        }  # fmt: skip
+        sims = {
+            c.stem: _popen("simulate", c, "--duration", SECONDS, "--out", tmp / "sim")
+            for c in CONFIGS
+        }
+        ended = {}
+        for (name, link), proc in robots.items():
+            _, err = proc.communicate(timeout=90)
+            assert proc.returncode in (0, 1), err  # 1: the run ended at a bound
+            ended[name, CONTROLLERS[link]] = proc.returncode
+        for proc in sims.values():
+            _, err = proc.communicate(timeout=90)
+            assert proc.returncode == 0, err
+        lines = {name: emus[name, "p"].lines() for name in sims}
+    return {"ended": ended, "lines": lines, "robot": tmp / "robot", "sim": tmp / "sim"}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("config", [CONFIG, ROOT / "configs" / "eight-amrisim-fast.yaml"])
-def test_simulate_and_run_robot_agree(tmp_path, config):
+@pytest.mark.parametrize("config", CONFIGS, ids=[c.stem for c in CONFIGS])
+def test_simulate_and_run_robot_agree(laps, config):
     name = config.stem
-    with (
-        emulator(tmp_path / "p", "--pty", "--config", str(config), rate=1) as a,
-        emulator(tmp_path / "t", "--tcp", "0", "--config", str(config), rate=1) as b,
-    ):
-        procs = [
-            subprocess.Popen(
-                afvsc_cmd(
-                    "run-robot",
-                    config,
-                    "--port",
-                    emu.where,
-                    "--controller",
-                    ctrl,
-                    "--duration",
-                    SECONDS,
-                    "--out",
-                    tmp_path / "robot",
-                ),
-                stdout=subprocess.PIPE,
-                stderr=subprocess.PIPE,
-                text=True,
-                env=clock_env(1),  # the wall clock: cycle for cycle as simulate
-            )  # fmt: skip
-            for emu, ctrl in ((a, "vsc"), (b, "afvsc"))
-        ]
-        ended = {}
-        for p, ctrl in zip(procs, ("vsc", "afvsc"), strict=True):
-            out, err = p.communicate(timeout=60)
-            assert p.returncode in (0, 1), err  # 1: the run ended at a bound
-            ended[ctrl] = p.returncode
-        lines = a.lines()
-    r = run_afvsc("simulate", config, "--duration", SECONDS, "--out", tmp_path / "sim")
-    assert r.returncode == 0, r.stderr
-    for ctrl in ("vsc", "afvsc"):
-        (robot_run,) = (tmp_path / "robot" / name / "robot" / ctrl).iterdir()  # time-stamped
+    for ctrl in CONTROLLERS.values():
+        (robot_run,) = (laps["robot"] / name / "robot" / ctrl).iterdir()  # time-stamped
         robot = json.loads((robot_run / "summary.json").read_text())
-        sim_run = tmp_path / "sim" / name / "realistic" / ctrl
+        sim_run = laps["sim"] / name / "realistic" / ctrl
         sim = json.loads((sim_run / "summary.json").read_text())
         # a lap lost on the robot is lost in the model too, at the same bound and row
-        assert robot["status"] == sim["status"] == ("aborted" if ended[ctrl] else "completed")
+        ended = laps["ended"][name, ctrl]
+        assert robot["status"] == sim["status"] == ("aborted" if ended else "completed")
         assert robot.get("bound") == sim.get("bound")
         assert robot["steps"] == sim["steps"] <= SECONDS * 10
         for metric in ("rms_xy_e", "rms_theta_e"):
             assert robot[metric] == pytest.approx(sim[metric], abs=1e-3), (ctrl, metric)
-    sent = [x for x in lines if x.startswith(("SETA", "SETRA"))]
+    sent = [x for x in laps["lines"][name] if x.startswith(("SETA", "SETRA"))]
     if name == "eight-amrisim":
         assert sent == []  # the robot keeps its own ramps
     else:
