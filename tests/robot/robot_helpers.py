@@ -65,7 +65,7 @@ class Emulator:
             text=True,
             env=clock_env(rate),
         )
-        self.where = ""
+        self.where, self.since = "", 0
         if wait:
             self.started()
 
@@ -77,18 +77,25 @@ class Emulator:
         assert self.where, self.proc.stderr.read() if self.proc.stderr else ""
         return self
 
-    def lines(self, since: int = 0) -> list[str]:
-        """The logged commands without their time stamps (from the since-th on)."""
+    def lines(self) -> list[str]:
+        """The logged commands without their time stamps, from the last `mark()` on."""
         text = self.log.read_text() if self.log.exists() else ""
-        return [line.split(" ", 1)[1] for line in text.splitlines() if " " in line][since:]
+        return [line.split(" ", 1)[1] for line in text.splitlines() if " " in line][self.since :]
 
-    def lines_after_close(self, since: int = 0, timeout: float = 5) -> list[str]:
-        """lines(since) once the last one is CLOSE (the session's end reached the log), or
+    def lines_after_close(self, timeout: float = 5) -> list[str]:
+        """lines() once the last one is CLOSE (the session's end has reached the log), or
         as they are after `timeout` s."""
         end = time.monotonic() + timeout
-        while (lines := self.lines(since))[-1:] != ["CLOSE 1"] and time.monotonic() < end:
+        while (lines := self.lines())[-1:] != ["CLOSE 1"] and time.monotonic() < end:
             time.sleep(0.02)
         return lines
+
+    def mark(self) -> None:
+        """From now on lines() starts here: an emulator serving one test's session after
+        another's. A session still ending (its CLOSE not yet logged) is waited for."""
+        if self.lines():
+            self.lines_after_close(timeout=2)
+        self.since += len(self.lines())
 
     def stop(self) -> int:
         if self.proc.poll() is None:

@@ -1,5 +1,10 @@
 """`afvsc run-robot` against `afvsc emulate-robot` over a real pty and over TCP loopback,
-and the fault cases: emulator killed, Ctrl-C, bad port, silence, a non-Pioneer, garbage."""
+and the fault cases: emulator killed, Ctrl-C, bad port, silence, a non-Pioneer, garbage.
+
+Real time is kept by one case here, ten_second_runs: the SIP period and the latency it
+checks are the wall clock's. Every other run is on the tests' fast clock (robot_helpers.FAST),
+emulator, client and test peers alike; the runs that need a plain emulator share one
+(`tcp_emulator`: TCP serves one client at a time, each test reads its own session's log)."""
 
 import contextlib
 import json
@@ -15,12 +20,15 @@ import numpy as np
 import pytest
 from robot_helpers import (
     EIGHT,
+    FAST,
     afvsc_cmd,
     check_run_folder,
     clock_env,
     config_with,
     emulator,
+    emulators,
     fake_peer,
+    proxy,
     recv_until_closed,
     robot_run,
     robot_runs,
@@ -29,6 +37,7 @@ from robot_helpers import (
     the_run,
 )
 
+from afvsc_cli.robot.clock import EMULATOR_NAME
 from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.parser import PacketParser
 from afvsc_cli.robot.protocol.sip import identity_data
@@ -43,15 +52,30 @@ def _after(lines, marker):
 
 
 @pytest.fixture(scope="module")
+def _shared_emulator(tmp_path_factory):
+    with emulator(tmp_path_factory.mktemp("shared"), "--tcp", "0") as emu:
+        yield emu
+
+
+@pytest.fixture
+def tcp_emulator(_shared_emulator):
+    """The module's emulator over TCP, its log from this test's session on. Settings a
+    session sends outlive it (as on AMRISim): each test here sends its own or checks none."""
+    emu = _shared_emulator
+    assert emu.proc.poll() is None, "the shared emulator has ended"
+    emu.mark()
+    return emu
+
+
+@pytest.fixture(scope="module")
 def ten_second_runs(tmp_path_factory):
     """10 s of the eight, AFVSC over a pty and VSC over TCP, both at once, on the wall clock
     (the end-to-end case that keeps real time: the SIP period and the latency are real)."""
     tmp = tmp_path_factory.mktemp("ten")
     runs, rate = {}, 1.0
-    with (
-        emulator(tmp / "p", "--pty", rate=rate) as pty_emu,
-        emulator(tmp / "t", "--tcp", "0", rate=rate) as tcp_emu,
-    ):
+    specs = {"pty": (tmp / "p", ("--pty",)), "tcp": (tmp / "t", ("--tcp", "0"))}
+    with emulators(specs, rate=rate) as emus:
+        pty_emu, tcp_emu = emus["pty"], emus["tcp"]
         clients = {
             kind: (emu, subprocess.Popen(
                 afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--controller", ctrl,
@@ -62,9 +86,8 @@ def ten_second_runs(tmp_path_factory):
         for kind, (emu, proc) in clients.items():
             out, err = proc.communicate(timeout=60)
             runs[kind] = {"code": proc.returncode, "stdout": out, "stderr": err, "where": emu.where}
-        time.sleep(0.3)
         for kind, (emu, _) in clients.items():
-            runs[kind]["lines"] = emu.lines()
+            runs[kind]["lines"] = emu.lines_after_close()
     runs["out"] = tmp / "out"
     return runs
 
@@ -135,18 +158,16 @@ def test_emulator_killed_mid_run_aborts_and_keeps_the_rows(tmp_path):
     ("sig", "code"),
     [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129), (signal.SIGQUIT, 131)],
 )
-def test_a_signal_stops_the_robot(tmp_path, sig, code):
+def test_a_signal_stops_the_robot(tmp_path, tcp_emulator, sig, code):
     """Ctrl-C, kill, a dropped SSH session (SIGHUP), Ctrl-backslash: STOP until at rest, rows kept."""
     out = tmp_path / "out"
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--duration", 20, "--out", out),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  env=clock_env())  # fmt: skip
-        run = the_run(out, rows=8)
-        client.send_signal(sig)
-        _, err = client.communicate(timeout=15)
-        time.sleep(0.3)
-        before, stops = stop_sequence(emu.lines())
+    client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", tcp_emulator.where, "--duration", 20, "--out", out),
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              env=clock_env())  # fmt: skip
+    run = the_run(out, rows=8)
+    client.send_signal(sig)
+    _, err = client.communicate(timeout=15)
+    before, stops = stop_sequence(tcp_emulator.lines_after_close())
     name = signal.Signals(sig).name
     assert client.returncode == code, err
     assert f"interrupted ({name})" in err and "Traceback" not in err
@@ -172,8 +193,7 @@ def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp
         r = run_afvsc(
             "run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--out", tmp_path / "b"
         )
-        time.sleep(0.3)
-        lines = emu.lines()
+        lines = emu.lines_after_close()
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in csv.parent.iterdir()) == ["config.yaml", "timeseries.csv"]
     rows = csv.read_text().splitlines()
@@ -186,11 +206,9 @@ def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp
     assert x[0] == y[0] == 0.0 and np.hypot(np.diff(x), np.diff(y)).max() < 0.1
 
 
-def test_dry_run_never_enables_the_motors(tmp_path):
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        r = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--dry-run", "--out", tmp_path / "o")  # fmt: skip
-        time.sleep(0.3)
-        lines = emu.lines()
+def test_dry_run_never_enables_the_motors(tmp_path, tcp_emulator):
+    r = run_afvsc("run-robot", EIGHT, "--port", tcp_emulator.where, "--duration", 2, "--dry-run", "--out", tmp_path / "o")  # fmt: skip
+    lines = tcp_emulator.lines_after_close()
     assert r.returncode == 0, r.stderr
     assert "dry run" in r.stdout
     assert "ENABLE 1" not in lines and not any(
@@ -198,15 +216,15 @@ def test_dry_run_never_enables_the_motors(tmp_path):
     )
     assert "PULSE" in lines and lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
     summary, _, data = check_run_folder(robot_run(tmp_path / "o", dry_run=True))
-    assert summary["dry_run"] is True and summary["steps"] >= 9
+    # a row per period of the 2 s: on the fast clock a SIP read more than half a period late
+    # (10 ms of wall clock) leaves its period without one, hence 80 %, not every row
+    assert summary["dry_run"] is True and summary["steps"] >= 16
 
 
-def test_tracking_error_bound_aborts(tmp_path):
+def test_tracking_error_bound_aborts(tmp_path, tcp_emulator):
     config = config_with(tmp_path, "  max_position_error: 0.1\n")  # q_e(0) is 0.25 m away
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        r = run_afvsc("run-robot", config, "--port", emu.where, "--out", tmp_path / "o")
-        time.sleep(0.3)
-        lines = emu.lines()
+    r = run_afvsc("run-robot", config, "--port", tcp_emulator.where, "--out", tmp_path / "o")
+    lines = tcp_emulator.lines_after_close()
     assert r.returncode == 1
     assert "tracking error xy_e = 0.250 m is above run_robot.max_position_error = 0.1 m" in r.stderr
     assert not any(line.startswith("VEL") for line in lines) and lines[-3:] == [
@@ -225,42 +243,22 @@ def test_tracking_error_bound_aborts(tmp_path):
 
 
 def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
-    """A TCP proxy that corrupts every 7th robot packet and adds junk between packets (on
-    the wall clock: the proxy's waits are wall-clock waits)."""
-    with emulator(tmp_path, "--tcp", "0", rate=1) as emu:
-        host, port = emu.where.removeprefix("tcp://").split(":")
+    """A TCP proxy that corrupts every 7th robot packet and adds junk between packets."""
+    packets = [0]
 
-        def serve(conn: socket.socket) -> None:
-            upstream = socket.create_connection((host, int(port)))
-            upstream.settimeout(0.05)
-            parser, n = PacketParser(), 0
-            with upstream:
-                end = time.monotonic() + 20
-                while time.monotonic() < end:
-                    with contextlib.suppress(TimeoutError):
-                        data = conn.recv(4096)
-                        if not data:
-                            return
-                        upstream.sendall(data)
-                    with contextlib.suppress(TimeoutError):
-                        data = upstream.recv(4096)
-                        if not data:
-                            return
-                        for p in parser.feed(data):
-                            raw = bytearray(p.encode())
-                            n += 1
-                            if n % 7 == 0:
-                                raw[-1] ^= 0xFF
-                            conn.sendall(b"\x00junk\xfa\xfb\x09" + bytes(raw))
+    def corrupt(raw: bytes) -> bytes:
+        packets[0] += 1
+        out = bytearray(raw)
+        if packets[0] % 7 == 0:
+            out[-1] ^= 0xFF
+        return b"\x00junk\xfa\xfb\x09" + bytes(out)
 
-        with fake_peer(serve) as url:
-            r = run_afvsc(
-                "run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o", rate=1
-            )
+    with emulator(tmp_path, "--tcp", "0") as emu, proxy(emu.where, corrupt) as url:
+        r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr
     summary, _, _ = check_run_folder(robot_run(tmp_path / "o"))
     assert summary["checksum_errors"] >= 3 and summary["bytes_discarded"] > 100
-    # the proxy passes SIPs on in bursts: one row per control period that saw a fresh SIP
+    # a period whose SIP failed its checksum has no row; the others do
     assert summary["status"] == "completed" and summary["steps"] >= 10
 
 
@@ -345,11 +343,12 @@ def test_a_peer_that_is_not_a_pioneer(tmp_path):
     "after_open", [b"", codec.frame(0x32, b"\x01\x02\x03")], ids=["silent", "broken-sips"]
 )
 def test_no_valid_sip_after_open_is_a_lost_link(tmp_path, after_open):
-    """A peer that completes the handshake, then is silent or sends only broken SIPs."""
+    """A peer that completes the handshake, then is silent or sends only broken SIPs (on
+    the fast clock it names itself the emulator: a fast client drives nothing else)."""
 
     def serve(conn: socket.socket) -> None:
         parser, is_open, end = PacketParser(), False, time.monotonic() + 10
-        conn.settimeout(0.1)
+        conn.settimeout(0.1 / FAST)  # a SIP cycle of the client's clock
         while time.monotonic() < end:
             try:
                 data = conn.recv(4096)
@@ -364,32 +363,31 @@ def test_no_valid_sip_after_open_is_a_lost_link(tmp_path, after_open):
                 if p.id in (0, 1) and not p.data:
                     out += codec.frame(p.id)
                 elif p.id == 2 and not p.data:
-                    out += codec.frame(2, identity_data("AMRISim", "Pioneer", "powerbot"))
+                    out += codec.frame(2, identity_data(EMULATOR_NAME, "Pioneer", "powerbot"))
                 is_open = is_open or p.id == 1 and bool(p.data)
             with contextlib.suppress(OSError):
                 conn.sendall(out)
 
     config = config_with(tmp_path, "  link_timeout: 0.5\n")
     with fake_peer(serve) as url:
-        r = run_afvsc("run-robot", config, "--port", url, "--out", tmp_path / "o", rate=1)
+        r = run_afvsc("run-robot", config, "--port", url, "--out", tmp_path / "o")
     assert r.returncode == 1 and "link lost: no valid SIP for 0.5 s" in r.stderr, r.stderr
     summary = json.loads((robot_run(tmp_path / "o") / "summary.json").read_text())
     assert summary["status"] == "aborted" and summary["steps"] == 0
     assert (summary["bad_sips"] > 3) == bool(after_open)
 
 
-def test_every_robot_run_has_a_folder_of_its_own_beside_the_simulated_runs(tmp_path):
+def test_every_robot_run_has_a_folder_of_its_own_beside_the_simulated_runs(tmp_path, tcp_emulator):
     """A simulated run, two robot runs and a dry run of the same experiment and controller:
     four folders, none replaced, no --force needed."""
     out = tmp_path / "o"
     sim = out / "eight" / "realistic" / "vsc"
     sim.mkdir(parents=True)
     (sim / "keep.txt").write_text("a simulated run")
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        args = ("run-robot", EIGHT, "--port", emu.where, "--duration", 0.5, "--out", out)
-        for extra in ((), (), ("--dry-run",)):
-            r = run_afvsc(*args, *extra)
-            assert r.returncode == 0, r.stderr
+    args = ("run-robot", EIGHT, "--port", tcp_emulator.where, "--duration", 0.5, "--out", out)
+    for extra in ((), (), ("--dry-run",)):
+        r = run_afvsc(*args, *extra)
+        assert r.returncode == 0, r.stderr
     assert (sim / "keep.txt").read_text() == "a simulated run"
     runs = robot_runs(out)
     assert len(runs) == 2 and all((run / "summary.json").exists() for run in runs)
@@ -397,12 +395,11 @@ def test_every_robot_run_has_a_folder_of_its_own_beside_the_simulated_runs(tmp_p
     assert len(robot_runs(out, dry_run=True)) == 1
 
 
-def test_run_robot_without_a_config_runs_the_shipped_experiment(tmp_path):
+def test_run_robot_without_a_config_runs_the_shipped_experiment(tmp_path, tcp_emulator):
     """`afvsc run-robot --port X`, as the design card writes it, from a folder with no configs/."""
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        r = subprocess.run(afvsc_cmd("run-robot", "--port", emu.where, "--duration", 0.5),
-                           capture_output=True, text=True, timeout=60, cwd=tmp_path,
-                           env=clock_env())  # fmt: skip
+    r = subprocess.run(afvsc_cmd("run-robot", "--port", tcp_emulator.where, "--duration", 0.5),
+                       capture_output=True, text=True, timeout=60, cwd=tmp_path,
+                       env=clock_env())  # fmt: skip
     assert r.returncode == 0, r.stderr
     summary, _, _ = check_run_folder(robot_run(tmp_path / "results"))
     assert summary["experiment"] == "eight" and summary["controller"] == "vsc"
@@ -421,13 +418,12 @@ def test_emulator_bad_options(tmp_path):
     _one_line_exit_2(r, "unknown robot model 'amigo'")
 
 
-def test_run_robot_shows_a_live_line_on_a_terminal_only(tmp_path):
+def test_run_robot_shows_a_live_line_on_a_terminal_only(tmp_path, tcp_emulator):
     from terminal_helpers import on_a_terminal
 
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        args = ("run-robot", "--port", emu.where, "--duration", 1.5, "--out", tmp_path / "o")
-        code, text = on_a_terminal(*args, env=clock_env())
-        piped = run_afvsc(*args)
+    args = ("run-robot", "--port", tcp_emulator.where, "--duration", 1.5, "--out", tmp_path / "o")
+    code, text = on_a_terminal(*args, env=clock_env())
+    piped = run_afvsc(*args)
     assert code == 0, text
     line = r"t +\d\.\d of 1\.5 s  xy_e \d\.\d{3} m  theta_e [+-]\d\.\d{3} rad  SIP \d+\.\d/s  latency \d+\.\d ms"
     assert re.search(line, text), text
@@ -435,14 +431,13 @@ def test_run_robot_shows_a_live_line_on_a_terminal_only(tmp_path):
     assert len(piped.stdout.splitlines()) == 2  # connected, completed: nothing else
 
 
-def test_each_run_records_the_ramps_in_force_and_warns_of_unsent_ones(tmp_path):
+def test_each_run_records_the_ramps_in_force_and_warns_of_unsent_ones(tmp_path, tcp_emulator):
     """eight.yaml sends SETA/SETRA; eight-amrisim.yaml sends none, so on the same emulator it
     runs under the ramps the first session left while CONFIG reports the defaults."""
     amrisim = EIGHT.parent / "eight-amrisim.yaml"
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        first = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--out", tmp_path / "a")  # fmt: skip
-        second = run_afvsc("run-robot", amrisim, "--port", emu.where, "--controller", "vsc",
-                           "--duration", 1, "--out", tmp_path / "b")  # fmt: skip
+    first = run_afvsc("run-robot", EIGHT, "--port", tcp_emulator.where, "--duration", 1, "--out", tmp_path / "a")  # fmt: skip
+    second = run_afvsc("run-robot", amrisim, "--port", tcp_emulator.where, "--controller", "vsc",
+                       "--duration", 1, "--out", tmp_path / "b")  # fmt: skip
     assert first.returncode == 0, first.stderr
     assert second.returncode == 0, second.stderr
     sent = json.loads((robot_run(tmp_path / "a") / "summary.json").read_text())["ramps_in_force"]
