@@ -1,8 +1,10 @@
 """The safe stop on the paths where it is hardest, over real TCP to `afvsc emulate-robot`:
 a robot that ignores STOP, a link whose reads fail while its writes work, a peer that
-floods the link. Each ends with STOP (repeated), ENABLE 0 and CLOSE as the robot saw them."""
+floods the link. Each ends with STOP (repeated), ENABLE 0 and CLOSE as the robot saw them.
 
-import time
+All on the tests' fast clock (robot_helpers.FAST): the emulator and the client share it, the
+proxies only pass packets on as they come, and the flood guard counts SIPs per period of the
+client's clock against the emulator's SIPs per period of the same clock."""
 
 import pytest
 from robot_helpers import (
@@ -27,8 +29,7 @@ def _is_sip(raw: bytes) -> bool:
 def test_a_robot_that_ignores_stop_gets_it_again_until_the_wait_runs_out(tmp_path, ignore):
     with emulator(tmp_path, "--tcp", "0", "--ignore-stop", str(ignore)) as emu:
         r = run_afvsc("run-robot", EIGHT, "--port", emu.where, "--duration", 3, "--out", tmp_path / "o")  # fmt: skip
-        time.sleep(0.3)
-        _, stops = stop_sequence(emu.lines())
+        _, stops = stop_sequence(emu.lines_after_close())
     summary, _, _ = check_run_folder(next((tmp_path / "o").rglob("summary.json")).parent)
     assert summary["status"] == "completed"
     assert summary["stop_packets_sent"] == len(stops)
@@ -61,8 +62,7 @@ def test_a_link_whose_reads_fail_still_carries_the_stop(tmp_path):
         proxy(emu.where, deaf_after_25) as url,
     ):
         r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 10, "--out", tmp_path / "o")  # fmt: skip
-        time.sleep(0.5)
-        before, stops = stop_sequence(emu.lines())
+        before, stops = stop_sequence(emu.lines_after_close())
     assert r.returncode == 1, r.stderr
     assert "link lost" in r.stderr and "Traceback" not in r.stderr
     assert "could not be heard" in r.stderr
@@ -98,11 +98,9 @@ def _oversized_headers(raw: bytes) -> bytes:  # a count byte beyond any packet's
     ids=["sip-flood", "endless-data", "oversized-packets"],
 )
 def test_a_flooding_peer_is_counted_and_stopped(tmp_path, transform, reason):
-    """On the wall clock: the flood is measured against the SIP rate the proxy relays."""
-    with emulator(tmp_path, "--tcp", "0", rate=1) as emu, proxy(emu.where, transform) as url:
-        r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o", rate=1)  # fmt: skip
-        time.sleep(0.3)
-        stop_sequence(emu.lines())
+    with emulator(tmp_path, "--tcp", "0") as emu, proxy(emu.where, transform) as url:
+        r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o")  # fmt: skip
+        stop_sequence(emu.lines_after_close())
     summary, _, _ = check_run_folder(next((tmp_path / "o").rglob("summary.json")).parent)
     assert summary["stopped_at_rest"] is True
     if reason is None:  # bad packets at the SIP rate: survived, every one counted
