@@ -116,6 +116,27 @@ def emulator(tmp: Path, *args: str, rate: float = FAST) -> Iterator[Emulator]:
         emu.stop()
 
 
+def tcp_emulator_fixtures() -> tuple[object, object]:
+    """A test module's one plain emulator over TCP, as the fixture `tcp_emulator`:
+    `shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()` at the module's top.
+    TCP serves one client at a time; the settings a session sends outlive it (as on
+    AMRISim), so a test using it sends its own or checks none."""
+
+    @pytest.fixture(scope="module", name="shared_tcp_emulator")
+    def shared(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Emulator]:
+        with emulator(tmp_path_factory.mktemp("shared"), "--tcp", "0") as emu:
+            yield emu
+
+    @pytest.fixture(name="tcp_emulator")
+    def this_session(shared_tcp_emulator: Emulator) -> Emulator:
+        """The module's emulator, its log from this test's session on."""
+        assert shared_tcp_emulator.proc.poll() is None, "the shared emulator has ended"
+        shared_tcp_emulator.mark()
+        return shared_tcp_emulator
+
+    return shared, this_session
+
+
 @contextlib.contextmanager
 def emulators(
     specs: dict[K, tuple[Path, tuple[str, ...]]], rate: float = FAST

@@ -20,12 +20,14 @@ from robot_helpers import (
     emulator,
     run_afvsc,
     stop_sequence,
+    tcp_emulator_fixtures,
     wait_for_rows,
 )
 
 from afvsc_cli.robot.excitation import PARTS
 from afvsc_cli.robot.probe import probe_dir
 
+shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()
 # what `afvsc identify` reads (the agreed probe format)
 REQUIRED = ("t", "cmd_vel_mm_s", "cmd_rvel_deg_s", "x_mm", "y_mm", "th_rad", "lvel_mm_s",
             "rvel_mm_s", "v", "omega", "v_sent", "omega_sent")  # fmt: skip
@@ -53,16 +55,14 @@ def sent(lines, name):
 
 
 @pytest.fixture(scope="module")
-def probes(tmp_path_factory):
+def probes(tmp_path_factory, shared_tcp_emulator):
     """The whole schedule over a pty and the chatter alone over TCP, both at once. The whole
     schedule runs on the physical drive (preset powerbot): its random part retraces its path
     only where reversals are handled alike both ways (not on AMRISim's rule)."""
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
-    with (
-        emulator(tmp / "p", "--pty", "--preset", "powerbot") as pty_emu,
-        emulator(tmp / "t", "--tcp", "0") as tcp_emu,
-    ):
+    tcp_emu = shared_tcp_emulator  # the module's: its first session
+    with emulator(tmp / "p", "--pty", "--preset", "powerbot") as pty_emu:
         clients = {
             kind: (emu, subprocess.Popen(
                 afvsc_cmd("probe", EIGHT, "--port", emu.where, "--seed", seed, *extra,
@@ -74,9 +74,8 @@ def probes(tmp_path_factory):
         for kind, (_, proc) in clients.items():
             out, err = proc.communicate(timeout=120)
             runs[kind] = {"code": proc.returncode, "stdout": out, "stderr": err, "out": tmp / kind}
-        time.sleep(0.3)
         for kind, (emu, _) in clients.items():
-            runs[kind]["lines"] = emu.lines()
+            runs[kind]["lines"] = emu.lines_after_close()
     return runs
 
 
@@ -137,21 +136,19 @@ def test_chatter_alone_over_tcp(probes):
     assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
 
 
-def test_a_signal_stops_the_probe(tmp_path):
+def test_a_signal_stops_the_probe(tmp_path, tcp_emulator):
     out = tmp_path / "out"
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  env=clock_env())  # fmt: skip
-        end = time.monotonic() + 10
-        while not (out / "eight" / "probe").exists() and time.monotonic() < end:
-            time.sleep(0.05)
-        csv = only_folder(out) / "timeseries.csv"
-        wait_for_rows(csv, 15)
-        client.send_signal(signal.SIGINT)
-        _, err = client.communicate(timeout=15)
-        time.sleep(0.3)
-        lines = emu.lines()
+    client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", tcp_emulator.where, "--out", out),
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              env=clock_env())  # fmt: skip
+    end = time.monotonic() + 10
+    while not (out / "eight" / "probe").exists() and time.monotonic() < end:
+        time.sleep(0.05)
+    csv = only_folder(out) / "timeseries.csv"
+    wait_for_rows(csv, 15)
+    client.send_signal(signal.SIGINT)
+    _, err = client.communicate(timeout=15)
+    lines = tcp_emulator.lines_after_close()
     assert client.returncode == 130, err
     assert "probe aborted: interrupted (SIGINT)" in err and "Traceback" not in err
     before, _ = stop_sequence(lines)  # STOP until at rest, ENABLE 0, CLOSE
@@ -160,12 +157,10 @@ def test_a_signal_stops_the_probe(tmp_path):
     assert summary["status"] == "aborted" and len(col["t"]) == summary["steps"] >= 15
 
 
-def test_leaving_the_area_stops_the_probe(tmp_path):
-    with emulator(tmp_path, "--tcp", "0") as emu:
-        r = run_afvsc("probe", EIGHT, "--port", emu.where, "--schedule", "translation-steps",
-                      "--max-distance", 0.2, "--out", tmp_path / "o")  # fmt: skip
-        time.sleep(0.3)
-        lines = emu.lines()
+def test_leaving_the_area_stops_the_probe(tmp_path, tcp_emulator):
+    r = run_afvsc("probe", EIGHT, "--port", tcp_emulator.where, "--schedule", "translation-steps",
+                  "--max-distance", 0.2, "--out", tmp_path / "o")  # fmt: skip
+    lines = tcp_emulator.lines_after_close()
     assert r.returncode == 1, r.stderr
     assert "farther than --max-distance 0.2 m" in r.stderr and len(r.stderr.splitlines()) == 1
     assert lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]

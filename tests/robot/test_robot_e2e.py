@@ -34,6 +34,7 @@ from robot_helpers import (
     robot_runs,
     run_afvsc,
     stop_sequence,
+    tcp_emulator_fixtures,
     the_run,
 )
 
@@ -42,6 +43,7 @@ from afvsc_cli.robot.protocol import codec
 from afvsc_cli.robot.protocol.parser import PacketParser
 from afvsc_cli.robot.protocol.sip import identity_data
 
+shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()
 FAST_FAIL = "  sync_timeout: 0.2\n  sync_attempts: 3\n"
 
 
@@ -49,22 +51,6 @@ def _after(lines, marker):
     """The lines after the last one starting with marker."""
     idx = max(i for i, line in enumerate(lines) if line.startswith(marker))
     return lines[idx + 1 :]
-
-
-@pytest.fixture(scope="module")
-def _shared_emulator(tmp_path_factory):
-    with emulator(tmp_path_factory.mktemp("shared"), "--tcp", "0") as emu:
-        yield emu
-
-
-@pytest.fixture
-def tcp_emulator(_shared_emulator):
-    """The module's emulator over TCP, its log from this test's session on. Settings a
-    session sends outlive it (as on AMRISim): each test here sends its own or checks none."""
-    emu = _shared_emulator
-    assert emu.proc.poll() is None, "the shared emulator has ended"
-    emu.mark()
-    return emu
 
 
 @pytest.fixture(scope="module")
