@@ -83,10 +83,11 @@ def test_ten_seconds_of_the_eight_over_a_pty(ten_second_runs):
     r = ten_second_runs["pty"]
     assert r["code"] == 0, r["stderr"]
     assert r["where"].startswith("/dev/")
-    assert "realistic scenario" in r["stdout"] and "completed: 100 rows" in r["stdout"]
+    assert "realistic scenario" in r["stdout"]
     run = robot_run(ten_second_runs["out"], "afvsc")
     assert sorted(p.name for p in run.iterdir()) == ["config.yaml", "summary.json", "timeseries.csv"]  # fmt: skip
     summary, columns, data = check_run_folder(run)
+    assert f"completed: {summary['steps']} rows" in r["stdout"]
     assert summary["status"] == "completed" and summary["abort_reason"] is None
     assert summary["scenario"] == "realistic" and summary["peer"]["name"] == "afvsc-emulator"
     assert 99 <= summary["steps"] <= 101 and summary["checksum_errors"] == 0

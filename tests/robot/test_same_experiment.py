@@ -5,8 +5,9 @@ X.yaml` run one experiment: the emulator is the same firmware model with the sam
 One of the two real-time end-to-end cases (the other: test_robot_e2e.py, ten_second_runs):
 run-robot and the emulator keep the wall clock, where the client answers each SIP well
 within the 100 ms cycle, so each command lands in the cycle the timing model puts it in
-and the lap matches simulate's row for row. The laps of both configurations run at once
-(on the wall clock a lap costs little CPU; the processes' start-up is the cost)."""
+and the lap matches simulate's row for row. The two laps of a configuration run at once,
+the configurations one after the other and the simulations after both: a lap shares the
+cores with nothing that starts up meanwhile (a SIP read half a period late loses a row)."""
 
 import json
 import subprocess
@@ -31,31 +32,26 @@ def laps(tmp_path_factory):
     """Per config: the robot laps' exit codes, the emulator's log of the pty lap, and the
     folders of the robot and the simulated runs."""
     tmp = tmp_path_factory.mktemp("same")
-    specs = {
-        (c.stem, link): (tmp / c.stem / link, (*options, "--config", str(c)))
-        for c in CONFIGS
-        for link, options in (("p", ("--pty",)), ("t", ("--tcp", "0")))
-    }
-    with emulators(specs, rate=1) as emus:
-        robots = {
-            (name, link): _popen("run-robot", ROOT / "configs" / f"{name}.yaml", "--port",
-                                 emu.where, "--controller", CONTROLLERS[link], "--duration",
-                                 SECONDS, "--out", tmp / "robot")
-            for (name, link), emu in emus.items()
-        }  # fmt: skip
-        sims = {
-            c.stem: _popen("simulate", c, "--duration", SECONDS, "--out", tmp / "sim")
-            for c in CONFIGS
-        }
-        ended = {}
-        for (name, link), proc in robots.items():
-            _, err = proc.communicate(timeout=90)
-            assert proc.returncode in (0, 1), err  # 1: the run ended at a bound
-            ended[name, CONTROLLERS[link]] = proc.returncode
-        for proc in sims.values():
-            _, err = proc.communicate(timeout=90)
-            assert proc.returncode == 0, err
-        lines = {name: emus[name, "p"].lines() for name in sims}
+    ended, lines = {}, {}
+    for config in CONFIGS:
+        name, d = config.stem, tmp / config.stem
+        specs = {"p": (d / "p", ("--pty", "--config", str(config))),
+                 "t": (d / "t", ("--tcp", "0", "--config", str(config)))}  # fmt: skip
+        with emulators(specs, rate=1) as emus:
+            robots = {
+                link: _popen("run-robot", config, "--port", emu.where, "--controller",
+                             CONTROLLERS[link], "--duration", SECONDS, "--out", tmp / "robot")
+                for link, emu in emus.items()
+            }  # fmt: skip
+            for link, proc in robots.items():
+                _, err = proc.communicate(timeout=60)
+                assert proc.returncode in (0, 1), err  # 1: the run ended at a bound
+                ended[name, CONTROLLERS[link]] = proc.returncode
+            lines[name] = emus["p"].lines_after_close()
+    sims = [_popen("simulate", c, "--duration", SECONDS, "--out", tmp / "sim") for c in CONFIGS]
+    for proc in sims:
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 0, err
     return {"ended": ended, "lines": lines, "robot": tmp / "robot", "sim": tmp / "sim"}
 
 
