@@ -1,10 +1,15 @@
 """`afvsc probe` against `afvsc emulate-robot` over a real pty and over TCP loopback: the
 run folder `afvsc identify` reads, the commands as the robot received them, every stop path.
 
-Every probe here runs on the tests' fast clock (robot_helpers.FAST), emulator and client
-alike: what is checked is the schedule sent, the log matching what the robot received and
-the drive's response (caps, steps, rest), none of which depends on the wall clock. The
-real-time end-to-end case is run-robot's (test_robot_e2e.py, ten_second_runs)."""
+Every probe here runs on a fast clock, emulator and client alike: what is checked is the
+schedule sent, the log matching what the robot received and the drive's response (caps,
+steps, rest), none of which needs the wall clock. The short runs take the tests' FAST rate;
+the whole schedule (52 s of probe) takes WHOLE_RATE. A client or emulator held off the CPU
+reads or sends the SIPs it missed at once, and over the 2 s window the client measures the
+SIP rate on, half a second of SIPs arriving together is refused as too many (a loaded
+machine did that to the whole schedule at FAST: 12.9 SIPs/s, the limit 12.5). That half
+second is a pause of 0.1 s of wall clock at FAST, 0.25 s at WHOLE_RATE. The real-time
+end-to-end case is run-robot's (test_robot_e2e.py, ten_second_runs)."""
 
 import json
 import signal
@@ -15,6 +20,7 @@ import numpy as np
 import pytest
 from robot_helpers import (
     EIGHT,
+    FAST,
     afvsc_cmd,
     clock_env,
     emulator,
@@ -28,6 +34,7 @@ from afvsc_cli.robot.excitation import PARTS
 from afvsc_cli.robot.probe import probe_dir
 
 shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()
+WHOLE_RATE = 2.0  # the clock of the whole schedule's probe (see above)
 # what `afvsc identify` reads (the agreed probe format)
 REQUIRED = ("t", "cmd_vel_mm_s", "cmd_rvel_deg_s", "x_mm", "y_mm", "th_rad", "lvel_mm_s",
             "rvel_mm_s", "v", "omega", "v_sent", "omega_sent")  # fmt: skip
@@ -61,15 +68,16 @@ def probes(tmp_path_factory, shared_tcp_emulator):
     only where reversals are handled alike both ways (not on AMRISim's rule)."""
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
-    tcp_emu = shared_tcp_emulator  # the module's: its first session
-    with emulator(tmp / "p", "--pty", "--preset", "powerbot") as pty_emu:
+    tcp_emu = shared_tcp_emulator  # the module's
+    tcp_emu.mark()
+    with emulator(tmp / "p", "--pty", "--preset", "powerbot", rate=WHOLE_RATE) as pty_emu:
         clients = {
             kind: (emu, subprocess.Popen(
                 afvsc_cmd("probe", EIGHT, "--port", emu.where, "--seed", seed, *extra,
                           "--out", tmp / kind),
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env()))
-            for kind, emu, seed, extra in (("pty", pty_emu, 3, ()),
-                                           ("tcp", tcp_emu, 5, ("--schedule", "chatter")))
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env(rate)))
+            for kind, emu, seed, extra, rate in (("pty", pty_emu, 3, (), WHOLE_RATE),
+                                                 ("tcp", tcp_emu, 5, ("--schedule", "chatter"), FAST))
         }  # fmt: skip
         for kind, (_, proc) in clients.items():
             out, err = proc.communicate(timeout=120)
