@@ -4,10 +4,10 @@ run folder `afvsc identify` reads, the commands as the robot received them, ever
 Every probe here runs on a fast clock, emulator and client alike: what is checked is the
 schedule sent, the log matching what the robot received and the drive's response (caps,
 steps, rest), none of which needs the wall clock. The short runs take the tests' FAST rate;
-the whole schedule (52 s of probe) takes WHOLE_RATE. A client or emulator held off the CPU
+the whole schedule (52 s of probe) and the chatter run beside it take WHOLE_RATE. A client or emulator held off the CPU
 reads or sends the SIPs it missed at once, and over the 2 s window the client measures the
 SIP rate on, half a second of SIPs arriving together is refused as too many (a loaded
-machine did that to the whole schedule at FAST: 12.9 SIPs/s, the limit 12.5). That half
+machine did that to both at FAST: 12.9 and 14.7 SIPs/s, the limit 12.5). That half
 second is a pause of 0.1 s of wall clock at FAST, 0.25 s at WHOLE_RATE. The real-time
 end-to-end case is run-robot's (test_robot_e2e.py, ten_second_runs)."""
 
@@ -20,10 +20,10 @@ import numpy as np
 import pytest
 from robot_helpers import (
     EIGHT,
-    FAST,
     afvsc_cmd,
     clock_env,
     emulator,
+    emulators,
     run_afvsc,
     stop_sequence,
     tcp_emulator_fixtures,
@@ -34,7 +34,7 @@ from afvsc_cli.robot.excitation import PARTS
 from afvsc_cli.robot.probe import probe_dir
 
 shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()
-WHOLE_RATE = 2.0  # the clock of the whole schedule's probe (see above)
+WHOLE_RATE = 2.0  # the clock of the probes fixture's runs (see above)
 # what `afvsc identify` reads (the agreed probe format)
 REQUIRED = ("t", "cmd_vel_mm_s", "cmd_rvel_deg_s", "x_mm", "y_mm", "th_rad", "lvel_mm_s",
             "rvel_mm_s", "v", "omega", "v_sent", "omega_sent")  # fmt: skip
@@ -62,22 +62,21 @@ def sent(lines, name):
 
 
 @pytest.fixture(scope="module")
-def probes(tmp_path_factory, shared_tcp_emulator):
+def probes(tmp_path_factory):
     """The whole schedule over a pty and the chatter alone over TCP, both at once. The whole
     schedule runs on the physical drive (preset powerbot): its random part retraces its path
     only where reversals are handled alike both ways (not on AMRISim's rule)."""
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
-    tcp_emu = shared_tcp_emulator  # the module's
-    tcp_emu.mark()
-    with emulator(tmp / "p", "--pty", "--preset", "powerbot", rate=WHOLE_RATE) as pty_emu:
+    specs = {"pty": (tmp / "p", ("--pty", "--preset", "powerbot")), "tcp": (tmp / "t", ("--tcp", "0"))}  # fmt: skip
+    with emulators(specs, rate=WHOLE_RATE) as emus:
         clients = {
-            kind: (emu, subprocess.Popen(
-                afvsc_cmd("probe", EIGHT, "--port", emu.where, "--seed", seed, *extra,
+            kind: (emus[kind], subprocess.Popen(
+                afvsc_cmd("probe", EIGHT, "--port", emus[kind].where, "--seed", seed, *extra,
                           "--out", tmp / kind),
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env(rate)))
-            for kind, emu, seed, extra, rate in (("pty", pty_emu, 3, (), WHOLE_RATE),
-                                                 ("tcp", tcp_emu, 5, ("--schedule", "chatter"), FAST))
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                env=clock_env(WHOLE_RATE)))
+            for kind, seed, extra in (("pty", 3, ()), ("tcp", 5, ("--schedule", "chatter")))
         }  # fmt: skip
         for kind, (_, proc) in clients.items():
             out, err = proc.communicate(timeout=120)

@@ -1,8 +1,10 @@
 """`afvsc run-robot` against `afvsc emulate-robot` over a real pty and over TCP loopback,
 and the fault cases: emulator killed, Ctrl-C, bad port, silence, a non-Pioneer, garbage.
 
-Real time is kept by one case here, ten_second_runs: the SIP period and the latency it
-checks are the wall clock's. Every other run is on the tests' fast clock (robot_helpers.FAST),
+Real time is kept by ten_second_runs, whose SIP period and latency are the wall clock's, and
+by the crashed client's successor, which must drop the SIPs sent before its SETO within 1.5
+cycles: on a fast clock that is 30 ms of wall clock, less than a loaded machine may hold a
+process off the CPU (the stale pose then reads as a jump of metres). Every other run is on the tests' fast clock (robot_helpers.FAST),
 emulator, client and test peers alike; the runs that need a plain emulator share one
 (`tcp_emulator`: TCP serves one client at a time, each test reads its own session's log)."""
 
@@ -170,15 +172,23 @@ def test_a_signal_stops_the_robot(tmp_path, tcp_emulator, sig, code):
 
 def test_a_crashed_client_keeps_its_rows_and_the_next_one_recovers_the_robot(tmp_path):
     """SIGKILL leaves the robot open and sending SIPs; the next client CLOSEs it and syncs."""
-    with emulator(tmp_path, "--pty") as emu:
+    with emulator(tmp_path, "--pty", rate=1) as emu:
         client = subprocess.Popen(afvsc_cmd("run-robot", EIGHT, "--port", emu.where, "--out", tmp_path / "a"),
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                  env=clock_env())  # fmt: skip
+                                  env=clock_env(1))  # fmt: skip
         csv = the_run(tmp_path / "a", rows=10) / "timeseries.csv"
         client.kill()
         client.wait(5)
         r = run_afvsc(
-            "run-robot", EIGHT, "--port", emu.where, "--duration", 1, "--out", tmp_path / "b"
+            "run-robot",
+            EIGHT,
+            "--port",
+            emu.where,
+            "--duration",
+            1,
+            "--out",
+            tmp_path / "b",
+            rate=1,
         )
         lines = emu.lines_after_close()
     assert r.returncode == 0, r.stderr

@@ -2,9 +2,10 @@
 a robot that ignores STOP, a link whose reads fail while its writes work, a peer that
 floods the link. Each ends with STOP (repeated), ENABLE 0 and CLOSE as the robot saw them.
 
-All on the tests' fast clock (robot_helpers.FAST): the emulator and the client share it, the
-proxies only pass packets on as they come, and the flood guard counts SIPs per period of the
-client's clock against the emulator's SIPs per period of the same clock."""
+On the tests' fast clock (robot_helpers.FAST), the emulator and the client alike, except the
+floods: the flood guard counts what arrives per second of the client's clock, and on a fast
+clock a client held off the CPU for a moment reads a whole flood window at once, before its
+first row (on the wall clock the rows come first, as on a robot)."""
 
 import pytest
 from robot_helpers import (
@@ -98,8 +99,8 @@ def _oversized_headers(raw: bytes) -> bytes:  # a count byte beyond any packet's
     ids=["sip-flood", "endless-data", "oversized-packets"],
 )
 def test_a_flooding_peer_is_counted_and_stopped(tmp_path, transform, reason):
-    with emulator(tmp_path, "--tcp", "0") as emu, proxy(emu.where, transform) as url:
-        r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o")  # fmt: skip
+    with emulator(tmp_path, "--tcp", "0", rate=1) as emu, proxy(emu.where, transform) as url:
+        r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o", rate=1)  # fmt: skip
         stop_sequence(emu.lines_after_close())
     summary, _, _ = check_run_folder(next((tmp_path / "o").rglob("summary.json")).parent)
     assert summary["stopped_at_rest"] is True
