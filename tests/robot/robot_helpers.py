@@ -16,8 +16,9 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Hashable, Iterator
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pytest
@@ -30,6 +31,7 @@ EIGHT = ROOT / "configs" / "eight.yaml"
 
 
 FAST = 5.0  # the clock rate of the robot tests: 5 s of a run in 1 s
+K = TypeVar("K", bound=Hashable)
 
 
 def afvsc_cmd(*args: object) -> list[str]:
@@ -50,9 +52,10 @@ def run_afvsc(
 
 
 class Emulator:
-    """`afvsc emulate-robot` in a subprocess; `where` is what it printed (pty path or URL)."""
+    """`afvsc emulate-robot` in a subprocess; `where` is what it printed (pty path or URL).
+    `wait=False` only starts it: `started()` then waits for that line (several start at once)."""
 
-    def __init__(self, tmp: Path, *args: str, rate: float = FAST) -> None:
+    def __init__(self, tmp: Path, *args: str, rate: float = FAST, wait: bool = True) -> None:
         tmp.mkdir(parents=True, exist_ok=True)
         self.log = tmp / "emulator.log"
         self.proc = subprocess.Popen(
@@ -62,16 +65,37 @@ class Emulator:
             text=True,
             env=clock_env(rate),
         )
+        self.where, self.since = "", 0
+        if wait:
+            self.started()
+
+    def started(self) -> Emulator:
         assert self.proc.stdout is not None
-        ready, _, _ = select.select([self.proc.stdout], [], [], 10)
+        ready, _, _ = select.select([self.proc.stdout], [], [], 20)
         assert ready, "the emulator did not start"
         self.where = self.proc.stdout.readline().strip()
         assert self.where, self.proc.stderr.read() if self.proc.stderr else ""
+        return self
 
     def lines(self) -> list[str]:
-        """The logged commands without their time stamps."""
+        """The logged commands without their time stamps, from the last `mark()` on."""
         text = self.log.read_text() if self.log.exists() else ""
-        return [line.split(" ", 1)[1] for line in text.splitlines() if " " in line]
+        return [line.split(" ", 1)[1] for line in text.splitlines() if " " in line][self.since :]
+
+    def lines_after_close(self, timeout: float = 5) -> list[str]:
+        """lines() once the last one is CLOSE (the session's end has reached the log), or
+        as they are after `timeout` s."""
+        end = time.monotonic() + timeout
+        while (lines := self.lines())[-1:] != ["CLOSE 1"] and time.monotonic() < end:
+            time.sleep(0.02)
+        return lines
+
+    def mark(self) -> None:
+        """From now on lines() starts here: an emulator serving one test's session after
+        another's. A session still ending (its CLOSE not yet logged) is waited for."""
+        if self.lines():
+            self.lines_after_close(timeout=2)
+        self.since += len(self.lines())
 
     def stop(self) -> int:
         if self.proc.poll() is None:
@@ -90,6 +114,44 @@ def emulator(tmp: Path, *args: str, rate: float = FAST) -> Iterator[Emulator]:
         yield emu
     finally:
         emu.stop()
+
+
+def tcp_emulator_fixtures() -> tuple[object, object]:
+    """A test module's one plain emulator over TCP, as the fixture `tcp_emulator`:
+    `shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()` at the module's top.
+    TCP serves one client at a time; the settings a session sends outlive it (as on
+    AMRISim), so a test using it sends its own or checks none."""
+
+    @pytest.fixture(scope="module", name="shared_tcp_emulator")
+    def shared(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Emulator]:
+        with emulator(tmp_path_factory.mktemp("shared"), "--tcp", "0") as emu:
+            yield emu
+
+    @pytest.fixture(name="tcp_emulator")
+    def this_session(shared_tcp_emulator: Emulator) -> Emulator:
+        """The module's emulator, its log from this test's session on."""
+        assert shared_tcp_emulator.proc.poll() is None, "the shared emulator has ended"
+        shared_tcp_emulator.mark()
+        return shared_tcp_emulator
+
+    return shared, this_session
+
+
+@contextlib.contextmanager
+def emulators(
+    specs: dict[K, tuple[Path, tuple[str, ...]]], rate: float = FAST
+) -> Iterator[dict[K, Emulator]]:
+    """Several emulators started at once: {key: (folder, options)} -> {key: Emulator}."""
+    emus: dict[K, Emulator] = {}
+    try:
+        for key, (tmp, args) in specs.items():
+            emus[key] = Emulator(tmp, *args, rate=rate, wait=False)
+        for emu in emus.values():
+            emu.started()
+        yield emus
+    finally:
+        for emu in emus.values():
+            emu.stop()
 
 
 @contextlib.contextmanager

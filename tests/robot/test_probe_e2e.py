@@ -1,5 +1,15 @@
 """`afvsc probe` against `afvsc emulate-robot` over a real pty and over TCP loopback: the
-run folder `afvsc identify` reads, the commands as the robot received them, every stop path."""
+run folder `afvsc identify` reads, the commands as the robot received them, every stop path.
+
+Every probe here runs on a fast clock, emulator and client alike: what is checked is the
+schedule sent, the log matching what the robot received and the drive's response (caps,
+steps, rest), none of which needs the wall clock. The short runs take the tests' FAST rate;
+the whole schedule (52 s of probe) and the chatter run beside it take WHOLE_RATE. A client or emulator held off the CPU
+reads or sends the SIPs it missed at once, and over the 2 s window the client measures the
+SIP rate on, half a second of SIPs arriving together is refused as too many (a loaded
+machine did that to both at FAST: 12.9 and 14.7 SIPs/s, the limit 12.5). That half
+second is a pause of 0.1 s of wall clock at FAST, 0.25 s at WHOLE_RATE. The real-time
+end-to-end case is run-robot's (test_robot_e2e.py, ten_second_runs)."""
 
 import json
 import signal
@@ -13,23 +23,22 @@ from robot_helpers import (
     afvsc_cmd,
     clock_env,
     emulator,
+    emulators,
     run_afvsc,
     stop_sequence,
+    tcp_emulator_fixtures,
     wait_for_rows,
 )
 
 from afvsc_cli.robot.excitation import PARTS
 from afvsc_cli.robot.probe import probe_dir
 
+shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()
+WHOLE_RATE = 2.0  # the clock of the probes fixture's runs (see above)
 # what `afvsc identify` reads (the agreed probe format)
 REQUIRED = ("t", "cmd_vel_mm_s", "cmd_rvel_deg_s", "x_mm", "y_mm", "th_rad", "lvel_mm_s",
             "rvel_mm_s", "v", "omega", "v_sent", "omega_sent")  # fmt: skip
 EMULATOR_CAP = np.radians(100)  # the emulator's firmware caps omega at 1.74 rad/s (CONFIG 100)
-
-
-# The probe measures the robot's timing (which cycle each command lands in): its runs keep
-# the wall clock, where the client answers well within the emulator's 100 ms cycle.
-RATE = 1.0
 
 
 def read_probe(folder):
@@ -59,24 +68,21 @@ def probes(tmp_path_factory):
     only where reversals are handled alike both ways (not on AMRISim's rule)."""
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
-    with (
-        emulator(tmp / "p", "--pty", "--preset", "powerbot", rate=RATE) as pty_emu,
-        emulator(tmp / "t", "--tcp", "0", rate=RATE) as tcp_emu,
-    ):
+    specs = {"pty": (tmp / "p", ("--pty", "--preset", "powerbot")), "tcp": (tmp / "t", ("--tcp", "0"))}  # fmt: skip
+    with emulators(specs, rate=WHOLE_RATE) as emus:
         clients = {
-            kind: (emu, subprocess.Popen(
-                afvsc_cmd("probe", EIGHT, "--port", emu.where, "--seed", seed, *extra,
+            kind: (emus[kind], subprocess.Popen(
+                afvsc_cmd("probe", EIGHT, "--port", emus[kind].where, "--seed", seed, *extra,
                           "--out", tmp / kind),
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env(RATE)))
-            for kind, emu, seed, extra in (("pty", pty_emu, 3, ()),
-                                           ("tcp", tcp_emu, 5, ("--schedule", "chatter")))
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                env=clock_env(WHOLE_RATE)))
+            for kind, seed, extra in (("pty", 3, ()), ("tcp", 5, ("--schedule", "chatter")))
         }  # fmt: skip
         for kind, (_, proc) in clients.items():
             out, err = proc.communicate(timeout=120)
             runs[kind] = {"code": proc.returncode, "stdout": out, "stderr": err, "out": tmp / kind}
-        time.sleep(0.3)
         for kind, (emu, _) in clients.items():
-            runs[kind]["lines"] = emu.lines()
+            runs[kind]["lines"] = emu.lines_after_close()
     return runs
 
 
@@ -137,21 +143,19 @@ def test_chatter_alone_over_tcp(probes):
     assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
 
 
-def test_a_signal_stops_the_probe(tmp_path):
+def test_a_signal_stops_the_probe(tmp_path, tcp_emulator):
     out = tmp_path / "out"
-    with emulator(tmp_path, "--tcp", "0", rate=RATE) as emu:
-        client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  env=clock_env(RATE))  # fmt: skip
-        end = time.monotonic() + 10
-        while not (out / "eight" / "probe").exists() and time.monotonic() < end:
-            time.sleep(0.05)
-        csv = only_folder(out) / "timeseries.csv"
-        wait_for_rows(csv, 15)
-        client.send_signal(signal.SIGINT)
-        _, err = client.communicate(timeout=15)
-        time.sleep(0.3)
-        lines = emu.lines()
+    client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", tcp_emulator.where, "--out", out),
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              env=clock_env())  # fmt: skip
+    end = time.monotonic() + 10
+    while not (out / "eight" / "probe").exists() and time.monotonic() < end:
+        time.sleep(0.05)
+    csv = only_folder(out) / "timeseries.csv"
+    wait_for_rows(csv, 15)
+    client.send_signal(signal.SIGINT)
+    _, err = client.communicate(timeout=15)
+    lines = tcp_emulator.lines_after_close()
     assert client.returncode == 130, err
     assert "probe aborted: interrupted (SIGINT)" in err and "Traceback" not in err
     before, _ = stop_sequence(lines)  # STOP until at rest, ENABLE 0, CLOSE
@@ -160,12 +164,10 @@ def test_a_signal_stops_the_probe(tmp_path):
     assert summary["status"] == "aborted" and len(col["t"]) == summary["steps"] >= 15
 
 
-def test_leaving_the_area_stops_the_probe(tmp_path):
-    with emulator(tmp_path, "--tcp", "0") as emu:  # on the fast clock
-        r = run_afvsc("probe", EIGHT, "--port", emu.where, "--schedule", "translation-steps",
-                      "--max-distance", 0.2, "--out", tmp_path / "o")  # fmt: skip
-        time.sleep(0.3)
-        lines = emu.lines()
+def test_leaving_the_area_stops_the_probe(tmp_path, tcp_emulator):
+    r = run_afvsc("probe", EIGHT, "--port", tcp_emulator.where, "--schedule", "translation-steps",
+                  "--max-distance", 0.2, "--out", tmp_path / "o")  # fmt: skip
+    lines = tcp_emulator.lines_after_close()
     assert r.returncode == 1, r.stderr
     assert "farther than --max-distance 0.2 m" in r.stderr and len(r.stderr.splitlines()) == 1
     assert lines[-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
@@ -179,10 +181,10 @@ def test_leaving_the_area_stops_the_probe(tmp_path):
 
 def test_a_lost_link_ends_the_probe(tmp_path):
     out = tmp_path / "out"
-    with emulator(tmp_path, "--pty", rate=RATE) as emu:
+    with emulator(tmp_path, "--pty") as emu:
         client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  env=clock_env(RATE))  # fmt: skip
+                                  env=clock_env())  # fmt: skip
         end = time.monotonic() + 10
         while not (out / "eight" / "probe").exists() and time.monotonic() < end:
             time.sleep(0.05)
