@@ -56,7 +56,7 @@ def next_setpoint(
     target: Any,
     accel: Any,
     decel: Any,
-    dt: float,
+    dt: Any,
     reversal: str,
     snap: Any,
     ops: Ops = SCALAR,

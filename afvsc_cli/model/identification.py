@@ -4,7 +4,8 @@ A log is a sequence of packet cycles: the command sent after each SIP (VEL, RVEL
 the velocities the SIP reported. The replay runs the recorded commands through the
 firmware model's own set-point rule (`firmware.next_setpoint`) on the kinematic drive, one
 update per cycle, and predicts every SIP's velocities (the dynamic drive's PD loop is not
-fitted).
+fitted). Many candidates and many logs replay at once: the logs side by side as columns, one
+update of all of them per cycle, the on-time and the late command in the same update.
 
 The fit: discrete choices (reversal rule, whole-cycle delay, snap) by search; the continuous
 parameters (caps, accelerations, decelerations) per axis by a vectorised grid search refined
@@ -128,43 +129,119 @@ def replay_axis(
 ) -> AxisReplay:
     """Kinematic replay of one axis for N candidates (each argument a number or an (N,)
     array; `delay` in whole cycles, as sampling.command_delay)."""
-    cmd = log.cmd_v if axis == "v" else log.cmd_omega
-    meas = log.v if axis == "v" else log.omega
-    arrays = np.broadcast_arrays(
-        *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (cap, accel, decel, delay, snap))
-    )
-    cap, accel, decel, delay_a, snap = (np.array(a) for a in arrays)
-    n = cap.size
+    return replay_axes([log], axis, [(cap, accel, decel)], rule, delay, snap, allow_late)[0]
+
+
+STACK_COLUMNS = 4096  # logs replayed side by side up to this many columns (log x candidate)
+
+
+def replay_axes(
+    logs: Sequence[Log],
+    axis: str,
+    limits: Sequence[tuple[Any, Any, Any]],
+    rule: str,
+    delay: Any,
+    snap: Any,
+    allow_late: bool = True,
+) -> list[AxisReplay]:
+    """`replay_axis` of several logs, each with its own (cap, accel, decel) (`limits`: each a
+    number or an (N,) array) and the same delay and snap: the logs run side by side, one update
+    per cycle of the longest, so a few candidates cost one loop over the cycles rather than
+    one per log; each log's replay equals its own `replay_axis`."""
+    values = [x for lim in limits for x in lim] + [delay, snap]
+    (n,) = np.broadcast_shapes(*(np.shape(np.atleast_1d(x)) for x in values))
+    out: list[AxisReplay] = []
+    group: list[int] = []
+    for i in range(len(logs)):
+        group.append(i)
+        if i + 1 == len(logs) or (len(group) + 1) * n > STACK_COLUMNS:
+            chosen = [logs[j] for j in group], [limits[j] for j in group]
+            out += _replay_stacked(*chosen, axis, n, rule, delay, snap, allow_late)
+            group = []
+    return out
+
+
+def _replay_stacked(
+    logs: Sequence[Log], limits: Sequence[tuple[Any, Any, Any]], axis: str, n: int, rule: str,
+    delay: Any, snap: Any, allow_late: bool,
+) -> list[AxisReplay]:  # fmt: skip
+    """The replay of `replay_axes` for logs stacked as columns: log i owns columns
+    i n .. (i + 1) n - 1."""
+
+    def wide(values: Any) -> np.ndarray:
+        return np.broadcast_to(np.asarray(values, dtype=float), (n,))
+
+    cap = np.concatenate([wide(c) for c, _, _ in limits])
+    accel = np.concatenate([wide(a) for _, a, _ in limits])
+    decel = np.concatenate([wide(d) for _, _, d in limits])
+    delay_a, snap = np.tile(wide(delay), len(logs)), np.tile(wide(snap), len(logs))
+    T = np.repeat([log.cycle for log in logs], n)
+    lengths = np.repeat([log.rows for log in logs], n)
+    rows = max(log.rows for log in logs)
     pad = int(np.max(delay_a)) + 3
-    padded = np.concatenate((np.zeros(pad), cmd))  # before the first command: rest
-    d_in = delay_a.astype(int) + 1  # SIP k first shows the command sent after SIP k - d_in
-    cur = np.zeros(n)
-    pred = np.zeros((log.rows, n))
-    late = np.zeros((log.rows, n), dtype=bool)
-    informative = np.zeros((log.rows, n), dtype=bool)
-    counts = {k: np.zeros(n, dtype=int) for k in ("cap", "accel", "decel")}
-    T = log.cycle
-    for k in range(log.rows):
-        raw = padded[pad + k - d_in]
-        target = np.clip(raw, -cap, cap)
-        nxt = next_setpoint(cur, target, accel, decel, T, rule, snap, ARRAY)
+    cmd = np.zeros((len(logs), pad + rows))  # before the first command: rest
+    meas = np.zeros((len(logs), rows))
+    for i, log in enumerate(logs):
+        cmd[i, pad : pad + log.rows] = log.cmd_v if axis == "v" else log.cmd_omega
+        meas[i, : log.rows] = log.v if axis == "v" else log.omega
+    width = cap.size
+    # SIP k first shows the command sent after SIP k - d_in, d_in = delay + 1
+    first = np.repeat(np.arange(len(logs)) * cmd.shape[1], n) + pad - (delay_a.astype(int) + 1)
+    flat_cmd, flat_meas = cmd.ravel(), np.repeat(meas, n, axis=0).T.copy()
+    if allow_late:  # the on-time and the late command in one update: columns doubled
+        first = np.concatenate((first, first - 1))
+        cap2, accel2, decel2, T2, snap2 = (
+            np.concatenate((a, a)) for a in (cap, accel, decel, T, snap)
+        )
+    cur = np.zeros(width)
+    pred = np.zeros((rows, width))
+    taken = np.zeros((rows, width))  # the (uncapped) command each update took
+    late = np.zeros((rows, width), dtype=bool)
+    informative = np.zeros((rows, width), dtype=bool)
+    for k in range(rows):
         if allow_late:
-            t1 = np.clip(padded[pad + k - d_in - 1], -cap, cap)
-            p1 = next_setpoint(cur, t1, accel, decel, T, rule, snap, ARRAY)
-            use_late = np.abs(p1 - meas[k]) + 1e-12 < np.abs(nxt - meas[k])
+            raws = flat_cmd[first + k]
+            both = next_setpoint(
+                np.concatenate((cur, cur)), np.clip(raws, -cap2, cap2), accel2, decel2, T2, rule,
+                snap2, ARRAY,
+            )  # fmt: skip
+            nxt, p1 = both[:width], both[width:]
+            meas_k = flat_meas[k]
+            use_late = np.abs(p1 - meas_k) + 1e-12 < np.abs(nxt - meas_k)
             informative[k] = np.abs(p1 - nxt) > 1e-9
-            raw = np.where(use_late, padded[pad + k - d_in - 1], raw)
-            target, nxt = np.where(use_late, t1, target), np.where(use_late, p1, nxt)
+            taken[k] = np.where(use_late, raws[width:], raws[:width])
+            nxt = np.where(use_late, p1, nxt)
             late[k] = use_late
-        counts["cap"] += (np.abs(raw) > cap) & (np.abs(nxt) >= cap - 1e-9)
-        step = np.abs(nxt - cur)
-        bounded = np.abs(target - nxt) > 1e-9
-        speeding = (cur * target >= 0.0) & (np.abs(target) > np.abs(cur))
-        counts["accel"] += bounded & speeding & (np.abs(step - accel * T) < 1e-6)
-        counts["decel"] += bounded & ~speeding & (np.abs(step - decel * T) < 1e-6)
+        else:
+            taken[k] = flat_cmd[first + k]
+            nxt = next_setpoint(
+                cur, np.clip(taken[k], -cap, cap), accel, decel, T, rule, snap, ARRAY
+            )
         pred[k] = nxt
         cur = nxt
-    return AxisReplay(pred, late, informative, counts)
+    # per parameter, the updates it bounded (within each log's own rows)
+    live = np.arange(rows)[:, None] < lengths
+    target, before = np.clip(taken, -cap, cap), np.vstack((np.zeros(width), pred[:-1]))
+    step = np.abs(pred - before)
+    bounded = live & (np.abs(target - pred) > 1e-9)
+    speeding = (before * target >= 0.0) & (np.abs(target) > np.abs(before))
+    counts = {
+        "cap": np.sum(live & (np.abs(taken) > cap) & (np.abs(pred) >= cap - 1e-9), axis=0),
+        "accel": np.sum(bounded & speeding & (np.abs(step - accel * T) < 1e-6), axis=0),
+        "decel": np.sum(bounded & ~speeding & (np.abs(step - decel * T) < 1e-6), axis=0),
+    }
+    out = []
+    for i, log in enumerate(logs):
+        cols = slice(i * n, (i + 1) * n)
+        p, lt, inf = (np.ascontiguousarray(a[: log.rows, cols]) for a in (pred, late, informative))
+        out.append(AxisReplay(p, lt, inf, {key: c[cols].copy() for key, c in counts.items()}))
+    return out
+
+
+def _limits(settings: Sequence[dict[str, Any]], axis: str) -> list[tuple[Any, Any, Any]]:
+    """Per log, the axis' (cap, accel, decel) from its settings (`_settings`)."""
+    cap, accel, decel = AXIS_PARAMS[axis]
+    return [(q[cap], q[accel], q[decel]) for q in settings]
 
 
 def _rms(errors: Sequence[np.ndarray]) -> float:
@@ -181,11 +258,9 @@ def _axis_error(
     total: Any = 0.0
     rows = 0
     counts: dict[str, Any] = {}
-    for log in logs:
-        p = _settings(values, log)
-        pred, _, _, c = replay_axis(
-            log, axis, p[cap_key], p[acc_key], p[dec_key], rule, delay, snap, allow_late
-        )
+    settings = [_settings(values, log) for log in logs]
+    replays = replay_axes(logs, axis, _limits(settings, axis), rule, delay, snap, allow_late)
+    for log, (pred, _, _, c) in zip(logs, replays):
         meas = log.v if axis == "v" else log.omega
         total = total + np.sum((pred - meas[:, None]) ** 2, axis=0)
         rows += log.rows
@@ -320,8 +395,7 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
     for key in ("reversal", "delay"):
         if not determined[key]:
             fit_all[key] = start_all[key]
-    start_replays = [replay_log(log, start_all) for log in logs]
-    fit_replays = [replay_log(log, fit_all) for log in logs]
+    start_replays, fit_replays = replay_logs(logs, start_all), replay_logs(logs, fit_all)
     rms_start, rms_fitted = _replay_rms(logs, start_replays), _replay_rms(logs, fit_replays)
     weight = wheel_weight(logs)
     improved = _weighted(rms_fitted, weight) <= _weighted(rms_start, weight)
@@ -344,14 +418,20 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
 def replay_log(log: Log, p: dict[str, Any]) -> dict[str, AxisReplay]:
     """Both axes of one log replayed with one parameter set `p` (and the log's own
     SETA/SETRA) on the kinematic drive, late cycles allowed."""
-    q = _settings(p, log)
-    out = {}
+    return replay_logs([log], p)[0]
+
+
+def replay_logs(logs: Sequence[Log], p: dict[str, Any]) -> list[dict[str, AxisReplay]]:
+    """`replay_log` of each log, the logs replayed side by side (`replay_axes`)."""
+    settings = [_settings(p, log) for log in logs]
+    out: list[dict[str, AxisReplay]] = [{} for _ in logs]
     for ax_i, ax in enumerate(AXES):
-        cap_key, acc_key, dec_key = AXIS_PARAMS[ax]
-        out[ax] = replay_axis(
-            log, ax, q[cap_key], q[acc_key], q[dec_key], str(p["reversal"]), int(p["delay"]),
+        replays = replay_axes(
+            logs, ax, _limits(settings, ax), str(p["reversal"]), int(p["delay"]),
             float(p["snap"][ax_i]),
         )  # fmt: skip
+        for o, r in zip(out, replays):
+            o[ax] = r
     return out
 
 
@@ -553,7 +633,7 @@ def velocity_handling(fw: Firmware, delay: int) -> dict[str, Any]:
 
 def timing_under(logs: Sequence[Log], params: dict[str, Any]) -> list[LogTiming]:
     """Each log's late cycles under one velocity handling `params` (as `FitResult.fitted`)."""
-    return [log_timing(log, replay_log(log, params)) for log in logs]
+    return [log_timing(log, r) for log, r in zip(logs, replay_logs(logs, params))]
 
 
 @dataclass(frozen=True)
