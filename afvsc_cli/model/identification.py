@@ -185,40 +185,29 @@ def _replay_stacked(
         cmd[i, pad : pad + log.rows] = log.cmd_v if axis == "v" else log.cmd_omega
         meas[i, : log.rows] = log.v if axis == "v" else log.omega
     width = cap.size
-    # SIP k first shows the command sent after SIP k - d_in, d_in = delay + 1
+    # SIP k first shows the command sent after SIP k - d_in, d_in = delay + 1: per update
+    # (row) and column the command on time and, one cycle older, the late one
     first = np.repeat(np.arange(len(logs)) * cmd.shape[1], n) + pad - (delay_a.astype(int) + 1)
-    flat_cmd, flat_meas = cmd.ravel(), np.repeat(meas, n, axis=0).T.copy()
-    if allow_late:  # the on-time and the late command in one update: columns doubled
-        first = np.concatenate((first, first - 1))
-        cap2, accel2, decel2, T2, snap2 = (
-            np.concatenate((a, a)) for a in (cap, accel, decel, T, snap)
-        )
-    cur = np.zeros(width)
+    on_time = cmd.ravel()[first + np.arange(rows)[:, None]]
+    measured = np.repeat(meas, n, axis=0).T.copy()
     pred = np.zeros((rows, width))
-    taken = np.zeros((rows, width))  # the (uncapped) command each update took
     late = np.zeros((rows, width), dtype=bool)
     informative = np.zeros((rows, width), dtype=bool)
-    for k in range(rows):
-        if allow_late:
-            raws = flat_cmd[first + k]
-            both = next_setpoint(
-                np.concatenate((cur, cur)), np.clip(raws, -cap2, cap2), accel2, decel2, T2, rule,
-                snap2, ARRAY,
-            )  # fmt: skip
-            nxt, p1 = both[:width], both[width:]
-            meas_k = flat_meas[k]
-            use_late = np.abs(p1 - meas_k) + 1e-12 < np.abs(nxt - meas_k)
+    cur = np.zeros(width)
+    if allow_late:  # the on-time and the late command in one update
+        older = cmd.ravel()[first - 1 + np.arange(rows)[:, None]]
+        targets = np.clip(np.stack((on_time, older), axis=1), -cap, cap)  # (rows, 2, width)
+        for k in range(rows):
+            nxt, p1 = next_setpoint(cur, targets[k], accel, decel, T, rule, snap, ARRAY)
+            use_late = np.abs(p1 - measured[k]) + 1e-12 < np.abs(nxt - measured[k])
             informative[k] = np.abs(p1 - nxt) > 1e-9
-            taken[k] = np.where(use_late, raws[width:], raws[:width])
-            nxt = np.where(use_late, p1, nxt)
             late[k] = use_late
-        else:
-            taken[k] = flat_cmd[first + k]
-            nxt = next_setpoint(
-                cur, np.clip(taken[k], -cap, cap), accel, decel, T, rule, snap, ARRAY
-            )
-        pred[k] = nxt
-        cur = nxt
+            cur = pred[k] = np.where(use_late, p1, nxt)
+        taken = np.where(late, older, on_time)  # the (uncapped) command each update took
+    else:
+        taken, targets = on_time, np.clip(on_time, -cap, cap)
+        for k in range(rows):
+            cur = pred[k] = next_setpoint(cur, targets[k], accel, decel, T, rule, snap, ARRAY)
     # per parameter, the updates it bounded (within each log's own rows)
     live = np.arange(rows)[:, None] < lengths
     target, before = np.clip(taken, -cap, cap), np.vstack((np.zeros(width), pred[:-1]))
