@@ -159,17 +159,37 @@ def _assert_summaries_equal(res, exps):
                 assert value == pytest.approx(single[key], abs=1e-9, rel=0), (i, key)
 
 
+# A config whose plant steps every dt (the ideal plant, the dynamic drive: 5 ms) is compared
+# over its first STEPPED_DURATION, which covers the bounds its runs end at (by 3 s); its
+# whole lap is compared row by row in test_paper_run_batch_equals_single_run_row_by_row.
+# The kinematic drive's configs (one step per control cycle) run their whole lap, where runs
+# end at a bound late (16.9 s) or are lost by their time off the eight.
+STEPPED_DURATION = 10.0
+
+
+def _compared_duration(exp):
+    """STEPPED_DURATION for a config that steps every dt, None (its own) for the others."""
+    stepped = exp.scenario == "ideal" or exp.realistic.firmware.drive == "dynamic"
+    return STEPPED_DURATION if stepped and exp.sampling.duration > STEPPED_DURATION else None
+
+
 @pytest.mark.parametrize("config", sorted(p.name for p in CONFIGS.glob("*.yaml")))
 def test_every_shipped_config_and_controller_in_the_batch_equals_the_single_run(config):
     exp = load_experiment(CONFIGS / config)
+    lost_late = []  # runs lost after STEPPED_DURATION, by a bound or by their time off track
     for c in exp.controllers:
-        run = exp.for_controller(c.name)
+        run = exp.for_controller(c.name, _compared_duration(exp))
         gains = run.controllers[0].model_copy(update={"lambda_": (1.6, 6.0, 1.1)})
         other = run.model_copy(update={"controllers": [gains]})
         res = simulate_batch([run, other, run])
         assert not res.failed[0]
         _assert_summaries_equal(res, [run, other])
         assert res.summary(0) | {"wall_time_s": 0} == res.summary(2) | {"wall_time_s": 0}
+        for i in range(2):
+            s = res.summary(i)
+            lost_late.append(s["lost"] == 1.0 and s.get("ended_at", math.inf) > STEPPED_DURATION)
+    if config in ("eight-windup.yaml", "eight-p3dx-amrisim.yaml"):  # whole laps reach them
+        assert any(lost_late)
 
 
 def _windup(scenario, duration=10.0):
