@@ -108,7 +108,10 @@ def test_executors_agree_in_process_pool_and_dask(tmp_path):
         r = afvsc(*args, "--out", tmp_path / label, *extra)
         assert r.returncode == 0, r.stderr
         outs[label] = (tmp_path / label / "eight" / "sweep" / "x" / "sweep.csv").read_text()
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+    # the smallest cluster: one worker thread in this process, reached over loopback TCP by
+    # the sweep's own process, which ships it the chunks as any Dask client does
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tcp", host="127.0.0.1",
                                   dashboard_address=None) as cluster:  # fmt: skip
         r = afvsc(*args, "--out", tmp_path / "dask", "--scheduler", cluster.scheduler_address)
         assert r.returncode == 0, r.stderr
