@@ -126,11 +126,20 @@ def _emulated_probe(
     return run, robot
 
 
-def test_identify_recovers_a_known_firmware_from_an_emulated_probe(tmp_path):
-    run, _ = _emulated_probe(tmp_path)
-    out = tmp_path / "fitted.yaml"
-    r = _identify(run, "--preset", "amrisim", "--out", out)
+@pytest.fixture(scope="module")
+def emulated(tmp_path_factory):
+    """The emulated probe of KNOWN, its robot, and identify's fit of it written with the
+    run's own late cycles (--replay-timing): (run, robot, identify's output, the config)."""
+    tmp = tmp_path_factory.mktemp("emulated")
+    run, robot = _emulated_probe(tmp)
+    out = tmp / "fitted.yaml"
+    r = _identify(run, "--preset", "amrisim", "--replay-timing", "--out", out)
     assert r.returncode == 0, r.stderr
+    return run, robot, r, out
+
+
+def test_identify_recovers_a_known_firmware_from_an_emulated_probe(emulated):
+    _, _, r, out = emulated
     assert "replay error RMS" in r.stdout and "start" in r.stdout and "fitted" in r.stdout
     fitted = load_experiment(out)  # a whole config, ready for simulate and run-robot
     fw = fitted.realistic.firmware
@@ -184,11 +193,11 @@ def test_identify_bad_input(tmp_path):
     assert r.returncode == 2 and "--preset" in r.stderr
 
 
-def test_the_late_cycles_identify_finds_are_the_emulators(tmp_path):
+def test_the_late_cycles_identify_finds_are_the_emulators(emulated):
     """On every cycle where a late and an on-time command differ, the replay calls it late
     exactly when the emulator took it late (cycle j: from SIP j to SIP j + 1; the emulator's
     cycle 0 is the one after the first command that moved the robot)."""
-    run, robot = _emulated_probe(tmp_path)
+    run, robot, _, _ = emulated
     log, _ = read_velocity_log(run)
     params = {**KNOWN, "delay": KNOWN_DELAY}
     timing = log_timing(log, replay_log(log, params))
@@ -252,11 +261,8 @@ def test_the_spread_fit_recovers_a_drawn_spread_and_its_test_rejects_a_wrong_one
     assert fit_spread(timings[:4]) is None  # too few runs to tell
 
 
-def test_replay_timing_writes_the_runs_late_cycles_and_takes_one_run(tmp_path):
-    run, robot = _emulated_probe(tmp_path)
-    out = tmp_path / "replay.yaml"
-    r = _identify(run, "--preset", "amrisim", "--replay-timing", "--out", out)
-    assert r.returncode == 0, r.stderr
+def test_replay_timing_writes_the_runs_late_cycles_and_takes_one_run(emulated):
+    run, robot, _, out = emulated
     given = load_experiment(out).realistic.firmware.timing.late_cycles
     assert given is not None and set(given) & set(np.flatnonzero(robot.timing.late).tolist())
     r = _identify(run, run, "--replay-timing")
