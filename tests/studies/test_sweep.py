@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from afvsc_cli.config import load_experiment
+from afvsc_cli.errors import ConfigError
 from afvsc_cli.report.sweep_figures import draw_sweep
 from afvsc_cli.sim.simulator import simulate
 from afvsc_cli.studies.sweep import SweepSpec, build_spec, run_seed, variants
@@ -131,6 +132,19 @@ def test_executors_agree_in_process_pool_and_dask(tmp_path):
     ("sampling.command_delay=[2]", "sampling.command_delay: must be a whole number, got [2]"),
     ("controllers[1].k[0]=0:1:ten", "controllers[1].k[0]=0:1:ten: the count 'ten' must be a whole number"),
     ("controllers[1].k[0]=-1:1:3", "controllers[1].k[0]: must be >= 0"),
+])  # fmt: skip
+def test_bad_sweep_specifications_are_refused_in_one_line(option, message):
+    """What `afvsc sweep` checks before it runs anything, in-process: the specification
+    (build_spec), then every run (variants); the command's exit is the next test's."""
+    exp = load_experiment(EIGHT)
+    with pytest.raises(ConfigError) as refused:
+        variants(exp, build_spec(str(EIGHT), exp.sweep, [option]), str(EIGHT))
+    assert message in str(refused.value) and "\n" not in str(refused.value)
+
+
+@pytest.mark.parametrize(("option", "message"), [
+    ("robot.colour=1,2", "robot.colour: unknown key"),  # refused by a run's validation
+    ("controllers[1].k[0]=0:1:ten", "the count 'ten' must be a whole number"),  # by the parser
 ])  # fmt: skip
 def test_bad_sweep_specifications_exit_2_with_one_line(tmp_path, option, message):
     r = afvsc("sweep", EIGHT, "--set", option, "--out", tmp_path / "o")

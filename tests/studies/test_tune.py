@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from afvsc_cli.config import load_experiment
+from afvsc_cli.errors import ConfigError
 from afvsc_cli.sim.simulator import simulate
 from afvsc_cli.studies.tune import (
     FAILED_J,
@@ -18,6 +19,7 @@ from afvsc_cli.studies.tune import (
     objective,
     parse_bound,
     tune,
+    tune_settings,
 )
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -85,6 +87,21 @@ def test_tiny_tune_end_to_end_writes_a_config_that_simulates(tmp_path):
     (("--bound", "breakpoints=0:1"), "breakpoints: not a number"),
     (("--bound", "k[0]=0.1"), "write PATH=low:high"),
     ((), "no gains to tune"),
+])  # fmt: skip
+def test_bad_bounds_are_refused_in_one_line(args, message):
+    """What `afvsc tune` checks before it runs anything, in-process: the options
+    (tune_settings), then the bounds against the controller (Problem); the command's exit
+    is the next test's."""
+    exp = load_experiment(EIGHT)
+    with pytest.raises(ConfigError) as refused:
+        chosen = tune_settings(exp, str(EIGHT), "afvsc", args[1::2])
+        Problem(exp, chosen.controller, chosen.bounds, str(EIGHT))
+    assert message in str(refused.value) and "\n" not in str(refused.value)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (("--bound", "lambda[0]=0:1"), "controllers[1].lambda[0]: must be > 0"),  # by the Problem
+    (("--bound", "k[0]=0.1"), "write PATH=low:high"),  # by the options' parser
 ])  # fmt: skip
 def test_bad_bounds_exit_2_with_one_line(tmp_path, args, message):
     r = afvsc("tune", EIGHT, "--controller", "afvsc", *args, "--out", tmp_path / "o")
