@@ -46,7 +46,7 @@ def ramp(
 ) -> Any:
     """Move `current` toward `target`: at most accel*dt while speeding up (|.| growing, same
     sign), at most decel*dt while slowing down or reversing (through zero)."""
-    speeding_up = ops.where(current * target >= 0.0, abs(target) > abs(current), False)
+    speeding_up = (current * target >= 0.0) & (abs(target) > abs(current))
     step = ops.where(speeding_up, accel * dt, decel * dt)
     return ops.clip(target, current - step, current + step)
 
@@ -74,11 +74,11 @@ def next_setpoint(
     if reversal == "at_once":
         jump: Any = reversing
     elif reversal == "at_once_to_negative":
-        jump = ops.where(reversing, current > 0.0, False)
+        jump = reversing & (current > 0.0)
     else:
         jump = False
-    near = ops.where(snap > 0.0, abs(abs(current) - abs(target)) <= snap, False)
-    return ops.where(ops.where(near, True, jump), target, ramped)
+    near = (snap > 0.0) & (abs(abs(current) - abs(target)) <= snap)
+    return ops.where(near | jump, target, ramped)
 
 
 @dataclass(frozen=True)
