@@ -5,7 +5,8 @@ the velocities the SIP reported. The replay runs the recorded commands through t
 firmware model's own set-point rule (`firmware.next_setpoint`) on the kinematic drive, one
 update per cycle, and predicts every SIP's velocities (the dynamic drive's PD loop is not
 fitted). Many candidates and many logs replay at once: the logs side by side as columns, one
-update of all of them per cycle, the on-time and the late command in the same update.
+update of all of them per cycle, the on-time and the late command in the same update; the
+two axes' searches run side by side (`_Lockstep`), each step's replays of both in one.
 
 The fit: discrete choices (reversal rule, whole-cycle delay, snap) by search; the continuous
 parameters (caps, accelerations, decelerations) per axis by a vectorised grid search refined
@@ -22,8 +23,10 @@ holds against the runs with two-sample tests. Pure: arrays in, results out; the 
 from __future__ import annotations
 
 import math
+import threading
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -132,9 +135,6 @@ def replay_axis(
     return replay_axes([log], axis, [(cap, accel, decel)], rule, delay, snap, allow_late)[0]
 
 
-STACK_COLUMNS = 4096  # logs replayed side by side up to this many columns (log x candidate)
-
-
 def replay_axes(
     logs: Sequence[Log],
     axis: str,
@@ -148,48 +148,74 @@ def replay_axes(
     number or an (N,) array) and the same delay and snap: the logs run side by side, one update
     per cycle of the longest, so a few candidates cost one loop over the cycles rather than
     one per log; each log's replay equals its own `replay_axis`."""
+    return _replay_blocks(_blocks(logs, axis, limits, delay, snap), rule, allow_late)
+
+
+class _Block(NamedTuple):
+    """One log's axis in a stacked replay, with per candidate (n,) its limits, delay, snap."""
+
+    log: Log
+    axis: str
+    cap: np.ndarray
+    accel: np.ndarray
+    decel: np.ndarray
+    delay: np.ndarray
+    snap: np.ndarray
+
+
+def _blocks(
+    logs: Sequence[Log], axis: str, limits: Sequence[tuple[Any, Any, Any]], delay: Any, snap: Any
+) -> list[_Block]:
+    """The logs' blocks of `replay_axes`, every argument broadcast to the candidates."""
     values = [x for lim in limits for x in lim] + [delay, snap]
     (n,) = np.broadcast_shapes(*(np.shape(np.atleast_1d(x)) for x in values))
+
+    def wide(x: Any) -> np.ndarray:
+        return np.broadcast_to(np.asarray(x, dtype=float), (n,))
+
+    return [_Block(log, axis, *map(wide, (*lim, delay, snap))) for log, lim in zip(logs, limits)]
+
+
+STACK_COLUMNS = 4096  # blocks replayed side by side up to this many columns in all
+
+
+def _replay_blocks(blocks: Sequence[_Block], rule: str, allow_late: bool) -> list[AxisReplay]:
+    """Each block's replay, the blocks side by side in groups of at most STACK_COLUMNS
+    columns (a block wider than that alone)."""
     out: list[AxisReplay] = []
-    group: list[int] = []
-    for i in range(len(logs)):
-        group.append(i)
-        if i + 1 == len(logs) or (len(group) + 1) * n > STACK_COLUMNS:
-            chosen = [logs[j] for j in group], [limits[j] for j in group]
-            out += _replay_stacked(*chosen, axis, n, rule, delay, snap, allow_late)
+    group: list[_Block] = []
+    for i, block in enumerate(blocks):
+        group.append(block)
+        width = sum(g.cap.size for g in group)
+        if i + 1 == len(blocks) or width + blocks[i + 1].cap.size > STACK_COLUMNS:
+            out += _replay_stacked(group, rule, allow_late)
             group = []
     return out
 
 
-def _replay_stacked(
-    logs: Sequence[Log], limits: Sequence[tuple[Any, Any, Any]], axis: str, n: int, rule: str,
-    delay: Any, snap: Any, allow_late: bool,
-) -> list[AxisReplay]:  # fmt: skip
-    """The replay of `replay_axes` for logs stacked as columns: log i owns columns
-    i n .. (i + 1) n - 1."""
-
-    def wide(values: Any) -> np.ndarray:
-        return np.broadcast_to(np.asarray(values, dtype=float), (n,))
-
-    cap = np.concatenate([wide(c) for c, _, _ in limits])
-    accel = np.concatenate([wide(a) for _, a, _ in limits])
-    decel = np.concatenate([wide(d) for _, _, d in limits])
-    delay_a, snap = np.tile(wide(delay), len(logs)), np.tile(wide(snap), len(logs))
-    T = np.repeat([log.cycle for log in logs], n)
-    lengths = np.repeat([log.rows for log in logs], n)
-    rows = max(log.rows for log in logs)
+def _replay_stacked(blocks: Sequence[_Block], rule: str, allow_late: bool) -> list[AxisReplay]:
+    """The replay of `replay_axes` for blocks stacked as columns, in their order."""
+    sizes = [b.cap.size for b in blocks]
+    cap, accel, decel, delay_a, snap = (
+        np.concatenate([getattr(b, key) for b in blocks])
+        for key in ("cap", "accel", "decel", "delay", "snap")
+    )
+    T = np.repeat([b.log.cycle for b in blocks], sizes)
+    lengths = np.repeat([b.log.rows for b in blocks], sizes)
+    rows = max(b.log.rows for b in blocks)
     pad = int(np.max(delay_a)) + 3
-    cmd = np.zeros((len(logs), pad + rows))  # before the first command: rest
-    meas = np.zeros((len(logs), rows))
-    for i, log in enumerate(logs):
-        cmd[i, pad : pad + log.rows] = log.cmd_v if axis == "v" else log.cmd_omega
-        meas[i, : log.rows] = log.v if axis == "v" else log.omega
+    cmd = np.zeros((len(blocks), pad + rows))  # before the first command: rest
+    meas = np.zeros((len(blocks), rows))
+    for i, b in enumerate(blocks):
+        cmd[i, pad : pad + b.log.rows] = b.log.cmd_v if b.axis == "v" else b.log.cmd_omega
+        meas[i, : b.log.rows] = b.log.v if b.axis == "v" else b.log.omega
     width = cap.size
+    owner = np.repeat(np.arange(len(blocks)), sizes)  # each column's block
     # SIP k first shows the command sent after SIP k - d_in, d_in = delay + 1: per update
     # (row) and column the command on time and, one cycle older, the late one
-    first = np.repeat(np.arange(len(logs)) * cmd.shape[1], n) + pad - (delay_a.astype(int) + 1)
+    first = owner * cmd.shape[1] + pad - (delay_a.astype(int) + 1)
     on_time = cmd.ravel()[first + np.arange(rows)[:, None]]
-    measured = np.repeat(meas, n, axis=0).T.copy()
+    measured = meas[owner].T.copy()
     pred = np.zeros((rows, width))
     late = np.zeros((rows, width), dtype=bool)
     informative = np.zeros((rows, width), dtype=bool)
@@ -220,9 +246,11 @@ def _replay_stacked(
         "decel": np.sum(bounded & ~speeding & (np.abs(step - decel * T) < 1e-6), axis=0),
     }
     out = []
-    for i, log in enumerate(logs):
-        cols = slice(i * n, (i + 1) * n)
-        p, lt, inf = (np.ascontiguousarray(a[: log.rows, cols]) for a in (pred, late, informative))
+    for i, b in enumerate(blocks):
+        cols = slice(sum(sizes[:i]), sum(sizes[: i + 1]))
+        p, lt, inf = (
+            np.ascontiguousarray(a[: b.log.rows, cols]) for a in (pred, late, informative)
+        )
         out.append(AxisReplay(p, lt, inf, {key: c[cols].copy() for key, c in counts.items()}))
     return out
 
@@ -238,35 +266,104 @@ def _rms(errors: Sequence[np.ndarray]) -> float:
     return float(np.sqrt(np.mean(e * e)))
 
 
+class _Request(NamedTuple):
+    """A replay error asked for: one axis, the parameters (candidates as (N,) arrays)."""
+
+    axis: str
+    values: dict[str, Any]
+    delay: Any
+    snap: Any
+
+
+AxisError = tuple[np.ndarray, dict[str, np.ndarray]]  # mean square error (N,), active counts
+
+
+def _axis_errors(
+    logs: Sequence[Log], requests: Sequence[_Request], rule: str, allow_late: bool = True
+) -> list[AxisError]:
+    """Per request, the mean squared replay error per candidate (N,) and the active counts;
+    every request's logs replayed side by side."""
+    blocks, out = [], []
+    for r in requests:
+        settings = [_settings(r.values, log) for log in logs]
+        blocks += _blocks(logs, r.axis, _limits(settings, r.axis), r.delay, r.snap)
+    replays = iter(_replay_blocks(blocks, rule, allow_late))
+    for r in requests:
+        cap_key, acc_key, dec_key = AXIS_PARAMS[r.axis]
+        total: Any = 0.0
+        rows = 0
+        counts: dict[str, Any] = {}
+        for log in logs:
+            pred, _, _, c = next(replays)
+            meas = log.v if r.axis == "v" else log.omega
+            total = total + np.sum((pred - meas[:, None]) ** 2, axis=0)
+            rows += log.rows
+            for k, n in c.items():
+                own = {"cap": cap_key, "accel": acc_key, "decel": dec_key}[k]
+                if own not in log.sent:  # bounded by what the run sent, not the firmware's own
+                    counts[own] = counts.get(own, 0) + n
+        out.append((np.asarray(total) / max(rows, 1), counts))
+    return out
+
+
 def _axis_error(
     logs: Sequence[Log], axis: str, values: dict[str, Any], rule: str, delay: Any, snap: Any,
     allow_late: bool = True,
-) -> tuple[np.ndarray, dict[str, np.ndarray]]:  # fmt: skip
+) -> AxisError:  # fmt: skip
     """Mean squared replay error per candidate (N,) and the active counts."""
-    cap_key, acc_key, dec_key = AXIS_PARAMS[axis]
-    total: Any = 0.0
-    rows = 0
-    counts: dict[str, Any] = {}
-    settings = [_settings(values, log) for log in logs]
-    replays = replay_axes(logs, axis, _limits(settings, axis), rule, delay, snap, allow_late)
-    for log, (pred, _, _, c) in zip(logs, replays):
-        meas = log.v if axis == "v" else log.omega
-        total = total + np.sum((pred - meas[:, None]) ** 2, axis=0)
-        rows += log.rows
-        for k, a in c.items():
-            own = {"cap": cap_key, "accel": acc_key, "decel": dec_key}[k]
-            if own not in log.sent:  # bounded by what the run sent, not the firmware's own
-                counts[own] = counts.get(own, 0) + a
-    return np.asarray(total) / max(rows, 1), counts
+    return _axis_errors(logs, [_Request(axis, values, delay, snap)], rule, allow_late)[0]
+
+
+class _Lockstep:
+    """The axes' searches side by side, one thread each: the replay errors they ask for at
+    the same step are computed in one replay of all of them (`_axis_errors`), so a search of
+    few candidates costs one loop over the cycles for both axes. Each error equals its own
+    replay's; a search that ends `leave`s."""
+
+    def __init__(self, logs: Sequence[Log], rule: str, searches: int) -> None:
+        self.logs, self.rule, self.active = logs, rule, searches
+        self.asked: dict[str, _Request] = {}
+        self.answers: dict[str, AxisError | BaseException] = {}
+        self.turn = threading.Condition()
+
+    def error(self, axis: str, values: dict[str, Any], delay: Any, snap: Any) -> AxisError:
+        with self.turn:
+            self.asked[axis] = _Request(axis, values, delay, snap)
+            self._answer_when_all_asked()
+            while axis not in self.answers:
+                self.turn.wait()
+            answer = self.answers.pop(axis)
+        if isinstance(answer, BaseException):
+            raise answer
+        return answer
+
+    def leave(self) -> None:
+        with self.turn:
+            self.active -= 1
+            self._answer_when_all_asked()
+
+    def _answer_when_all_asked(self) -> None:
+        if not self.asked or len(self.asked) < self.active:
+            return
+        asked, self.asked = self.asked, {}
+        try:
+            answers: list[Any] = _axis_errors(self.logs, list(asked.values()), self.rule)
+        except BaseException as exc:  # every search that asked sees it
+            answers = [exc] * len(asked)
+        self.answers.update(zip(asked, answers))
+        self.turn.notify_all()
 
 
 def _grid(centre: np.ndarray, span: float, points: int) -> list[np.ndarray]:
     return [c * np.geomspace(1.0 / span, span, points) for c in centre]
 
 
+ErrorOf = Callable[[dict[str, Any], Any, Any], AxisError]  # (values, delay, snap), one axis
+
+
 def _grid_refine(
-    logs: Sequence[Log], axis: str, start: dict[str, float], rule: str, delay: int, snap: float,
-    levels: int, span: float = 4.0,
+    error: ErrorOf, axis: str, start: dict[str, float], delay: int, snap: float, levels: int,
+    span: float = 4.0,
 ) -> tuple[dict[str, float], float]:  # fmt: skip
     """Coarse-to-fine grid over the axis' three parameters (log spacing), vectorised."""
     keys = AXIS_PARAMS[axis]
@@ -275,7 +372,7 @@ def _grid_refine(
     for _ in range(levels):
         mesh = np.meshgrid(*_grid(centre, span, 7), indexing="ij")
         cand = {k: m.ravel() for k, m in zip(keys, mesh)}
-        err, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
+        err, _ = error({**start, **cand}, delay, snap)
         i = int(np.argmin(err))
         if err[i] <= best_err:
             best_err = float(err[i])
@@ -285,7 +382,7 @@ def _grid_refine(
 
 
 def _polish(
-    logs: Sequence[Log], axis: str, start: dict[str, float], rule: str, delay: int, snap: float
+    error: ErrorOf, axis: str, start: dict[str, float], delay: int, snap: float
 ) -> dict[str, float]:
     """scipy.optimize.differential_evolution (vectorised over its population) within 5% of
     the grid's best point; kept only if it improves on it."""
@@ -296,7 +393,7 @@ def _polish(
 
     def objective(x: np.ndarray) -> np.ndarray:
         cand = {k: x[i] for i, k in enumerate(keys)}
-        err, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
+        err, _ = error({**start, **cand}, delay, snap)
         return np.asarray(err)
 
     res = differential_evolution(
@@ -318,24 +415,22 @@ def _discrete_scores(
     """Per (rule, delay): the error with the best snap per axis, over a coarse grid of the
     continuous parameters, without late cycles (so a delay cannot pose as another)."""
     out: dict[tuple[str, int], tuple[float, tuple[float, float]]] = {}
+    requests = []
+    for ax in AXES:
+        keys = AXIS_PARAMS[ax]
+        centre = np.array([params0[k] for k in keys])
+        mesh = np.meshgrid(
+            *_grid(centre, 3.0, 5), np.array(DELAYS, dtype=float), np.array(SNAPS[ax]),
+            indexing="ij",
+        )  # fmt: skip
+        cand = {k: m.ravel() for k, m in zip(keys, mesh[:3])}
+        requests.append(_Request(ax, {**params0, **cand}, mesh[3].ravel(), mesh[4].ravel()))
     for rule in RULES:
-        per_axis = []
-        for ax in AXES:
-            keys = AXIS_PARAMS[ax]
-            centre = np.array([params0[k] for k in keys])
-            mesh = np.meshgrid(
-                *_grid(centre, 3.0, 5),
-                np.array(DELAYS, dtype=float),
-                np.array(SNAPS[ax]),
-                indexing="ij",
-            )
-            cand = {k: m.ravel() for k, m in zip(keys, mesh[:3])}
-            delays, snaps = mesh[3].ravel(), mesh[4].ravel()
-            err, _ = _axis_error(logs, ax, {**params0, **cand}, rule, delays, snaps, False)
-            per_axis.append((err, delays, snaps))
+        errors = _axis_errors(logs, requests, rule, False)  # both axes in one replay
         for d in DELAYS:
             total, best_snap = 0.0, []
-            for ax, (err, delays, snaps) in zip(AXES, per_axis):
+            for ax, (err, _), r in zip(AXES, errors, requests):
+                delays, snaps = r.delay, r.snap
                 sel = delays == d
                 i = int(np.argmin(np.where(sel, err, np.inf)))
                 total += float(err[i]) * (1.0 if ax == "v" else wheel_weight(logs))
@@ -358,15 +453,31 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
     best, snap = scores[(rule, delay)]
     fitted = dict(params0)
     active: dict[str, int] = {}
-    snap_fit = list(snap)
-    for ax_i, ax in enumerate(AXES):
-        vals, _ = _grid_refine(logs, ax, params0, rule, delay, snap[ax_i], 3)
-        # the snap again, now with late cycles and near the fitted values, then refine
-        err, _ = _axis_error(logs, ax, {**params0, **vals}, rule, delay, np.array(SNAPS[ax]))
-        snap_fit[ax_i] = SNAPS[ax][int(np.argmin(err))]
-        vals, _ = _grid_refine(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i], 4, 1.5)
-        vals = _polish(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i])
-        _, counts = _axis_error(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i])
+    lockstep = _Lockstep(logs, rule, len(AXES))
+
+    def search(ax_i: int) -> tuple[dict[str, float], float, dict[str, Any]]:
+        """One axis: grid, its snap, finer grid, polish; the values, the snap, the counts."""
+        ax = AXES[ax_i]
+
+        def error(values: dict[str, Any], delay: Any, snap: Any) -> AxisError:
+            return lockstep.error(ax, values, delay, snap)
+
+        try:
+            vals, _ = _grid_refine(error, ax, params0, delay, snap[ax_i], 3)
+            # the snap again, now with late cycles and near the fitted values, then refine
+            err, _ = error({**params0, **vals}, delay, np.array(SNAPS[ax]))
+            snap_ax = SNAPS[ax][int(np.argmin(err))]
+            vals, _ = _grid_refine(error, ax, {**params0, **vals}, delay, snap_ax, 4, 1.5)
+            vals = _polish(error, ax, {**params0, **vals}, delay, snap_ax)
+            _, counts = error({**params0, **vals}, delay, snap_ax)
+        finally:
+            lockstep.leave()
+        return vals, snap_ax, counts
+
+    with ThreadPoolExecutor(len(AXES)) as pool:
+        searched = list(pool.map(search, range(len(AXES))))
+    snap_fit = [snap_ax for _, snap_ax, _ in searched]
+    for ax, (vals, _, counts) in zip(AXES, searched):
         for k in AXIS_PARAMS[ax]:
             n_active = int(np.ravel(counts.get(k, np.zeros(1)))[0])
             active[k] = n_active
