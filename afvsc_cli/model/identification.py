@@ -306,14 +306,6 @@ def _axis_errors(
     return out
 
 
-def _axis_error(
-    logs: Sequence[Log], axis: str, values: dict[str, Any], rule: str, delay: Any, snap: Any,
-    allow_late: bool = True,
-) -> AxisError:  # fmt: skip
-    """Mean squared replay error per candidate (N,) and the active counts."""
-    return _axis_errors(logs, [_Request(axis, values, delay, snap)], rule, allow_late)[0]
-
-
 class _Lockstep:
     """The axes' searches side by side, one thread each: the replay errors they ask for at
     the same step are computed in one replay of all of them (`_axis_errors`), so a search of
