@@ -29,6 +29,7 @@ from afvsc_cli.model.identification import (
     fit_spread,
     fit_timing,
     log_timing,
+    replay_axes,
     replay_axis,
     replay_log,
     spread_goodness,
@@ -267,6 +268,30 @@ def test_replay_timing_writes_the_runs_late_cycles_and_takes_one_run(emulated):
     assert given is not None and set(given) & set(np.flatnonzero(robot.timing.late).tolist())
     r = _identify(run, run, "--replay-timing")
     assert r.returncode == 2 and "--replay-timing" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_logs_replayed_side_by_side_equal_their_own_replays():
+    """The fit replays many logs (of different lengths, with their own limits) as columns
+    of one replay: each log's predictions, late cycles and counts are its own replay's."""
+    names = ("rvel_cap.csv", "random1_default.csv", "random3_seta1000_setra300.csv")
+    logs = [read_velocity_log(PROBES / name)[0] for name in names]
+    limits = [(np.array([1.0, 1.745]), 1.745, 1.745), (1.2, np.array([0.5, 3.0]), 2.0),
+              (np.array([0.8, 1.745]), np.array([1.0, 2.0]), 1.0)]  # fmt: skip
+    delay, snap = np.array([1, 2]), np.array([0.0, 0.05])
+    late = []
+    for axis in AXES:
+        together = replay_axes(logs, axis, limits, "at_once_to_negative", delay, snap)
+        for log, limit, r in zip(logs, limits, together):
+            alone = replay_axis(log, axis, *limit, "at_once_to_negative", delay, snap)
+            assert r.pred.shape == (log.rows, 2)
+            late.append(r.late.any())
+            for a, b in ((r.pred, alone.pred), (r.late, alone.late),
+                         (r.informative, alone.informative)):  # fmt: skip
+                np.testing.assert_array_equal(a, b)
+            assert {k: c.tolist() for k, c in r.counts.items()} == {
+                k: c.tolist() for k, c in alone.counts.items()
+            }
+    assert any(late) and not all(late)  # the replays take some commands late, not all
 
 
 def test_the_kinematic_drive_moves_as_amrisim_does():
