@@ -4,7 +4,9 @@ A log is a sequence of packet cycles: the command sent after each SIP (VEL, RVEL
 the velocities the SIP reported. The replay runs the recorded commands through the
 firmware model's own set-point rule (`firmware.next_setpoint`) on the kinematic drive, one
 update per cycle, and predicts every SIP's velocities (the dynamic drive's PD loop is not
-fitted).
+fitted). Many candidates and many logs replay at once: the logs side by side as columns, one
+update of all of them per cycle, the on-time and the late command in the same update; the
+two axes' searches run side by side (`_Lockstep`), each step's replays of both in one.
 
 The fit: discrete choices (reversal rule, whole-cycle delay, snap) by search; the continuous
 parameters (caps, accelerations, decelerations) per axis by a vectorised grid search refined
@@ -21,8 +23,10 @@ holds against the runs with two-sample tests. Pure: arrays in, results out; the 
 from __future__ import annotations
 
 import math
+import threading
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -128,43 +132,133 @@ def replay_axis(
 ) -> AxisReplay:
     """Kinematic replay of one axis for N candidates (each argument a number or an (N,)
     array; `delay` in whole cycles, as sampling.command_delay)."""
-    cmd = log.cmd_v if axis == "v" else log.cmd_omega
-    meas = log.v if axis == "v" else log.omega
-    arrays = np.broadcast_arrays(
-        *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (cap, accel, decel, delay, snap))
+    return replay_axes([log], axis, [(cap, accel, decel)], rule, delay, snap, allow_late)[0]
+
+
+def replay_axes(
+    logs: Sequence[Log],
+    axis: str,
+    limits: Sequence[tuple[Any, Any, Any]],
+    rule: str,
+    delay: Any,
+    snap: Any,
+    allow_late: bool = True,
+) -> list[AxisReplay]:
+    """`replay_axis` of several logs, each with its own (cap, accel, decel) (`limits`: each a
+    number or an (N,) array) and the same delay and snap: the logs run side by side, one update
+    per cycle of the longest, so a few candidates cost one loop over the cycles rather than
+    one per log; each log's replay equals its own `replay_axis`."""
+    return _replay_blocks(_blocks(logs, axis, limits, delay, snap), rule, allow_late)
+
+
+class _Block(NamedTuple):
+    """One log's axis in a stacked replay, with per candidate (n,) its limits, delay, snap."""
+
+    log: Log
+    axis: str
+    cap: np.ndarray
+    accel: np.ndarray
+    decel: np.ndarray
+    delay: np.ndarray
+    snap: np.ndarray
+
+
+def _blocks(
+    logs: Sequence[Log], axis: str, limits: Sequence[tuple[Any, Any, Any]], delay: Any, snap: Any
+) -> list[_Block]:
+    """The logs' blocks of `replay_axes`, every argument broadcast to the candidates."""
+    values = [x for lim in limits for x in lim] + [delay, snap]
+    (n,) = np.broadcast_shapes(*(np.shape(np.atleast_1d(x)) for x in values))
+
+    def wide(x: Any) -> np.ndarray:
+        return np.broadcast_to(np.asarray(x, dtype=float), (n,))
+
+    return [_Block(log, axis, *map(wide, (*lim, delay, snap))) for log, lim in zip(logs, limits)]
+
+
+STACK_COLUMNS = 4096  # blocks replayed side by side up to this many columns in all
+
+
+def _replay_blocks(blocks: Sequence[_Block], rule: str, allow_late: bool) -> list[AxisReplay]:
+    """Each block's replay, the blocks side by side in groups of at most STACK_COLUMNS
+    columns (a block wider than that alone)."""
+    out: list[AxisReplay] = []
+    group: list[_Block] = []
+    for i, block in enumerate(blocks):
+        group.append(block)
+        width = sum(g.cap.size for g in group)
+        if i + 1 == len(blocks) or width + blocks[i + 1].cap.size > STACK_COLUMNS:
+            out += _replay_stacked(group, rule, allow_late)
+            group = []
+    return out
+
+
+def _replay_stacked(blocks: Sequence[_Block], rule: str, allow_late: bool) -> list[AxisReplay]:
+    """The replay of `replay_axes` for blocks stacked as columns, in their order."""
+    sizes = [b.cap.size for b in blocks]
+    cap, accel, decel, delay_a, snap = (
+        np.concatenate([getattr(b, key) for b in blocks])
+        for key in ("cap", "accel", "decel", "delay", "snap")
     )
-    cap, accel, decel, delay_a, snap = (np.array(a) for a in arrays)
-    n = cap.size
+    T = np.repeat([b.log.cycle for b in blocks], sizes)
+    lengths = np.repeat([b.log.rows for b in blocks], sizes)
+    rows = max(b.log.rows for b in blocks)
     pad = int(np.max(delay_a)) + 3
-    padded = np.concatenate((np.zeros(pad), cmd))  # before the first command: rest
-    d_in = delay_a.astype(int) + 1  # SIP k first shows the command sent after SIP k - d_in
-    cur = np.zeros(n)
-    pred = np.zeros((log.rows, n))
-    late = np.zeros((log.rows, n), dtype=bool)
-    informative = np.zeros((log.rows, n), dtype=bool)
-    counts = {k: np.zeros(n, dtype=int) for k in ("cap", "accel", "decel")}
-    T = log.cycle
-    for k in range(log.rows):
-        raw = padded[pad + k - d_in]
-        target = np.clip(raw, -cap, cap)
-        nxt = next_setpoint(cur, target, accel, decel, T, rule, snap, ARRAY)
-        if allow_late:
-            t1 = np.clip(padded[pad + k - d_in - 1], -cap, cap)
-            p1 = next_setpoint(cur, t1, accel, decel, T, rule, snap, ARRAY)
-            use_late = np.abs(p1 - meas[k]) + 1e-12 < np.abs(nxt - meas[k])
+    cmd = np.zeros((len(blocks), pad + rows))  # before the first command: rest
+    meas = np.zeros((len(blocks), rows))
+    for i, b in enumerate(blocks):
+        cmd[i, pad : pad + b.log.rows] = b.log.cmd_v if b.axis == "v" else b.log.cmd_omega
+        meas[i, : b.log.rows] = b.log.v if b.axis == "v" else b.log.omega
+    width = cap.size
+    owner = np.repeat(np.arange(len(blocks)), sizes)  # each column's block
+    # SIP k first shows the command sent after SIP k - d_in, d_in = delay + 1: per update
+    # (row) and column the command on time and, one cycle older, the late one
+    first = owner * cmd.shape[1] + pad - (delay_a.astype(int) + 1)
+    on_time = cmd.ravel()[first + np.arange(rows)[:, None]]
+    measured = meas[owner].T.copy()
+    pred = np.zeros((rows, width))
+    late = np.zeros((rows, width), dtype=bool)
+    informative = np.zeros((rows, width), dtype=bool)
+    cur = np.zeros(width)
+    if allow_late:  # the on-time and the late command in one update
+        older = cmd.ravel()[first - 1 + np.arange(rows)[:, None]]
+        targets = np.clip(np.stack((on_time, older), axis=1), -cap, cap)  # (rows, 2, width)
+        for k in range(rows):
+            nxt, p1 = next_setpoint(cur, targets[k], accel, decel, T, rule, snap, ARRAY)
+            use_late = np.abs(p1 - measured[k]) + 1e-12 < np.abs(nxt - measured[k])
             informative[k] = np.abs(p1 - nxt) > 1e-9
-            raw = np.where(use_late, padded[pad + k - d_in - 1], raw)
-            target, nxt = np.where(use_late, t1, target), np.where(use_late, p1, nxt)
             late[k] = use_late
-        counts["cap"] += (np.abs(raw) > cap) & (np.abs(nxt) >= cap - 1e-9)
-        step = np.abs(nxt - cur)
-        bounded = np.abs(target - nxt) > 1e-9
-        speeding = (cur * target >= 0.0) & (np.abs(target) > np.abs(cur))
-        counts["accel"] += bounded & speeding & (np.abs(step - accel * T) < 1e-6)
-        counts["decel"] += bounded & ~speeding & (np.abs(step - decel * T) < 1e-6)
-        pred[k] = nxt
-        cur = nxt
-    return AxisReplay(pred, late, informative, counts)
+            cur = pred[k] = np.where(use_late, p1, nxt)
+        taken = np.where(late, older, on_time)  # the (uncapped) command each update took
+    else:
+        taken, targets = on_time, np.clip(on_time, -cap, cap)
+        for k in range(rows):
+            cur = pred[k] = next_setpoint(cur, targets[k], accel, decel, T, rule, snap, ARRAY)
+    # per parameter, the updates it bounded (within each log's own rows)
+    live = np.arange(rows)[:, None] < lengths
+    target, before = np.clip(taken, -cap, cap), np.vstack((np.zeros(width), pred[:-1]))
+    step = np.abs(pred - before)
+    bounded = live & (np.abs(target - pred) > 1e-9)
+    speeding = (before * target >= 0.0) & (np.abs(target) > np.abs(before))
+    counts = {
+        "cap": np.sum(live & (np.abs(taken) > cap) & (np.abs(pred) >= cap - 1e-9), axis=0),
+        "accel": np.sum(bounded & speeding & (np.abs(step - accel * T) < 1e-6), axis=0),
+        "decel": np.sum(bounded & ~speeding & (np.abs(step - decel * T) < 1e-6), axis=0),
+    }
+    out = []
+    for i, b in enumerate(blocks):
+        cols = slice(sum(sizes[:i]), sum(sizes[: i + 1]))
+        p, lt, inf = (
+            np.ascontiguousarray(a[: b.log.rows, cols]) for a in (pred, late, informative)
+        )
+        out.append(AxisReplay(p, lt, inf, {key: c[cols].copy() for key, c in counts.items()}))
+    return out
+
+
+def _limits(settings: Sequence[dict[str, Any]], axis: str) -> list[tuple[Any, Any, Any]]:
+    """Per log, the axis' (cap, accel, decel) from its settings (`_settings`)."""
+    cap, accel, decel = AXIS_PARAMS[axis]
+    return [(q[cap], q[accel], q[decel]) for q in settings]
 
 
 def _rms(errors: Sequence[np.ndarray]) -> float:
@@ -172,37 +266,96 @@ def _rms(errors: Sequence[np.ndarray]) -> float:
     return float(np.sqrt(np.mean(e * e)))
 
 
-def _axis_error(
-    logs: Sequence[Log], axis: str, values: dict[str, Any], rule: str, delay: Any, snap: Any,
-    allow_late: bool = True,
-) -> tuple[np.ndarray, dict[str, np.ndarray]]:  # fmt: skip
-    """Mean squared replay error per candidate (N,) and the active counts."""
-    cap_key, acc_key, dec_key = AXIS_PARAMS[axis]
-    total: Any = 0.0
-    rows = 0
-    counts: dict[str, Any] = {}
-    for log in logs:
-        p = _settings(values, log)
-        pred, _, _, c = replay_axis(
-            log, axis, p[cap_key], p[acc_key], p[dec_key], rule, delay, snap, allow_late
-        )
-        meas = log.v if axis == "v" else log.omega
-        total = total + np.sum((pred - meas[:, None]) ** 2, axis=0)
-        rows += log.rows
-        for k, a in c.items():
-            own = {"cap": cap_key, "accel": acc_key, "decel": dec_key}[k]
-            if own not in log.sent:  # bounded by what the run sent, not the firmware's own
-                counts[own] = counts.get(own, 0) + a
-    return np.asarray(total) / max(rows, 1), counts
+class _Request(NamedTuple):
+    """A replay error asked for: one axis, the parameters (candidates as (N,) arrays)."""
+
+    axis: str
+    values: dict[str, Any]
+    delay: Any
+    snap: Any
+
+
+AxisError = tuple[np.ndarray, dict[str, np.ndarray]]  # mean square error (N,), active counts
+
+
+def _axis_errors(
+    logs: Sequence[Log], requests: Sequence[_Request], rule: str, allow_late: bool = True
+) -> list[AxisError]:
+    """Per request, the mean squared replay error per candidate (N,) and the active counts;
+    every request's logs replayed side by side."""
+    blocks, out = [], []
+    for r in requests:
+        settings = [_settings(r.values, log) for log in logs]
+        blocks += _blocks(logs, r.axis, _limits(settings, r.axis), r.delay, r.snap)
+    replays = iter(_replay_blocks(blocks, rule, allow_late))
+    for r in requests:
+        cap_key, acc_key, dec_key = AXIS_PARAMS[r.axis]
+        total: Any = 0.0
+        rows = 0
+        counts: dict[str, Any] = {}
+        for log in logs:
+            pred, _, _, c = next(replays)
+            meas = log.v if r.axis == "v" else log.omega
+            total = total + np.sum((pred - meas[:, None]) ** 2, axis=0)
+            rows += log.rows
+            for k, n in c.items():
+                own = {"cap": cap_key, "accel": acc_key, "decel": dec_key}[k]
+                if own not in log.sent:  # bounded by what the run sent, not the firmware's own
+                    counts[own] = counts.get(own, 0) + n
+        out.append((np.asarray(total) / max(rows, 1), counts))
+    return out
+
+
+class _Lockstep:
+    """The axes' searches side by side, one thread each: the replay errors they ask for at
+    the same step are computed in one replay of all of them (`_axis_errors`), so a search of
+    few candidates costs one loop over the cycles for both axes. Each error equals its own
+    replay's; a search that ends `leave`s."""
+
+    def __init__(self, logs: Sequence[Log], rule: str, searches: int) -> None:
+        self.logs, self.rule, self.active = logs, rule, searches
+        self.asked: dict[str, _Request] = {}
+        self.answers: dict[str, AxisError | BaseException] = {}
+        self.turn = threading.Condition()
+
+    def error(self, axis: str, values: dict[str, Any], delay: Any, snap: Any) -> AxisError:
+        with self.turn:
+            self.asked[axis] = _Request(axis, values, delay, snap)
+            self._answer_when_all_asked()
+            while axis not in self.answers:
+                self.turn.wait()
+            answer = self.answers.pop(axis)
+        if isinstance(answer, BaseException):
+            raise answer
+        return answer
+
+    def leave(self) -> None:
+        with self.turn:
+            self.active -= 1
+            self._answer_when_all_asked()
+
+    def _answer_when_all_asked(self) -> None:
+        if not self.asked or len(self.asked) < self.active:
+            return
+        asked, self.asked = self.asked, {}
+        try:
+            answers: list[Any] = _axis_errors(self.logs, list(asked.values()), self.rule)
+        except BaseException as exc:  # every search that asked sees it
+            answers = [exc] * len(asked)
+        self.answers.update(zip(asked, answers))
+        self.turn.notify_all()
 
 
 def _grid(centre: np.ndarray, span: float, points: int) -> list[np.ndarray]:
     return [c * np.geomspace(1.0 / span, span, points) for c in centre]
 
 
+ErrorOf = Callable[[dict[str, Any], Any, Any], AxisError]  # (values, delay, snap), one axis
+
+
 def _grid_refine(
-    logs: Sequence[Log], axis: str, start: dict[str, float], rule: str, delay: int, snap: float,
-    levels: int, span: float = 4.0,
+    error: ErrorOf, axis: str, start: dict[str, float], delay: int, snap: float, levels: int,
+    span: float = 4.0,
 ) -> tuple[dict[str, float], float]:  # fmt: skip
     """Coarse-to-fine grid over the axis' three parameters (log spacing), vectorised."""
     keys = AXIS_PARAMS[axis]
@@ -211,7 +364,7 @@ def _grid_refine(
     for _ in range(levels):
         mesh = np.meshgrid(*_grid(centre, span, 7), indexing="ij")
         cand = {k: m.ravel() for k, m in zip(keys, mesh)}
-        err, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
+        err, _ = error({**start, **cand}, delay, snap)
         i = int(np.argmin(err))
         if err[i] <= best_err:
             best_err = float(err[i])
@@ -221,7 +374,7 @@ def _grid_refine(
 
 
 def _polish(
-    logs: Sequence[Log], axis: str, start: dict[str, float], rule: str, delay: int, snap: float
+    error: ErrorOf, axis: str, start: dict[str, float], delay: int, snap: float
 ) -> dict[str, float]:
     """scipy.optimize.differential_evolution (vectorised over its population) within 5% of
     the grid's best point; kept only if it improves on it."""
@@ -232,7 +385,7 @@ def _polish(
 
     def objective(x: np.ndarray) -> np.ndarray:
         cand = {k: x[i] for i, k in enumerate(keys)}
-        err, _ = _axis_error(logs, axis, {**start, **cand}, rule, delay, snap)
+        err, _ = error({**start, **cand}, delay, snap)
         return np.asarray(err)
 
     res = differential_evolution(
@@ -254,24 +407,22 @@ def _discrete_scores(
     """Per (rule, delay): the error with the best snap per axis, over a coarse grid of the
     continuous parameters, without late cycles (so a delay cannot pose as another)."""
     out: dict[tuple[str, int], tuple[float, tuple[float, float]]] = {}
+    requests = []
+    for ax in AXES:
+        keys = AXIS_PARAMS[ax]
+        centre = np.array([params0[k] for k in keys])
+        mesh = np.meshgrid(
+            *_grid(centre, 3.0, 5), np.array(DELAYS, dtype=float), np.array(SNAPS[ax]),
+            indexing="ij",
+        )  # fmt: skip
+        cand = {k: m.ravel() for k, m in zip(keys, mesh[:3])}
+        requests.append(_Request(ax, {**params0, **cand}, mesh[3].ravel(), mesh[4].ravel()))
     for rule in RULES:
-        per_axis = []
-        for ax in AXES:
-            keys = AXIS_PARAMS[ax]
-            centre = np.array([params0[k] for k in keys])
-            mesh = np.meshgrid(
-                *_grid(centre, 3.0, 5),
-                np.array(DELAYS, dtype=float),
-                np.array(SNAPS[ax]),
-                indexing="ij",
-            )
-            cand = {k: m.ravel() for k, m in zip(keys, mesh[:3])}
-            delays, snaps = mesh[3].ravel(), mesh[4].ravel()
-            err, _ = _axis_error(logs, ax, {**params0, **cand}, rule, delays, snaps, False)
-            per_axis.append((err, delays, snaps))
+        errors = _axis_errors(logs, requests, rule, False)  # both axes in one replay
         for d in DELAYS:
             total, best_snap = 0.0, []
-            for ax, (err, delays, snaps) in zip(AXES, per_axis):
+            for ax, (err, _), r in zip(AXES, errors, requests):
+                delays, snaps = r.delay, r.snap
                 sel = delays == d
                 i = int(np.argmin(np.where(sel, err, np.inf)))
                 total += float(err[i]) * (1.0 if ax == "v" else wheel_weight(logs))
@@ -294,15 +445,31 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
     best, snap = scores[(rule, delay)]
     fitted = dict(params0)
     active: dict[str, int] = {}
-    snap_fit = list(snap)
-    for ax_i, ax in enumerate(AXES):
-        vals, _ = _grid_refine(logs, ax, params0, rule, delay, snap[ax_i], 3)
-        # the snap again, now with late cycles and near the fitted values, then refine
-        err, _ = _axis_error(logs, ax, {**params0, **vals}, rule, delay, np.array(SNAPS[ax]))
-        snap_fit[ax_i] = SNAPS[ax][int(np.argmin(err))]
-        vals, _ = _grid_refine(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i], 4, 1.5)
-        vals = _polish(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i])
-        _, counts = _axis_error(logs, ax, {**params0, **vals}, rule, delay, snap_fit[ax_i])
+    lockstep = _Lockstep(logs, rule, len(AXES))
+
+    def search(ax_i: int) -> tuple[dict[str, float], float, dict[str, Any]]:
+        """One axis: grid, its snap, finer grid, polish; the values, the snap, the counts."""
+        ax = AXES[ax_i]
+
+        def error(values: dict[str, Any], delay: Any, snap: Any) -> AxisError:
+            return lockstep.error(ax, values, delay, snap)
+
+        try:
+            vals, _ = _grid_refine(error, ax, params0, delay, snap[ax_i], 3)
+            # the snap again, now with late cycles and near the fitted values, then refine
+            err, _ = error({**params0, **vals}, delay, np.array(SNAPS[ax]))
+            snap_ax = SNAPS[ax][int(np.argmin(err))]
+            vals, _ = _grid_refine(error, ax, {**params0, **vals}, delay, snap_ax, 4, 1.5)
+            vals = _polish(error, ax, {**params0, **vals}, delay, snap_ax)
+            _, counts = error({**params0, **vals}, delay, snap_ax)
+        finally:
+            lockstep.leave()
+        return vals, snap_ax, counts
+
+    with ThreadPoolExecutor(len(AXES)) as pool:
+        searched = list(pool.map(search, range(len(AXES))))
+    snap_fit = [snap_ax for _, snap_ax, _ in searched]
+    for ax, (vals, _, counts) in zip(AXES, searched):
         for k in AXIS_PARAMS[ax]:
             n_active = int(np.ravel(counts.get(k, np.zeros(1)))[0])
             active[k] = n_active
@@ -320,8 +487,7 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
     for key in ("reversal", "delay"):
         if not determined[key]:
             fit_all[key] = start_all[key]
-    start_replays = [replay_log(log, start_all) for log in logs]
-    fit_replays = [replay_log(log, fit_all) for log in logs]
+    start_replays, fit_replays = replay_logs(logs, start_all), replay_logs(logs, fit_all)
     rms_start, rms_fitted = _replay_rms(logs, start_replays), _replay_rms(logs, fit_replays)
     weight = wheel_weight(logs)
     improved = _weighted(rms_fitted, weight) <= _weighted(rms_start, weight)
@@ -344,14 +510,20 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
 def replay_log(log: Log, p: dict[str, Any]) -> dict[str, AxisReplay]:
     """Both axes of one log replayed with one parameter set `p` (and the log's own
     SETA/SETRA) on the kinematic drive, late cycles allowed."""
-    q = _settings(p, log)
-    out = {}
+    return replay_logs([log], p)[0]
+
+
+def replay_logs(logs: Sequence[Log], p: dict[str, Any]) -> list[dict[str, AxisReplay]]:
+    """`replay_log` of each log, the logs replayed side by side (`replay_axes`)."""
+    settings = [_settings(p, log) for log in logs]
+    out: list[dict[str, AxisReplay]] = [{} for _ in logs]
     for ax_i, ax in enumerate(AXES):
-        cap_key, acc_key, dec_key = AXIS_PARAMS[ax]
-        out[ax] = replay_axis(
-            log, ax, q[cap_key], q[acc_key], q[dec_key], str(p["reversal"]), int(p["delay"]),
+        replays = replay_axes(
+            logs, ax, _limits(settings, ax), str(p["reversal"]), int(p["delay"]),
             float(p["snap"][ax_i]),
         )  # fmt: skip
+        for o, r in zip(out, replays):
+            o[ax] = r
     return out
 
 
@@ -553,7 +725,7 @@ def velocity_handling(fw: Firmware, delay: int) -> dict[str, Any]:
 
 def timing_under(logs: Sequence[Log], params: dict[str, Any]) -> list[LogTiming]:
     """Each log's late cycles under one velocity handling `params` (as `FitResult.fitted`)."""
-    return [log_timing(log, replay_log(log, params)) for log in logs]
+    return [log_timing(log, r) for log, r in zip(logs, replay_logs(logs, params))]
 
 
 @dataclass(frozen=True)
