@@ -1,5 +1,6 @@
 """A few hundred bytes of YAML must never cost more than a fraction of a second: aliases
-that expand to a huge structure, deep nesting, and error messages quoting such values."""
+that expand to a huge structure, deep nesting, and error messages quoting such values.
+Times are the process's CPU time: what the file costs, whatever else the machine runs."""
 
 from __future__ import annotations
 
@@ -36,10 +37,10 @@ def _bomb(tmp_path, levels: int, use: str) -> tuple[str, object]:
 def test_an_alias_expanding_file_fails_fast_with_a_short_message(tmp_path, use, levels):
     text, path = _bomb(tmp_path, levels, use)
     assert len(text) < 600
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(ConfigError) as err:
         load_experiment(path)
-    assert time.perf_counter() - t0 < 0.5
+    assert time.process_time() - t0 < 0.5
     message = str(err.value)
     assert message.startswith(str(path)) and len(message) < 600 and "\n" not in message
     if levels == 9:  # 10**9 values: refused before validation
@@ -53,7 +54,7 @@ def test_an_alias_that_holds_itself_and_deep_nesting_are_refused(tmp_path):
         load_experiment(path)
     for text in ("[" * 3000 + "]" * 3000, "\n" + "- " * 300 + "x", "{a: " * 60 + "1" + "}" * 60):
         path.write_text(f"name: e\ncontrollers: {text}\n")
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         with pytest.raises(ConfigError, match="nested" if text[0] == "[" else None):
             load_experiment(path)
-        assert time.perf_counter() - t0 < 0.5, text[:10]
+        assert time.process_time() - t0 < 0.5, text[:10]
