@@ -116,15 +116,16 @@ def emulator(tmp: Path, *args: str, rate: float = FAST) -> Iterator[Emulator]:
         emu.stop()
 
 
-def tcp_emulator_fixtures() -> tuple[object, object]:
-    """A test module's one plain emulator over TCP, as the fixture `tcp_emulator`:
-    `shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()` at the module's top.
+def tcp_emulator_fixtures(rate: float = FAST) -> tuple[object, object]:
+    """A test module's one plain emulator over TCP on a clock `rate` times the wall clock, as
+    the fixture `tcp_emulator`: `shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()`
+    at the module's top.
     TCP serves one client at a time; the settings a session sends outlive it (as on
     AMRISim), so a test using it sends its own or checks none."""
 
     @pytest.fixture(scope="module", name="shared_tcp_emulator")
     def shared(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Emulator]:
-        with emulator(tmp_path_factory.mktemp("shared"), "--tcp", "0") as emu:
+        with emulator(tmp_path_factory.mktemp("shared"), "--tcp", "0", rate=rate) as emu:
             yield emu
 
     @pytest.fixture(name="tcp_emulator")

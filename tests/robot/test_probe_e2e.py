@@ -1,14 +1,14 @@
 """`afvsc probe` against `afvsc emulate-robot` over a real pty and over TCP loopback: the
 run folder `afvsc identify` reads, the commands as the robot received them, every stop path.
 
-Every probe here runs on a fast clock, emulator and client alike: what is checked is the
-schedule sent, the log matching what the robot received and the drive's response (caps,
-steps, rest), none of which needs the wall clock. The short runs take the tests' FAST rate;
-the whole schedule (52 s of probe) and the chatter run beside it take WHOLE_RATE. A client or emulator held off the CPU
-reads or sends the SIPs it missed at once, and over the 2 s window the client measures the
-SIP rate on, half a second of SIPs arriving together is refused as too many (a loaded
-machine did that to both at FAST: 12.9 and 14.7 SIPs/s, the limit 12.5). That half
-second is a pause of 0.1 s of wall clock at FAST, 0.25 s at WHOLE_RATE. The real-time
+Every probe here runs on a clock PROBE_RATE times the wall clock, emulator and client alike:
+what is checked is the schedule sent, the log matching what the robot received and the
+drive's response (caps, steps, rest), none of which needs the wall clock. Not the tests'
+FAST rate: a client or emulator held off the CPU reads or sends the SIPs it missed at once,
+and over the 2 s window the client measures the SIP rate on, half a second of SIPs arriving
+together is refused as too many (a loaded machine did that to the whole schedule, the
+chatter and the translation steps at FAST: 12.7 to 14.7 SIPs/s, the limit 12.5). That half
+second is a pause of 0.1 s of wall clock at FAST, 0.25 s at PROBE_RATE. The real-time
 end-to-end case is run-robot's (test_robot_e2e.py, ten_second_runs)."""
 
 import json
@@ -33,8 +33,8 @@ from robot_helpers import (
 from afvsc_cli.robot.excitation import PARTS
 from afvsc_cli.robot.probe import probe_dir
 
-shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()
-WHOLE_RATE = 2.0  # the clock of the probes fixture's runs (see above)
+PROBE_RATE = 2.0  # the clock of every probe here (see above)
+shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures(PROBE_RATE)
 # what `afvsc identify` reads (the agreed probe format)
 REQUIRED = ("t", "cmd_vel_mm_s", "cmd_rvel_deg_s", "x_mm", "y_mm", "th_rad", "lvel_mm_s",
             "rvel_mm_s", "v", "omega", "v_sent", "omega_sent")  # fmt: skip
@@ -69,13 +69,13 @@ def probes(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
     specs = {"pty": (tmp / "p", ("--pty", "--preset", "powerbot")), "tcp": (tmp / "t", ("--tcp", "0"))}  # fmt: skip
-    with emulators(specs, rate=WHOLE_RATE) as emus:
+    with emulators(specs, rate=PROBE_RATE) as emus:
         clients = {
             kind: (emus[kind], subprocess.Popen(
                 afvsc_cmd("probe", EIGHT, "--port", emus[kind].where, "--seed", seed, *extra,
                           "--out", tmp / kind),
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                env=clock_env(WHOLE_RATE)))
+                env=clock_env(PROBE_RATE)))
             for kind, seed, extra in (("pty", 3, ()), ("tcp", 5, ("--schedule", "chatter")))
         }  # fmt: skip
         for kind, (_, proc) in clients.items():
@@ -147,7 +147,7 @@ def test_a_signal_stops_the_probe(tmp_path, tcp_emulator):
     out = tmp_path / "out"
     client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", tcp_emulator.where, "--out", out),
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                              env=clock_env())  # fmt: skip
+                              env=clock_env(PROBE_RATE))  # fmt: skip
     end = time.monotonic() + 10
     while not (out / "eight" / "probe").exists() and time.monotonic() < end:
         time.sleep(0.05)
@@ -166,7 +166,7 @@ def test_a_signal_stops_the_probe(tmp_path, tcp_emulator):
 
 def test_leaving_the_area_stops_the_probe(tmp_path, tcp_emulator):
     r = run_afvsc("probe", EIGHT, "--port", tcp_emulator.where, "--schedule", "translation-steps",
-                  "--max-distance", 0.2, "--out", tmp_path / "o")  # fmt: skip
+                  "--max-distance", 0.2, "--out", tmp_path / "o", rate=PROBE_RATE)  # fmt: skip
     lines = tcp_emulator.lines_after_close()
     assert r.returncode == 1, r.stderr
     assert "farther than --max-distance 0.2 m" in r.stderr and len(r.stderr.splitlines()) == 1
@@ -181,10 +181,10 @@ def test_leaving_the_area_stops_the_probe(tmp_path, tcp_emulator):
 
 def test_a_lost_link_ends_the_probe(tmp_path):
     out = tmp_path / "out"
-    with emulator(tmp_path, "--pty") as emu:
+    with emulator(tmp_path, "--pty", rate=PROBE_RATE) as emu:
         client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  env=clock_env())  # fmt: skip
+                                  env=clock_env(PROBE_RATE))  # fmt: skip
         end = time.monotonic() + 10
         while not (out / "eight" / "probe").exists() and time.monotonic() < end:
             time.sleep(0.05)
