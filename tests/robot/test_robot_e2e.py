@@ -239,7 +239,7 @@ def test_tracking_error_bound_aborts(tmp_path, tcp_emulator):
     )
 
 
-def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
+def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path, tcp_emulator):
     """A TCP proxy that corrupts every 7th robot packet and adds junk between packets."""
     packets = [0]
 
@@ -250,7 +250,7 @@ def test_garbage_and_bad_checksums_in_the_stream_are_survived(tmp_path):
             out[-1] ^= 0xFF
         return b"\x00junk\xfa\xfb\x09" + bytes(out)
 
-    with emulator(tmp_path, "--tcp", "0") as emu, proxy(emu.where, corrupt) as url:
+    with proxy(tcp_emulator.where, corrupt) as url:
         r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr
     summary, _, _ = check_run_folder(robot_run(tmp_path / "o"))

@@ -5,7 +5,8 @@ floods the link. Each ends with STOP (repeated), ENABLE 0 and CLOSE as the robot
 On the tests' fast clock (robot_helpers.FAST), the emulator and the client alike, except the
 floods: the flood guard counts what arrives per second of the client's clock, and on a fast
 clock a client held off the CPU for a moment reads a whole flood window at once, before its
-first row (on the wall clock the rows come first, as on a robot)."""
+first row (on the wall clock the rows come first, as on a robot). The floods share one
+emulator on the wall clock (`tcp_emulator`), each behind its own proxy."""
 
 import pytest
 from robot_helpers import (
@@ -15,11 +16,14 @@ from robot_helpers import (
     proxy,
     run_afvsc,
     stop_sequence,
+    tcp_emulator_fixtures,
 )
 
 from afvsc_cli.robot.client import MAX_REST_WAIT, REST_WAIT_FACTOR, REST_WAIT_MARGIN, rest_wait
 from afvsc_cli.robot.control_loop import FloodGuard
 from afvsc_cli.robot.protocol.codec import SIP_IDS, Packet, frame
+
+shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures(rate=1)  # for the floods
 
 
 def _is_sip(raw: bytes) -> bool:
@@ -98,10 +102,10 @@ def _oversized_headers(raw: bytes) -> bytes:  # a count byte beyond any packet's
     ],
     ids=["sip-flood", "endless-data", "oversized-packets"],
 )
-def test_a_flooding_peer_is_counted_and_stopped(tmp_path, transform, reason):
-    with emulator(tmp_path, "--tcp", "0", rate=1) as emu, proxy(emu.where, transform) as url:
+def test_a_flooding_peer_is_counted_and_stopped(tmp_path, tcp_emulator, transform, reason):
+    with proxy(tcp_emulator.where, transform) as url:
         r = run_afvsc("run-robot", EIGHT, "--port", url, "--duration", 3, "--out", tmp_path / "o", rate=1)  # fmt: skip
-        stop_sequence(emu.lines_after_close())
+        stop_sequence(tcp_emulator.lines_after_close())
     summary, _, _ = check_run_folder(next((tmp_path / "o").rglob("summary.json")).parent)
     assert summary["stopped_at_rest"] is True
     if reason is None:  # bad packets at the SIP rate: survived, every one counted
