@@ -15,6 +15,7 @@ import json
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -143,15 +144,19 @@ def test_chatter_alone_over_tcp(probes):
     assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
 
 
-def test_a_signal_stops_the_probe(tmp_path, tcp_emulator):
-    out = tmp_path / "out"
-    client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", tcp_emulator.where, "--out", out),
+def _started_probe(port: str, out: Path) -> tuple[subprocess.Popen[str], Path]:
+    """`afvsc probe` on port, once its run folder exists: the process and its CSV."""
+    client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", port, "--out", out),
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                               env=clock_env(PROBE_RATE))  # fmt: skip
     end = time.monotonic() + 10
     while not (out / "eight" / "probe").exists() and time.monotonic() < end:
         time.sleep(0.05)
-    csv = only_folder(out) / "timeseries.csv"
+    return client, only_folder(out) / "timeseries.csv"
+
+
+def test_a_signal_stops_the_probe(tmp_path, tcp_emulator):
+    client, csv = _started_probe(tcp_emulator.where, tmp_path / "out")
     wait_for_rows(csv, 15)
     client.send_signal(signal.SIGINT)
     _, err = client.communicate(timeout=15)
@@ -180,19 +185,13 @@ def test_leaving_the_area_stops_the_probe(tmp_path, tcp_emulator):
 
 
 def test_a_lost_link_ends_the_probe(tmp_path):
-    out = tmp_path / "out"
     with emulator(tmp_path, "--pty", rate=PROBE_RATE) as emu:
-        client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  env=clock_env(PROBE_RATE))  # fmt: skip
-        end = time.monotonic() + 10
-        while not (out / "eight" / "probe").exists() and time.monotonic() < end:
-            time.sleep(0.05)
-        wait_for_rows(only_folder(out) / "timeseries.csv", 8)
+        client, csv = _started_probe(emu.where, tmp_path / "out")
+        wait_for_rows(csv, 8)
         emu.proc.kill()
         _, err = client.communicate(timeout=15)
     assert client.returncode == 1 and "link lost" in err and "Traceback" not in err, err
-    summary, _ = read_probe(only_folder(out))
+    summary, _ = read_probe(csv.parent)
     assert summary["status"] == "aborted" and summary["steps"] >= 8
 
 
