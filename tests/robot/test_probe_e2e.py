@@ -1,20 +1,21 @@
 """`afvsc probe` against `afvsc emulate-robot` over a real pty and over TCP loopback: the
 run folder `afvsc identify` reads, the commands as the robot received them, every stop path.
 
-Every probe here runs on a fast clock, emulator and client alike: what is checked is the
-schedule sent, the log matching what the robot received and the drive's response (caps,
-steps, rest), none of which needs the wall clock. The short runs take the tests' FAST rate;
-the whole schedule (52 s of probe) and the chatter run beside it take WHOLE_RATE. A client or emulator held off the CPU
-reads or sends the SIPs it missed at once, and over the 2 s window the client measures the
-SIP rate on, half a second of SIPs arriving together is refused as too many (a loaded
-machine did that to both at FAST: 12.9 and 14.7 SIPs/s, the limit 12.5). That half
-second is a pause of 0.1 s of wall clock at FAST, 0.25 s at WHOLE_RATE. The real-time
+Every probe here runs on a clock PROBE_RATE times the wall clock, emulator and client alike:
+what is checked is the schedule sent, the log matching what the robot received and the
+drive's response (caps, steps, rest), none of which needs the wall clock. Not the tests'
+FAST rate: a client or emulator held off the CPU reads or sends the SIPs it missed at once,
+and over the 2 s window the client measures the SIP rate on, half a second of SIPs arriving
+together is refused as too many (a loaded machine did that to the whole schedule, the
+chatter and the translation steps at FAST: 12.7 to 14.7 SIPs/s, the limit 12.5). That half
+second is a pause of 0.1 s of wall clock at FAST, 0.25 s at PROBE_RATE. The real-time
 end-to-end case is run-robot's (test_robot_e2e.py, ten_second_runs)."""
 
 import json
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -33,8 +34,8 @@ from robot_helpers import (
 from afvsc_cli.robot.excitation import PARTS
 from afvsc_cli.robot.probe import probe_dir
 
-shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures()
-WHOLE_RATE = 2.0  # the clock of the probes fixture's runs (see above)
+PROBE_RATE = 2.0  # the clock of every probe here (see above)
+shared_tcp_emulator, tcp_emulator = tcp_emulator_fixtures(PROBE_RATE)
 # what `afvsc identify` reads (the agreed probe format)
 REQUIRED = ("t", "cmd_vel_mm_s", "cmd_rvel_deg_s", "x_mm", "y_mm", "th_rad", "lvel_mm_s",
             "rvel_mm_s", "v", "omega", "v_sent", "omega_sent")  # fmt: skip
@@ -69,13 +70,13 @@ def probes(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
     specs = {"pty": (tmp / "p", ("--pty", "--preset", "powerbot")), "tcp": (tmp / "t", ("--tcp", "0"))}  # fmt: skip
-    with emulators(specs, rate=WHOLE_RATE) as emus:
+    with emulators(specs, rate=PROBE_RATE) as emus:
         clients = {
             kind: (emus[kind], subprocess.Popen(
                 afvsc_cmd("probe", EIGHT, "--port", emus[kind].where, "--seed", seed, *extra,
                           "--out", tmp / kind),
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                env=clock_env(WHOLE_RATE)))
+                env=clock_env(PROBE_RATE)))
             for kind, seed, extra in (("pty", 3, ()), ("tcp", 5, ("--schedule", "chatter")))
         }  # fmt: skip
         for kind, (_, proc) in clients.items():
@@ -143,15 +144,19 @@ def test_chatter_alone_over_tcp(probes):
     assert r["lines"][-3:] == ["STOP", "ENABLE 0", "CLOSE 1"]
 
 
-def test_a_signal_stops_the_probe(tmp_path, tcp_emulator):
-    out = tmp_path / "out"
-    client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", tcp_emulator.where, "--out", out),
+def _started_probe(port: str, out: Path) -> tuple[subprocess.Popen[str], Path]:
+    """`afvsc probe` on port, once its run folder exists: the process and its CSV."""
+    client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", port, "--out", out),
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                              env=clock_env())  # fmt: skip
+                              env=clock_env(PROBE_RATE))  # fmt: skip
     end = time.monotonic() + 10
     while not (out / "eight" / "probe").exists() and time.monotonic() < end:
         time.sleep(0.05)
-    csv = only_folder(out) / "timeseries.csv"
+    return client, only_folder(out) / "timeseries.csv"
+
+
+def test_a_signal_stops_the_probe(tmp_path, tcp_emulator):
+    client, csv = _started_probe(tcp_emulator.where, tmp_path / "out")
     wait_for_rows(csv, 15)
     client.send_signal(signal.SIGINT)
     _, err = client.communicate(timeout=15)
@@ -166,7 +171,7 @@ def test_a_signal_stops_the_probe(tmp_path, tcp_emulator):
 
 def test_leaving_the_area_stops_the_probe(tmp_path, tcp_emulator):
     r = run_afvsc("probe", EIGHT, "--port", tcp_emulator.where, "--schedule", "translation-steps",
-                  "--max-distance", 0.2, "--out", tmp_path / "o")  # fmt: skip
+                  "--max-distance", 0.2, "--out", tmp_path / "o", rate=PROBE_RATE)  # fmt: skip
     lines = tcp_emulator.lines_after_close()
     assert r.returncode == 1, r.stderr
     assert "farther than --max-distance 0.2 m" in r.stderr and len(r.stderr.splitlines()) == 1
@@ -180,19 +185,13 @@ def test_leaving_the_area_stops_the_probe(tmp_path, tcp_emulator):
 
 
 def test_a_lost_link_ends_the_probe(tmp_path):
-    out = tmp_path / "out"
-    with emulator(tmp_path, "--pty") as emu:
-        client = subprocess.Popen(afvsc_cmd("probe", EIGHT, "--port", emu.where, "--out", out),
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  env=clock_env())  # fmt: skip
-        end = time.monotonic() + 10
-        while not (out / "eight" / "probe").exists() and time.monotonic() < end:
-            time.sleep(0.05)
-        wait_for_rows(only_folder(out) / "timeseries.csv", 8)
+    with emulator(tmp_path, "--pty", rate=PROBE_RATE) as emu:
+        client, csv = _started_probe(emu.where, tmp_path / "out")
+        wait_for_rows(csv, 8)
         emu.proc.kill()
         _, err = client.communicate(timeout=15)
     assert client.returncode == 1 and "link lost" in err and "Traceback" not in err, err
-    summary, _ = read_probe(only_folder(out))
+    summary, _ = read_probe(csv.parent)
     assert summary["status"] == "aborted" and summary["steps"] >= 8
 
 
