@@ -1,15 +1,17 @@
 """`afvsc probe` against `afvsc emulate-robot` over a real pty and over TCP loopback: the
 run folder `afvsc identify` reads, the commands as the robot received them, every stop path.
 
-Every probe here runs on a clock PROBE_RATE times the wall clock, emulator and client alike:
-what is checked is the schedule sent, the log matching what the robot received and the
-drive's response (caps, steps, rest), none of which needs the wall clock. Not the tests'
-FAST rate: a client or emulator held off the CPU reads or sends the SIPs it missed at once,
-and over the 2 s window the client measures the SIP rate on, half a second of SIPs arriving
-together is refused as too many (a loaded machine did that to the whole schedule, the
-chatter and the translation steps at FAST: 12.7 to 14.7 SIPs/s, the limit 12.5). That half
-second is a pause of 0.1 s of wall clock at FAST, 0.25 s at PROBE_RATE. The real-time
-end-to-end case is run-robot's (test_robot_e2e.py, ten_second_runs)."""
+The whole schedule (52 s) and the chatter beside it keep the wall clock; the short probes
+run on a clock PROBE_RATE times faster, emulator and client alike. What is checked is the
+schedule sent, the log matching what the robot received and the drive's response (caps,
+steps, rest), none of which needs the wall clock, but a client or emulator held off the
+CPU reads or sends the SIPs it missed at once, and over the 2 s window the client measures
+the SIP rate on, half a second of SIPs arriving together is refused as too many. That half
+second is a pause of 0.1 s of wall clock at the tests' FAST rate (a loaded machine refused
+the chatter and the translation steps so: 12.7 to 14.7 SIPs/s, the limit 12.5), 0.25 s at
+PROBE_RATE (it refused the whole schedule so in two loaded runs of three), 0.5 s on the
+wall clock. The short probes last 2 s at most: the rate is measured in them a few times
+at most (once 1.8 s of SIPs are in)."""
 
 import json
 import signal
@@ -64,19 +66,19 @@ def sent(lines, name):
 
 @pytest.fixture(scope="module")
 def probes(tmp_path_factory):
-    """The whole schedule over a pty and the chatter alone over TCP, both at once. The whole
-    schedule runs on the physical drive (preset powerbot): its random part retraces its path
-    only where reversals are handled alike both ways (not on AMRISim's rule)."""
+    """The whole schedule over a pty and the chatter alone over TCP, both at once, on the
+    wall clock. The whole schedule runs on the physical drive (preset powerbot): its random
+    part retraces its path only where reversals are handled alike both ways (not on
+    AMRISim's rule)."""
     tmp = tmp_path_factory.mktemp("probe")
     runs = {}
     specs = {"pty": (tmp / "p", ("--pty", "--preset", "powerbot")), "tcp": (tmp / "t", ("--tcp", "0"))}  # fmt: skip
-    with emulators(specs, rate=PROBE_RATE) as emus:
+    with emulators(specs, rate=1) as emus:
         clients = {
             kind: (emus[kind], subprocess.Popen(
                 afvsc_cmd("probe", EIGHT, "--port", emus[kind].where, "--seed", seed, *extra,
                           "--out", tmp / kind),
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                env=clock_env(PROBE_RATE)))
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=clock_env(1)))
             for kind, seed, extra in (("pty", 3, ()), ("tcp", 5, ("--schedule", "chatter")))
         }  # fmt: skip
         for kind, (_, proc) in clients.items():
