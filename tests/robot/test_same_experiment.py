@@ -27,32 +27,56 @@ def _popen(*args: object) -> subprocess.Popen[str]:
     )  # fmt: skip
 
 
+ATTEMPTS = 3  # a configuration's laps are run again when a lap shows a disturbed wall clock
+SIP_RATE = 10.0  # the emulator's SIPs per second on an undisturbed wall clock
+SIP_RATE_SLACK = 0.005  # one SIP missed or bunched in a 10 s lap moves the rate by 1%
+
+
+def _undisturbed(summary: dict) -> bool:
+    """The lap kept the wall clock: its SIPs came at the emulator's rate (a pause of the
+    machine shows as SIPs arriving late or bunched, and a row lost to it is no model error)."""
+    return abs(summary["sip_rate_hz"] - SIP_RATE) <= SIP_RATE_SLACK * SIP_RATE
+
+
 @pytest.fixture(scope="module")
 def laps(tmp_path_factory):
-    """Per config: the robot laps' exit codes, the emulator's log of the pty lap, and the
-    folders of the robot and the simulated runs."""
+    """Per config: the robot laps' exit codes, the emulator's log of the pty lap, the folder
+    of the robot runs, the attempts it took; and the folder of the simulated runs. A config's
+    laps are run again (up to ATTEMPTS times) only when a lap's own SIP rate shows that the
+    machine did not keep the wall clock; a lap that kept it and differs from simulate fails."""
     tmp = tmp_path_factory.mktemp("same")
-    ended, lines = {}, {}
+    ended, lines, robot, attempts = {}, {}, {}, {}
     for config in CONFIGS:
-        name, d = config.stem, tmp / config.stem
-        specs = {"p": (d / "p", ("--pty", "--config", str(config))),
-                 "t": (d / "t", ("--tcp", "0", "--config", str(config)))}  # fmt: skip
-        with emulators(specs, rate=1) as emus:
-            robots = {
-                link: _popen("run-robot", config, "--port", emu.where, "--controller",
-                             CONTROLLERS[link], "--duration", SECONDS, "--out", tmp / "robot")
-                for link, emu in emus.items()
-            }  # fmt: skip
-            for link, proc in robots.items():
-                _, err = proc.communicate(timeout=60)
-                assert proc.returncode in (0, 1), err  # 1: the run ended at a bound
-                ended[name, CONTROLLERS[link]] = proc.returncode
-            lines[name] = emus["p"].lines_after_close()
+        name = config.stem
+        rates = []
+        for attempt in range(1, ATTEMPTS + 1):
+            d = tmp / name / f"attempt{attempt}"
+            specs = {"p": (d / "p", ("--pty", "--config", str(config))),
+                     "t": (d / "t", ("--tcp", "0", "--config", str(config)))}  # fmt: skip
+            with emulators(specs, rate=1) as emus:
+                robots = {
+                    link: _popen("run-robot", config, "--port", emu.where, "--controller",
+                                 CONTROLLERS[link], "--duration", SECONDS, "--out", d / "robot")
+                    for link, emu in emus.items()
+                }  # fmt: skip
+                for link, proc in robots.items():
+                    _, err = proc.communicate(timeout=60)
+                    assert proc.returncode in (0, 1), err  # 1: the run ended at a bound
+                    ended[name, CONTROLLERS[link]] = proc.returncode
+                lines[name] = emus["p"].lines_after_close()
+            summaries = [json.loads(p.read_text()) for p in (d / "robot").rglob("summary.json")]
+            rates.append([round(s["sip_rate_hz"], 3) for s in summaries])
+            if len(summaries) == len(CONTROLLERS) and all(map(_undisturbed, summaries)):
+                break
+        else:
+            pytest.fail(f"{name}: no attempt kept the wall clock (SIP rates {rates} per s)")
+        robot[name], attempts[name] = d / "robot", attempt
     sims = [_popen("simulate", c, "--duration", SECONDS, "--out", tmp / "sim") for c in CONFIGS]
     for proc in sims:
         _, err = proc.communicate(timeout=60)
         assert proc.returncode == 0, err
-    return {"ended": ended, "lines": lines, "robot": tmp / "robot", "sim": tmp / "sim"}
+    return {"ended": ended, "lines": lines, "robot": robot, "attempts": attempts,
+            "sim": tmp / "sim"}  # fmt: skip
 
 
 @pytest.mark.slow
@@ -60,7 +84,7 @@ def laps(tmp_path_factory):
 def test_simulate_and_run_robot_agree(laps, config):
     name = config.stem
     for ctrl in CONTROLLERS.values():
-        (robot_run,) = (laps["robot"] / name / "robot" / ctrl).iterdir()  # time-stamped
+        (robot_run,) = (laps["robot"][name] / name / "robot" / ctrl).iterdir()  # time-stamped
         robot = json.loads((robot_run / "summary.json").read_text())
         sim_run = laps["sim"] / name / "realistic" / ctrl
         sim = json.loads((sim_run / "summary.json").read_text())
