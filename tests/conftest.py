@@ -22,6 +22,12 @@ for _number, _handler in (
         signal.signal(_number, _handler)
 
 
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
+    """`-n auto`: one worker per CPU and one more, since the real-time robot tests mostly wait
+    (on 2 idle cores the suite takes about 4 minutes this way, 4.6 with one per CPU)."""
+    return (os.cpu_count() or 1) + 1
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Ready the suite for pytest-xdist's `--dist loadgroup` (pyproject.toml's addopts).
 
