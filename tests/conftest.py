@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import compileall
 import os
 import signal
 from pathlib import Path
@@ -20,6 +21,14 @@ for _number, _handler in (
 ):
     if signal.getsignal(_number) == signal.SIG_IGN:
         signal.signal(_number, _handler)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Compile the package once before the workers start: the tests start the CLI a few
+    hundred times, and under PYTHONDONTWRITEBYTECODE each start would compile every module
+    it imports again (about 0.1 s of CPU each)."""
+    if not hasattr(config, "workerinput"):  # the controller (or the one process), not a worker
+        compileall.compile_dir(ROOT / "afvsc_cli", quiet=1)
 
 
 def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
