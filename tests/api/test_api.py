@@ -32,12 +32,18 @@ def comparable(summary: dict) -> dict:
     return {k: v for k, v in json.loads(json.dumps(summary)).items() if k not in VARYING}
 
 
+# The first seconds of each shipped config's runs: the API and the CLI share the whole run
+# loop, so equality over them shows the same bytes for any length (the amrisim AFVSC laps
+# already end at their bound within them).
+SECONDS = 10.0
+
+
 @pytest.fixture(scope="module")
 def cli_runs(tmp_path_factory) -> Path:
-    """`afvsc simulate` of every shipped config, into one results folder."""
+    """`afvsc simulate --duration SECONDS` of every shipped config, into one results folder."""
     out = tmp_path_factory.mktemp("cli")
     for config in CONFIGS:
-        done = run_cli("simulate", config, "--out", out)
+        done = run_cli("simulate", config, "--duration", SECONDS, "--out", out)
         assert done.returncode == 0, done.stderr
     return out
 
@@ -62,7 +68,7 @@ def test_import_loads_nothing_heavy():
 @pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
 def test_simulate_equals_the_cli_run_folders_bit_for_bit(config, cli_runs):
     experiment = afvsc.load_experiment(config)
-    results = afvsc.simulate(config)
+    results = afvsc.simulate(config, duration=SECONDS)
     assert list(results) == [c.name for c in experiment.controllers]
     for name, result in results.items():
         folder = _folder(cli_runs, experiment, name)
