@@ -21,7 +21,7 @@ from ..config import Experiment
 from ..control.registry import build_controller
 from ..errors import SimulationError
 from ..model.command_link import CommandLink
-from ..model.command_timing import draw_timing
+from ..model.command_timing import CycleTiming, draw_timing
 from ..model.disturbances import step_disturbances
 from ..model.firmware import SimulatedFirmware
 from ..model.plant import build_plant
@@ -143,17 +143,35 @@ def _drive(e: Experiment, grid: Grid, ref: SampledReference) -> tuple[Drive, dic
         return IdealDrive(plant, plant.initial_state(*start), grid, dist, SCALAR), {}
     fw = SimulatedFirmware(e.robot, e.applied_firmware, e.disturbances)
     steps, step_dt = fw.steps_per_cycle(grid.substeps, grid.dt, grid.control_period)
-    timing = draw_timing(
-        e.realistic.firmware.timing, e.disturbances.seed, grid.cycles, steps, grid.delay
-    )
+    timing = _draw_timing(e, grid, steps)
     odometry = e.realistic.firmware.odometry
     dist = step_disturbances(e.disturbances, grid.cycles * steps, step_dt, odometry)
     drive = RealisticDrive(
         fw, fw.loop, CommandLink.from_experiment(e), fw.initial_state(*start), grid,
         timing.late.tolist(), timing.switch.tolist(), dist, (0.0, 0.0), SCALAR,
     )  # fmt: skip
-    drawn = {
+    return drive, _timing_summary(timing)
+
+
+def _draw_timing(e: Experiment, grid: Grid, steps: int) -> CycleTiming:
+    return draw_timing(
+        e.realistic.firmware.timing, e.disturbances.seed, grid.cycles, steps, grid.delay
+    )
+
+
+def _timing_summary(timing: CycleTiming) -> dict[str, Any]:
+    return {
         "timing_phase_start": float(timing.phase[0]),
         "timing_late_share": float(timing.late.mean()),
     }
-    return drive, drawn
+
+
+def drawn_summary(e: Experiment) -> dict[str, Any]:
+    """What summary.json records of a run's draws, from its experiment alone (for a run the
+    batch engine computed): the same fields `simulate` adds."""
+    grid = Grid.of(e)
+    if not grid.realistic:
+        return {}
+    fw = SimulatedFirmware(e.robot, e.applied_firmware, e.disturbances)
+    steps, _ = fw.steps_per_cycle(grid.substeps, grid.dt, grid.control_period)
+    return _timing_summary(_draw_timing(e, grid, steps))

@@ -24,7 +24,8 @@ from ..sim.run_folders import (
     summary_document,
     write_run,
 )
-from ..sim.summary import ended_summary
+from ..sim.simulator import drawn_summary
+from ..sim.summary import ended_summary, run_summary
 from ..statistics import wilson_interval
 from ..version import __version__
 from .executors import RUN_METRICS, Outcome
@@ -306,15 +307,11 @@ class SweepFolder:
         (runs/<folder>/)."""
         if o.data is None or o.columns is None:
             return
-        s = v.experiment.sampling
         ended_at = o.metrics.get("ended_at", math.nan)
-        metrics = {
-            **{k: x for k, x in o.metrics.items() if k != "ended_at"},
+        metrics = {  # what `afvsc simulate` of the run's config.yaml writes, and the engine
+            **run_summary(v.experiment, o.columns, o.data, o.wall_time),
+            **drawn_summary(v.experiment),
             **(ended_summary(Bounds.name, ended_at, o.message) if o.status == "aborted" else {}),
-            "steps": len(o.data),
-            "dt": s.dt,
-            "duration": s.dt * len(o.data),
-            "wall_time_s": o.wall_time,
             "engine": o.engine,
         }
         doc = summary_document(v.experiment, metrics, o.status)

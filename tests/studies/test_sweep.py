@@ -248,6 +248,37 @@ def test_a_runs_seed_drives_its_noise(tmp_path):
     assert "SeedSequence" in yaml.safe_load((folder / "sweep.yaml").read_text())["seed_rule"]
 
 
+@pytest.mark.parametrize("engine", ["batch", "single"])
+def test_a_kept_run_has_the_summary_simulate_writes_for_its_config(tmp_path, engine):
+    """Realistic scenario: a row spans the control period, not dt; the lap drawn by each seed,
+    and AFVSC's laps ended at the bound, as `afvsc simulate` of the kept config.yaml gives."""
+    from afvsc_cli.sim.run_folders import summary_document
+
+    r = afvsc("sweep", CONFIGS / "eight-realistic.yaml", "--seeds", "2", "--duration", "6",
+              "--engine", engine, "--keep-runs", "--name", "k", "--out", tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    runs = sorted((tmp_path / "eight" / "sweep" / "k" / "runs").iterdir())
+    statuses = []
+    for run in runs:
+        kept = json.loads((run / "summary.json").read_text())
+        experiment = load_experiment(run / "config.yaml")
+        result = simulate(experiment)
+        single = json.loads(
+            json.dumps(summary_document(experiment, result.summary(), result.status))
+        )
+        assert set(kept) == {*single, "engine"} and kept["engine"] == engine
+        assert kept["duration"] == pytest.approx(
+            6.0 if result.status == "completed" else result.data[-1, 0] + experiment.control_period
+        )
+        for key, value in single.items():
+            if key != "wall_time_s":
+                assert kept[key] == (
+                    pytest.approx(value, abs=1e-9, rel=0) if isinstance(value, float) else value
+                ), (run.name, key)
+        statuses.append(kept["status"])
+    assert len(runs) == 4 and "completed" in statuses
+
+
 def test_grid_values_fields_of_other_controllers_and_names_read_right(tmp_path):
     r = afvsc("sweep", EIGHT, "--set", "controllers[afvsc].k[0]=0.05:0.25:5", "--duration", "1",
               "--out", tmp_path)  # fmt: skip
