@@ -85,3 +85,15 @@ def test_every_subpackage_says_what_lives_there() -> None:
 def test_the_layer_check_reads_relative_imports(tmp_path: Path) -> None:
     assert "afvsc_cli.model.plant" in _imports(PACKAGE / "model" / "firmware.py")
     assert _folder("afvsc_cli.sim") == "sim" and _folder("afvsc_cli.errors") == ""
+
+
+def test_the_installed_version_is_the_package_s_own() -> None:
+    """pyproject.toml reads the version from afvsc_cli/version.py: one home for it."""
+    import tomllib
+    from importlib.metadata import version
+
+    from afvsc_cli.version import __version__
+
+    project = tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())["project"]
+    assert "version" not in project and "version" in project["dynamic"]
+    assert version("afvsc") == __version__

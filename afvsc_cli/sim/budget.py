@@ -16,6 +16,8 @@ import math
 from ..config import Experiment
 from ..control.registry import build_controller
 from ..errors import ConfigError
+from ..model.plant import Dynamic
+from .rows import COLUMNS, REALISTIC_COLUMNS
 
 RUN_BUDGET = 2_000_000_000  # bytes one run may hold
 SERIES_CHUNK_BUDGET = 250_000_000  # bytes of kept series per batch chunk (--keep-runs)
@@ -23,9 +25,9 @@ MAX_STUDY_RUNS = 200_000  # runs of one sweep or tune: each keeps its experiment
 BYTES_PER_VALUE = 48
 BYTES_PER_ROW = 300
 BYTES_PER_STEP_DISTURBANCE = 320
-# the columns every run has (rows.COLUMNS) plus at most the plant's and the
+# the columns every run has, plus at most the plant's (the dynamic one's torques) and the
 # realistic scenario's; the controller's own are counted from the controller
-BASE_COLUMNS = 25 + 2 + 9
+BASE_COLUMNS = len(COLUMNS) + len(Dynamic.extra_columns) + len(REALISTIC_COLUMNS)
 
 
 def step_disturbances_active(e: Experiment) -> bool:
