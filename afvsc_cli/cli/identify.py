@@ -20,7 +20,8 @@ from ..config import (
     load_experiment,
     parse_experiment,
 )
-from ..errors import ConfigError, OutputError
+from ..config.robot_defaults import known_model
+from ..errors import ConfigError, OutputError, ProtocolError
 from ..model.identification import (
     AXIS_PARAMS,
     FitResult,
@@ -33,6 +34,7 @@ from ..model.identification import (
     velocity_handling,
 )
 from ..robot.run_log import read_velocity_log
+from ..robot_models import robot_model
 from ..sim.run_folders import write_text_atomic
 from .error_exit import reports_errors
 from .options import check_preset
@@ -102,6 +104,14 @@ def identify_command(
         str | None,
         typer.Option("--preset", help="starting model: amrisim or powerbot (default: the run's)"),
     ] = None,
+    model: Annotated[
+        str | None,
+        typer.Option(
+            "--model",
+            help="the robot model of runs without a config.yaml (probe CSV files; default "
+            "powerbot): its wheel separation and starting caps and ramps",
+        ),
+    ] = None,
     out: Annotated[
         Path | None,
         typer.Option("--out", help="write a whole config (realistic scenario) with the fit"),
@@ -137,20 +147,31 @@ def identify_command(
     per-run timing with the spread's fit against the runs, and a config fragment (or write a
     config with --out)."""
     check_preset(preset)
+    if model is not None:
+        try:
+            model = robot_model(model).subclass
+        except ProtocolError as exc:
+            raise ConfigError(f"--model: {exc}") from None
     if out is not None and out.exists() and not force:
         raise OutputError(f"--out {out}: exists already (use --force to replace it)")
     if config_file is not None and out is None:
         raise ConfigError("--config: only with --out (the experiment the fit is written into)")
     into = None if config_file is None else load_experiment(config_file).as_dict()
+    if into is not None and model is not None:
+        theirs = into["robot"]["model"]
+        if getattr(known_model(theirs), "subclass", None) != model:
+            raise ConfigError(
+                f"--config {config_file}: robot.model {theirs!r}, not --model {model}"
+            )
     if replay_timing and len(runs) != 1:
         raise ConfigError(f"--replay-timing: takes exactly one run ({len(runs)} given)")
     logs, configs = [], []
     for path in runs:
-        log, config = read_velocity_log(path)
+        log, config = read_velocity_log(path, model)
         logs.append(log)
         configs.append(config)
     base = next((c for c in configs if c is not None), None)
-    start_fw, start_delay = _start(base, preset)
+    start_fw, start_delay = _start(base, preset, model)
     console = Console(width=110)
     if start_fw.drive == "dynamic":
         console.print(
@@ -170,9 +191,10 @@ def identify_command(
     if out is None:
         print(yaml.safe_dump(fragment, sort_keys=False), end="")
         return
-    whole = _merge(
-        into or base or {"name": "identified", "controllers": PAPER_CONTROLLERS}, fragment
-    )
+    bare: dict[str, Any] = {"name": "identified", "controllers": PAPER_CONTROLLERS}
+    if model is not None:
+        bare["robot"] = {"model": model}
+    whole = _merge(into or base or bare, fragment)
     whole = {k: v for k, v in whole.items() if k not in ("sweep", "tune")}
     whole["scenario"] = "realistic"
     experiment = parse_experiment(whole, f"--out {out}")
@@ -267,12 +289,18 @@ def _print_timing(
     )
 
 
-def _start(config: dict[str, Any] | None, preset: str | None) -> tuple[Firmware, int]:
-    """The starting model: --preset, else the run's own firmware section, else amrisim."""
-    if preset is not None:  # on the run's robot model
+def _start(
+    config: dict[str, Any] | None, preset: str | None, model: str | None = None
+) -> tuple[Firmware, int]:
+    """The starting model: --preset, else the run's own firmware section, else amrisim; on
+    the run's robot model, else `model`'s, else the PowerBot's."""
+    if preset is not None or config is None:
         robot = (config or {}).get("robot")
-        model = robot.get("model") if isinstance(robot, dict) else None
-        return firmware_for(model if isinstance(model, str) else "powerbot", preset), 1
+        own = robot.get("model") if isinstance(robot, dict) else None
+        on = own if isinstance(own, str) else model
+        if preset is None and on is None:
+            return Firmware(), 1
+        return firmware_for(on or "powerbot", preset or "amrisim"), 1
     if config is not None:
         section = ((config.get("realistic") or {}).get("firmware")) or {}
         delay = (config.get("sampling") or {}).get("command_delay")
@@ -281,4 +309,3 @@ def _start(config: dict[str, Any] | None, preset: str | None) -> tuple[Firmware,
         except Exception:  # an older or foreign firmware section: start from the preset
             fw = Firmware()
         return fw, int(delay) if isinstance(delay, int) else 1
-    return Firmware(), 1

@@ -140,10 +140,12 @@ def _sent_accelerations(config: dict[str, Any]) -> dict[str, float]:
     return out
 
 
-def read_velocity_log(path: Path) -> tuple[Log, dict[str, Any] | None]:
+def read_velocity_log(path: Path, model: str | None = None) -> tuple[Log, dict[str, Any] | None]:
     """A run for identification: a run folder (timeseries.csv, config.yaml) of `run-robot`
-    or `probe`, or a probe CSV (its SETA/SETRA from a settings.yaml beside it). Returns the
-    log and the run's config (as plain YAML) if it has one."""
+    or `probe`, or a probe CSV (its SETA/SETRA from a settings.yaml beside it). The robot
+    model is the run's config.yaml's, else `model`, else the PowerBot; a config that names
+    another model than `model` is refused. Returns the log and the run's config (as plain
+    YAML) if it has one."""
     config: dict[str, Any] | None = None
     if path.is_dir():
         csv_path, cfg_path = path / "timeseries.csv", path / "config.yaml"
@@ -168,13 +170,17 @@ def read_velocity_log(path: Path) -> tuple[Log, dict[str, Any] | None]:
         sent = _sent_accelerations({"robot_settings": entry})
     else:
         raise ConfigError(f"{path}: no such run folder or file")
-    model = "powerbot"
+    own = None
     if config and isinstance(config.get("robot"), dict):
-        model = str(config["robot"].get("model", model))
+        own = config["robot"].get("model")
     try:
-        factors = model_factors(model)
+        factors = model_factors(str(own or model or "powerbot"))
     except ProtocolError as exc:
         raise ConfigError(f"{path}: robot.model: {exc}") from None
+    if own is not None and model is not None and factors is not model_factors(model):
+        raise ConfigError(
+            f"{path}: a run of robot.model {own!r} (its config.yaml), not of --model {model}"
+        )
     columns, data = _read_csv(csv_path)
     need_probe = ("cmd_vel", "cmd_rvel", "lvel", "rvel")
     need_run = ("v_sent", "omega_sent", "v", "omega")

@@ -4,10 +4,22 @@
 runs. In-process and on the emulator's own simulated time: no wall clock."""
 
 import csv
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
+import numpy as np
 import pytest
 
-from afvsc_cli.config import Experiment, FirmwareTiming, dump_experiment, firmware_for
+from afvsc_cli.config import (
+    Experiment,
+    FirmwareTiming,
+    dump_experiment,
+    firmware_for,
+    load_experiment,
+)
+from afvsc_cli.errors import ConfigError
 from afvsc_cli.model.identification import fit_kinematic
 from afvsc_cli.robot.emulator import SIP_PERIOD, EmulatedRobot
 from afvsc_cli.robot.excitation import PARTS, excitation
@@ -17,6 +29,7 @@ from afvsc_cli.robot.protocol.parser import PacketParser
 from afvsc_cli.robot.protocol.sip import decode_sip, model_factors
 from afvsc_cli.robot.run_log import read_velocity_log
 
+ROOT = Path(__file__).resolve().parents[2]
 COLUMNS = ("t", "cmd_vel", "cmd_rvel", "x_mm", "y_mm", "th_rad", "lvel", "rvel")
 KEYS = ("max_v", "max_omega", "trans_accel", "trans_decel", "rot_accel", "rot_decel")
 START_FACTOR = 1.35  # the fit starts 35% away from every value it must find
@@ -87,3 +100,42 @@ def test_probe_and_identify_recover_each_models_caps_and_ramps(tmp_path, model):
             continue
         assert fit.determined[key], key
         assert fit.fitted[key] == pytest.approx(getattr(truth, key), rel=0.05), key
+
+
+def _identify(*args):
+    cmd = [sys.executable, "-m", "afvsc_cli", "identify", *map(str, args)]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+
+
+def test_identify_model_reads_a_bare_csv_as_that_robot(tmp_path):
+    """A probe CSV without its config.yaml: `--model p3dx` reads its wheel speeds with the
+    P3-DX's wheel separation and starts from the P3-DX's caps and ramps; read as a PowerBot,
+    its rotation is off by the ratio of the two separations."""
+    run, truth = _probe(tmp_path, "p3dx")
+    bare = tmp_path / "p3dx.csv"
+    shutil.copy(run / "timeseries.csv", bare)
+    as_run, _ = read_velocity_log(run)
+    as_p3dx, config = read_velocity_log(bare, "p3dx")
+    as_powerbot, _ = read_velocity_log(bare)
+    assert config is None and np.array_equal(as_p3dx.omega, as_run.omega)
+    ratio = model_factors("p3dx").diff_conv / model_factors("powerbot").diff_conv
+    assert abs(ratio - 1) > 0.5
+    np.testing.assert_allclose(as_p3dx.omega, ratio * as_powerbot.omega, rtol=1e-12)
+    with pytest.raises(ConfigError, match=r"robot.model 'p3dx' \(its config.yaml\), not of --model powerbot"):  # fmt: skip
+        read_velocity_log(run, "powerbot")
+
+    r = _identify(bare, "--model", "p3dx", "--out", tmp_path / "fit.yaml")
+    assert r.returncode == 0, r.stderr
+    fitted = load_experiment(tmp_path / "fit.yaml")
+    assert fitted.robot.model == "p3dx"
+    assert fitted.robot.half_wheel_separation == model_factors("p3dx").half_wheel_separation
+    fw = fitted.realistic.firmware
+    for key in ("max_omega", "rot_accel", "rot_decel"):
+        assert getattr(fw, key) == pytest.approx(getattr(truth, key), rel=0.05), key
+
+    r = _identify(bare, "--model", "p3dz", "--out", tmp_path / "no.yaml")
+    assert r.returncode == 2 and r.stderr.startswith("afvsc: --model: unknown robot model 'p3dz'")
+    assert len(r.stderr.splitlines()) == 1 and not (tmp_path / "no.yaml").exists()
+    r = _identify(bare, "--model", "p3dx", "--config", ROOT / "configs" / "eight.yaml", "--out", tmp_path / "no.yaml")  # fmt: skip
+    assert r.returncode == 2, r.stderr
+    assert r.stderr == f"afvsc: --config {ROOT / 'configs' / 'eight.yaml'}: robot.model 'powerbot', not --model p3dx\n"  # fmt: skip
