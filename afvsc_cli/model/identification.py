@@ -179,21 +179,25 @@ def _blocks(
 STACK_COLUMNS = 4096  # blocks replayed side by side up to this many columns in all
 
 
-def _replay_blocks(blocks: Sequence[_Block], rule: str, allow_late: bool) -> list[AxisReplay]:
+def _replay_blocks(
+    blocks: Sequence[_Block], rule: str, allow_late: bool, stop: threading.Event | None = None
+) -> list[AxisReplay]:
     """Each block's replay, the blocks side by side in groups of at most STACK_COLUMNS
-    columns (a block wider than that alone)."""
+    columns (a block wider than that alone); `stop` set ends it with `Cancelled`."""
     out: list[AxisReplay] = []
     group: list[_Block] = []
     for i, block in enumerate(blocks):
         group.append(block)
         width = sum(g.cap.size for g in group)
         if i + 1 == len(blocks) or width + blocks[i + 1].cap.size > STACK_COLUMNS:
-            out += _replay_stacked(group, rule, allow_late)
+            out += _replay_stacked(group, rule, allow_late, stop)
             group = []
     return out
 
 
-def _replay_stacked(blocks: Sequence[_Block], rule: str, allow_late: bool) -> list[AxisReplay]:
+def _replay_stacked(
+    blocks: Sequence[_Block], rule: str, allow_late: bool, stop: threading.Event | None = None
+) -> list[AxisReplay]:
     """The replay of `replay_axes` for blocks stacked as columns, in their order."""
     sizes = [b.cap.size for b in blocks]
     cap, accel, decel, delay_a, snap = (
@@ -224,6 +228,8 @@ def _replay_stacked(blocks: Sequence[_Block], rule: str, allow_late: bool) -> li
         older = cmd.ravel()[first - 1 + np.arange(rows)[:, None]]
         targets = np.clip(np.stack((on_time, older), axis=1), -cap, cap)  # (rows, 2, width)
         for k in range(rows):
+            if stop is not None and stop.is_set():
+                raise Cancelled
             nxt, p1 = next_setpoint(cur, targets[k], accel, decel, T, rule, snap, ARRAY)
             use_late = np.abs(p1 - measured[k]) + 1e-12 < np.abs(nxt - measured[k])
             informative[k] = np.abs(p1 - nxt) > 1e-9
@@ -279,7 +285,11 @@ AxisError = tuple[np.ndarray, dict[str, np.ndarray]]  # mean square error (N,), 
 
 
 def _axis_errors(
-    logs: Sequence[Log], requests: Sequence[_Request], rule: str, allow_late: bool = True
+    logs: Sequence[Log],
+    requests: Sequence[_Request],
+    rule: str,
+    allow_late: bool = True,
+    stop: threading.Event | None = None,
 ) -> list[AxisError]:
     """Per request, the mean squared replay error per candidate (N,) and the active counts;
     every request's logs replayed side by side."""
@@ -287,7 +297,7 @@ def _axis_errors(
     for r in requests:
         settings = [_settings(r.values, log) for log in logs]
         blocks += _blocks(logs, r.axis, _limits(settings, r.axis), r.delay, r.snap)
-    replays = iter(_replay_blocks(blocks, rule, allow_late))
+    replays = iter(_replay_blocks(blocks, rule, allow_late, stop))
     for r in requests:
         cap_key, acc_key, dec_key = AXIS_PARAMS[r.axis]
         total: Any = 0.0
@@ -306,24 +316,39 @@ def _axis_errors(
     return out
 
 
+class Cancelled(Exception):
+    """The fit was given up (Ctrl-C in the main thread): a search thread ends here."""
+
+
 class _Lockstep:
     """The axes' searches side by side, one thread each: the replay errors they ask for at
     the same step are computed in one replay of all of them (`_axis_errors`), so a search of
     few candidates costs one loop over the cycles for both axes. Each error equals its own
-    replay's; a search that ends `leave`s."""
+    replay's; a search that ends `leave`s; after `cancel` every search ends at its next
+    question."""
 
     def __init__(self, logs: Sequence[Log], rule: str, searches: int) -> None:
         self.logs, self.rule, self.active = logs, rule, searches
         self.asked: dict[str, _Request] = {}
         self.answers: dict[str, AxisError | BaseException] = {}
         self.turn = threading.Condition()
+        self.stop = threading.Event()  # read by a replay in progress, between its cycles
+
+    def cancel(self) -> None:
+        self.stop.set()  # first: a replay in progress holds `turn` until it sees this
+        with self.turn:
+            self.turn.notify_all()
 
     def error(self, axis: str, values: dict[str, Any], delay: Any, snap: Any) -> AxisError:
         with self.turn:
+            if self.stop.is_set():
+                raise Cancelled
             self.asked[axis] = _Request(axis, values, delay, snap)
             self._answer_when_all_asked()
-            while axis not in self.answers:
+            while axis not in self.answers and not self.stop.is_set():
                 self.turn.wait()
+            if self.stop.is_set():
+                raise Cancelled
             answer = self.answers.pop(axis)
         if isinstance(answer, BaseException):
             raise answer
@@ -339,7 +364,8 @@ class _Lockstep:
             return
         asked, self.asked = self.asked, {}
         try:
-            answers: list[Any] = _axis_errors(self.logs, list(asked.values()), self.rule)
+            requests = list(asked.values())
+            answers: list[Any] = _axis_errors(self.logs, requests, self.rule, stop=self.stop)
         except BaseException as exc:  # every search that asked sees it
             answers = [exc] * len(asked)
         self.answers.update(zip(asked, answers))
@@ -467,7 +493,11 @@ def fit_kinematic(logs: Sequence[Log], start: Firmware, start_delay: int) -> Fit
         return vals, snap_ax, counts
 
     with ThreadPoolExecutor(len(AXES)) as pool:
-        searched = list(pool.map(search, range(len(AXES))))
+        try:
+            searched = list(pool.map(search, range(len(AXES))))
+        except BaseException:  # Ctrl-C: the searches end at their next question, not later
+            lockstep.cancel()
+            raise
     snap_fit = [snap_ax for _, snap_ax, _ in searched]
     for ax, (vals, _, counts) in zip(AXES, searched):
         for k in AXIS_PARAMS[ax]:

@@ -3,6 +3,7 @@ AMRISim recordings (data/amrisim) it improves a wrong start and picks their reve
 
 import csv
 import math
+import os
 import re
 import subprocess
 import sys
@@ -357,3 +358,53 @@ def test_config_takes_the_fit_into_another_experiment(tmp_path):
     assert r.returncode == 2 and "--config" in r.stderr and "Traceback" not in r.stderr
     r = _identify(lap, "--config", tmp_path / "none.yaml", "--out", tmp_path / "x.yaml")
     assert r.returncode == 2 and "none.yaml" in r.stderr and not (tmp_path / "x.yaml").exists()
+
+
+class _Interrupted(Exception):
+    pass
+
+
+def test_ctrl_c_during_the_axes_threaded_search_ends_the_fit_at_once(monkeypatch):
+    """A SIGINT while the two axes search in their threads: the fit ends within a fraction
+    of a second and leaves no thread running, instead of finishing both searches first."""
+    import signal
+    import threading
+    import time
+
+    import scipy.optimize  # noqa: F401  (imported by the polish: not part of the wait)
+
+    from afvsc_cli.model import identification
+
+    logs = [read_velocity_log(p)[0] for p in sorted(LAPS.iterdir())]
+    searching = threading.Event()
+    real_error = identification._Lockstep.error
+
+    def error(self, *args):
+        searching.set()
+        return real_error(self, *args)
+
+    monkeypatch.setattr(identification._Lockstep, "error", error)
+    sent: list[float] = []
+
+    def interrupt():
+        searching.wait(60)
+        time.sleep(0.2)  # well inside the searches: they take seconds on these laps
+        sent.append(time.perf_counter())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    def raise_interrupted(*_):
+        raise _Interrupted
+
+    before = threading.active_count()
+    previous = signal.signal(signal.SIGINT, raise_interrupted)
+    try:
+        timer = threading.Thread(target=interrupt)
+        timer.start()
+        with pytest.raises(_Interrupted):
+            fit_kinematic(logs, Firmware(), 1)
+        ended = time.perf_counter()
+        timer.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert ended - sent[0] < 1.0
+    assert threading.active_count() == before
