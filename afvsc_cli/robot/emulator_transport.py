@@ -20,7 +20,7 @@ from .emulator import SIP_PERIOD, EmulatedRobot
 from .protocol.parser import PacketParser
 
 PHYSICS_DT = 0.005  # s, the firmware's servo period
-STALL_RESYNC = 1.0  # s behind the wall clock: skip ahead instead of catching up
+STALL_RESYNC = 1.0  # s behind the clock (wall or test clock): skip ahead, do not catch up
 
 
 class Stop:
