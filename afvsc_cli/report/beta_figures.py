@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import OutputError
 from .runs import read_timeseries
+from .style import LABELS
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -21,7 +22,8 @@ if TYPE_CHECKING:
 SETS = ("NB", "NM", "NS", "ZE", "PS", "PM", "PB")
 MAX_POINTS = 4000  # per line, for drawing only
 # beta_n weigh the compensation F_hat of (30)-(31): comp1 in m/s, comp2 in rad/s
-BETA_LABELS = {1: "beta1 [m/s]", 2: "beta2 [rad/s]"}
+BETA_LABELS = {1: r"$\beta_1$ [m/s]", 2: r"$\beta_2$ [rad/s]"}
+BETA_TITLE = r"AFVSC consequents $\beta$ of (31), adapted by (35)"
 
 
 def beta_columns(columns: Sequence[str], surface: int) -> list[int]:
@@ -75,15 +77,16 @@ def beta_figure(runs: Sequence[tuple[str, Sequence[str], np.ndarray]], title: st
             ax = axes[row][n - 1]
             cols = beta_columns(columns, n)
             for m, i in enumerate(cols):
-                label = SETS[m] if len(cols) == len(SETS) else f"beta{n}_{m + 1}"
+                label = SETS[m] if len(cols) == len(SETS) else f"$\\beta_{{{n},{m + 1}}}$"
                 ax.plot(t[::step], data[::step, i], linewidth=1.0, label=label)
             peak = float(np.max(np.abs(data[:, cols]))) if cols else 0.0
             ax.set_title(
-                f"{name}: beta{n} (surface sigma{n}*), max |beta| = {peak:.3g}", fontsize=9
+                f"{name}: $\\beta_{n}$ (surface $\\sigma_{n}^*$), max $|\\beta_{n}|$ = {peak:.3g}",
+                fontsize=9,
             )
-            ax.set_xlabel("t [s]")
+            ax.set_xlabel(LABELS["t"])
             ax.set_ylabel(BETA_LABELS[n])
             ax.grid(True, linewidth=0.3)
     axes[0][1].legend(fontsize=7, ncol=4, loc="best")
-    fig.suptitle(title or "AFVSC consequents beta of (31), adapted by (35)", fontsize=11)
+    fig.suptitle(title or BETA_TITLE, fontsize=11)
     return fig

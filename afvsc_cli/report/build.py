@@ -12,7 +12,7 @@ from typing import Any
 from ..errors import OutputError
 from ..sim.run_folders import folder_built_aside, write_text_atomic
 from .aim import Aim, aim_groups, windowed
-from .beta_figures import beta_columns, draw_beta_runs
+from .beta_figures import BETA_TITLE, beta_columns, draw_beta_runs
 from .comparison import Comparison, comparison_table, pair_runs
 from .index import GroupFiles, comparison_section, index_markdown, tune_section
 from .runs import Loaded, Run, load_kept_runs, load_runs
@@ -246,7 +246,7 @@ def _draw_beta(group: Group, folder: Path, formats: tuple[str, ...]) -> list[Pat
     runs = [(r.controller, r.columns, r.data) for r in group.runs]
     if not any(beta_columns(c, 1) for _, c, _ in runs):
         return []
-    title = f"{group.title}: AFVSC consequents beta of (31), adapted by (35)"
+    title = f"{group.title}: {BETA_TITLE}"
     return [draw_beta_runs(runs, folder / f"beta.{ext}", title) for ext in formats]
 
 

@@ -27,6 +27,7 @@ from .comparison import (
 )
 from .figures import REF_STYLE, save_atomic
 from .runs import Run
+from .style import LABELS, METRIC_LABELS
 
 COLOURS = {"model": "C0", "robot": "C3"}
 STYLES = {"model": "-", "robot": "--"}
@@ -86,8 +87,8 @@ def draw_paths(c: Comparison) -> Figure:
             ax.plot(x, y, color=COLOURS[name], linestyle=STYLES[name],
                     linewidth=0.6 if many else 1.0, alpha=0.5 if many else 0.9,
                     label=_label(name, side).split(":")[0] if i == 0 else None)  # fmt: skip
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    ax.set_xlabel(LABELS["x"])
+    ax.set_ylabel(LABELS["y"])
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="best")
@@ -111,23 +112,24 @@ def _stack(c: Comparison, panels: Sequence[tuple[str, str, str | None]], title: 
             ax.plot(first.column("t"), first.column(ref), label="reference", **REF_STYLE)
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel("t [s]")
+    axes[-1].set_xlabel(LABELS["t"])
     axes[0].legend(fontsize=8, loc="upper right")
     fig.suptitle(f"{c.experiment} / {c.controller}, {c.duration:g} s: {title}", fontsize=11)
     return fig
 
 
 def draw_errors(c: Comparison) -> Figure:
-    panels = [("xy_e", "xy_e [m]", None), ("theta_e", "theta_e [rad]", None)]
+    panels = [(col, LABELS[col], None) for col in ("xy_e", "theta_e")]
     return _stack(c, panels, "tracking errors, model beside robot")
 
 
 def draw_velocities(c: Comparison) -> Figure:
     panels = [
-        ("v_c", "v_c [m/s]", "v_r"), ("v", "v [m/s]", "v_r"),
-        ("omega_c", "omega_c [rad/s]", "omega_r"), ("omega", "omega [rad/s]", "omega_r"),
+        ("v_c", LABELS["v_c"], "v_r"), ("v", LABELS["v"], "v_r"),
+        ("omega_c", LABELS["omega_c"], "omega_r"), ("omega", LABELS["omega"], "omega_r"),
     ]  # fmt: skip
-    return _stack(c, panels, "commanded (v_c, omega_c) and executed (v, omega) velocities")
+    title = r"commanded ($v_c$, $\omega_c$) and executed ($v$, $\omega$) velocities"
+    return _stack(c, panels, title)
 
 
 def draw_rms_ecdf(c: Comparison) -> Figure:
@@ -135,7 +137,7 @@ def draw_rms_ecdf(c: Comparison) -> Figure:
     (RMS over the comparison's window), the lost shares in the legend."""
     fig = _new_figure(11, 4.2)
     axes = fig.subplots(1, len(METRICS), squeeze=False)[0]
-    for ax, (metric, label) in zip(axes, METRICS):
+    for ax, (metric, _) in zip(axes, METRICS):
         for name, side in _sides(c):
             values = np.sort(np.asarray(side.values(metric), dtype=float))
             if not values.size:
@@ -144,7 +146,7 @@ def draw_rms_ecdf(c: Comparison) -> Figure:
             ax.step(values, share, where="post", color=COLOURS[name], linestyle=STYLES[name],
                     marker="o" if values.size <= 30 else None, markersize=3,
                     label=f"{name}: {values.size} runs not lost; lost {lost_cell(side)}")  # fmt: skip
-        ax.set_xlabel(f"{label}, first {c.duration:g} s")
+        ax.set_xlabel(f"{METRIC_LABELS[metric]}, first {c.duration:g} s")
         ax.set_ylabel("share of runs not lost")
         ax.set_ylim(0.0, 1.02)
         ax.grid(True, alpha=0.3)
@@ -156,7 +158,7 @@ def draw_rms_ecdf(c: Comparison) -> Figure:
                     transform=ax.transAxes, fontsize=9)  # fmt: skip
     fig.suptitle(
         f"{c.experiment} / {c.controller}: RMS over runs, model beside robot "
-        f"(lost: xy_e above {c.bound:g} m)",
+        f"(lost: $\\|(x_e, y_e)\\|$ above {c.bound:g} m)",
         fontsize=11,
     )
     return fig

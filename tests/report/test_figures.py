@@ -200,3 +200,42 @@ def test_the_sweep_figures_count_an_aborted_run_as_finished_and_lost():
     rows = [{"status": "aborted", "lost": "1.0"}, {"status": "completed", "lost": "0.0"},
             {"status": "failed", "lost": ""}]  # fmt: skip
     assert lost_share(rows) == (1, 2)
+
+
+def names_in_mathtext(fig: Figure) -> None:
+    """Every column or symbol name in labels and titles is written in mathtext."""
+    texts = [fig._suptitle.get_text() if fig._suptitle else ""]
+    for ax in fig.axes:
+        texts += [ax.get_xlabel(), ax.get_ylabel(), ax.get_title()]
+    for text in texts:
+        plain = re.sub(r"\$[^$]*\$", "", text)
+        for name in ("xy_e", "theta_e", "omega", "v_c", "beta", "sigma"):
+            assert name not in plain, text
+
+
+def test_model_beside_robot_and_beta_figures_write_symbols_in_mathtext():
+    from afvsc_cli.report.beta_figures import beta_figure
+    from afvsc_cli.report.comparison import Comparison, Side
+    from afvsc_cli.report.comparison_figures import (
+        draw_errors,
+        draw_paths,
+        draw_rms_ecdf,
+        draw_velocities,
+    )
+
+    def side() -> Side:
+        return Side(
+            runs=[synthetic("vsc", "vsc", 0.1)], rms=[{"rms_xy_e": 0.01, "rms_theta_e": 0.02}]
+        )
+
+    c = Comparison("e", "vsc", "vsc", 20.0, side(), side())
+    for fig in (draw_errors(c), draw_velocities(c)):
+        labels_ok(drawn(fig))
+        names_in_mathtext(fig)
+    for fig in (draw_paths(c), draw_rms_ecdf(c)):
+        names_in_mathtext(drawn(fig))
+    columns = ["t", *(f"beta{n}_{m}" for n in (1, 2) for m in range(1, 8))]
+    data = np.column_stack([np.arange(5.0), np.ones((5, 14))])
+    fig = drawn(beta_figure([("afvsc", columns, data)]))
+    labels_ok(fig)
+    names_in_mathtext(fig)

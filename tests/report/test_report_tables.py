@@ -213,4 +213,4 @@ def test_beta_figure_labels_its_y_axes():
     columns = ["t", *(f"beta{n}_{m}" for n in (1, 2) for m in range(1, 8))]
     data = np.column_stack([np.arange(5.0), np.ones((5, 14))])
     fig = beta_figure([("afvsc", columns, data)], "t")
-    assert [ax.get_ylabel() for ax in fig.axes[:2]] == ["beta1 [m/s]", "beta2 [rad/s]"]
+    assert [ax.get_ylabel() for ax in fig.axes[:2]] == [r"$\beta_1$ [m/s]", r"$\beta_2$ [rad/s]"]
