@@ -20,6 +20,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure, SubFigure
+from matplotlib.gridspec import GridSpec
 from matplotlib.ticker import MaxNLocator
 
 from ..paper import paper_figure
@@ -417,8 +418,33 @@ def _finish(fig: Figure | SubFigure, axes: list[Axes], ncol: int) -> Figure | Su
         ax.grid(True, alpha=0.3)
     handles, labels = axes[0].get_legend_handles_labels()
     if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=min(ncol, LEGEND_COLUMNS), fontsize=9)
+        _fitted_legend(fig, handles, labels, min(ncol, LEGEND_COLUMNS))
     return fig
+
+
+def _fitted_legend(
+    fig: Figure | SubFigure, handles: list[Any], labels: list[str], ncol: int
+) -> None:
+    """The legend below the axes in as many columns as fit the figure's width (long entries,
+    such as a clipped run's range, take fewer); a Figure grows by the rows added, its axes
+    keeping their size."""
+    reserved = -(-len(handles) // ncol)
+    while True:
+        legend = fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=9)
+        if ncol == 1 or legend.get_window_extent().width <= 0.98 * fig.bbox.width:
+            break
+        legend.remove()
+        ncol -= 1
+    extra = LEGEND_ROW * (-(-len(handles) // ncol) - reserved)
+    if extra > 0 and isinstance(fig, Figure):
+        w, h = fig.get_size_inches()
+        fig.set_size_inches(w, h + extra)
+        for spec in {ax.get_gridspec() for ax in fig.axes if ax.get_subplotspec() is not None}:
+            if isinstance(spec, GridSpec):  # the figure's own grids: moved up by `extra`
+                top, bottom = spec.top or 0.9, spec.bottom or 0.1
+                spec.update(
+                    top=(top * h + extra) / (h + extra), bottom=(bottom * h + extra) / (h + extra)
+                )
 
 
 def _time_axes(fig: Figure | SubFigure, spec: object, labels: list[str]) -> list[Axes]:

@@ -239,3 +239,20 @@ def test_model_beside_robot_and_beta_figures_write_symbols_in_mathtext():
     fig = drawn(beta_figure([("afvsc", columns, data)]))
     labels_ok(fig)
     names_in_mathtext(fig)
+
+
+def test_a_long_legend_takes_fewer_columns_and_the_figure_grows_to_hold_it():
+    runs = [
+        synthetic(f"controller {k} with a long descriptive name", "afvsc", 0.0) for k in range(12)
+    ]
+    plain = drawn(draw_figure(Group("e", "ideal", runs[:2]), "velocities"))
+    fig = drawn(draw_figure(Group("e", "ideal", runs), "velocities"))
+    renderer = fig.canvas.get_renderer()
+    (legend,) = fig.legends
+    box = legend.get_window_extent(renderer)
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.width  # not cut at the sides
+    assert legend._ncols < 6  # fewer than the usual six columns
+    for ax in fig.axes:  # below every panel, its time axis and label included
+        assert box.y1 <= ax.get_tightbbox(renderer).y0 + 1, ax
+    assert fig.get_size_inches()[1] > plain.get_size_inches()[1]
+    assert tick_overlaps(fig) == []
