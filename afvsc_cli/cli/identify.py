@@ -159,7 +159,7 @@ def identify_command(
     into = None if config_file is None else load_experiment(config_file).as_dict()
     if into is not None and model is not None:
         theirs = into["robot"]["model"]
-        if getattr(known_model(theirs), "subclass", None) != model:
+        if known_model(theirs) is not robot_model(model):
             raise ConfigError(
                 f"--config {config_file}: robot.model {theirs!r}, not --model {model}"
             )
@@ -298,14 +298,11 @@ def _start(
         robot = (config or {}).get("robot")
         own = robot.get("model") if isinstance(robot, dict) else None
         on = own if isinstance(own, str) else model
-        if preset is None and on is None:
-            return Firmware(), 1
         return firmware_for(on or "powerbot", preset or "amrisim"), 1
-    if config is not None:
-        section = ((config.get("realistic") or {}).get("firmware")) or {}
-        delay = (config.get("sampling") or {}).get("command_delay")
-        try:
-            fw = Firmware.model_validate(section)
-        except Exception:  # an older or foreign firmware section: start from the preset
-            fw = Firmware()
-        return fw, int(delay) if isinstance(delay, int) else 1
+    section = ((config.get("realistic") or {}).get("firmware")) or {}
+    delay = (config.get("sampling") or {}).get("command_delay")
+    try:
+        fw = Firmware.model_validate(section)
+    except Exception:  # an older or foreign firmware section: start from the preset
+        fw = Firmware()
+    return fw, int(delay) if isinstance(delay, int) else 1

@@ -141,9 +141,7 @@ def _drive(e: Experiment, grid: Grid, ref: SampledReference) -> tuple[Drive, dic
         plant = build_plant(e.plant, e.robot, e.disturbances)
         dist = step_disturbances(e.disturbances, grid.cycles * grid.substeps, grid.dt)
         return IdealDrive(plant, plant.initial_state(*start), grid, dist, SCALAR), {}
-    fw = SimulatedFirmware(e.robot, e.applied_firmware, e.disturbances)
-    steps, step_dt = fw.steps_per_cycle(grid.substeps, grid.dt, grid.control_period)
-    timing = _draw_timing(e, grid, steps)
+    fw, steps, step_dt, timing = _firmware_and_timing(e, grid)
     odometry = e.realistic.firmware.odometry
     dist = step_disturbances(e.disturbances, grid.cycles * steps, step_dt, odometry)
     drive = RealisticDrive(
@@ -153,10 +151,17 @@ def _drive(e: Experiment, grid: Grid, ref: SampledReference) -> tuple[Drive, dic
     return drive, _timing_summary(timing)
 
 
-def _draw_timing(e: Experiment, grid: Grid, steps: int) -> CycleTiming:
-    return draw_timing(
+def _firmware_and_timing(
+    e: Experiment, grid: Grid
+) -> tuple[SimulatedFirmware, int, float, CycleTiming]:
+    """The realistic scenario's firmware, its integration steps per cycle and their length,
+    and the run's drawn timing."""
+    fw = SimulatedFirmware(e.robot, e.applied_firmware, e.disturbances)
+    steps, step_dt = fw.steps_per_cycle(grid.substeps, grid.dt, grid.control_period)
+    timing = draw_timing(
         e.realistic.firmware.timing, e.disturbances.seed, grid.cycles, steps, grid.delay
     )
+    return fw, steps, step_dt, timing
 
 
 def _timing_summary(timing: CycleTiming) -> dict[str, Any]:
@@ -172,6 +177,4 @@ def drawn_summary(e: Experiment) -> dict[str, Any]:
     grid = Grid.of(e)
     if not grid.realistic:
         return {}
-    fw = SimulatedFirmware(e.robot, e.applied_firmware, e.disturbances)
-    steps, _ = fw.steps_per_cycle(grid.substeps, grid.dt, grid.control_period)
-    return _timing_summary(_draw_timing(e, grid, steps))
+    return _timing_summary(_firmware_and_timing(e, grid)[3])

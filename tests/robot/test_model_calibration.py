@@ -5,12 +5,10 @@ runs. In-process and on the emulator's own simulated time: no wall clock."""
 
 import csv
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from robot_helpers import ROOT, run_afvsc
 
 from afvsc_cli.config import (
     Experiment,
@@ -29,7 +27,6 @@ from afvsc_cli.robot.protocol.parser import PacketParser
 from afvsc_cli.robot.protocol.sip import decode_sip, model_factors
 from afvsc_cli.robot.run_log import read_velocity_log
 
-ROOT = Path(__file__).resolve().parents[2]
 COLUMNS = ("t", "cmd_vel", "cmd_rvel", "x_mm", "y_mm", "th_rad", "lvel", "rvel")
 KEYS = ("max_v", "max_omega", "trans_accel", "trans_decel", "rot_accel", "rot_decel")
 START_FACTOR = 1.35  # the fit starts 35% away from every value it must find
@@ -102,11 +99,6 @@ def test_probe_and_identify_recover_each_models_caps_and_ramps(tmp_path, model):
         assert fit.fitted[key] == pytest.approx(getattr(truth, key), rel=0.05), key
 
 
-def _identify(*args):
-    cmd = [sys.executable, "-m", "afvsc_cli", "identify", *map(str, args)]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-
-
 def test_identify_model_reads_a_bare_csv_as_that_robot(tmp_path):
     """A probe CSV without its config.yaml: `--model p3dx` reads its wheel speeds with the
     P3-DX's wheel separation and starts from the P3-DX's caps and ramps; read as a PowerBot,
@@ -124,7 +116,7 @@ def test_identify_model_reads_a_bare_csv_as_that_robot(tmp_path):
     with pytest.raises(ConfigError, match=r"robot.model 'p3dx' \(its config.yaml\), not of --model powerbot"):  # fmt: skip
         read_velocity_log(run, "powerbot")
 
-    r = _identify(bare, "--model", "p3dx", "--out", tmp_path / "fit.yaml")
+    r = run_afvsc("identify", bare, "--model", "p3dx", "--out", tmp_path / "fit.yaml")
     assert r.returncode == 0, r.stderr
     fitted = load_experiment(tmp_path / "fit.yaml")
     assert fitted.robot.model == "p3dx"
@@ -133,9 +125,9 @@ def test_identify_model_reads_a_bare_csv_as_that_robot(tmp_path):
     for key in ("max_omega", "rot_accel", "rot_decel"):
         assert getattr(fw, key) == pytest.approx(getattr(truth, key), rel=0.05), key
 
-    r = _identify(bare, "--model", "p3dz", "--out", tmp_path / "no.yaml")
+    r = run_afvsc("identify", bare, "--model", "p3dz", "--out", tmp_path / "no.yaml")
     assert r.returncode == 2 and r.stderr.startswith("afvsc: --model: unknown robot model 'p3dz'")
     assert len(r.stderr.splitlines()) == 1 and not (tmp_path / "no.yaml").exists()
-    r = _identify(bare, "--model", "p3dx", "--config", ROOT / "configs" / "eight.yaml", "--out", tmp_path / "no.yaml")  # fmt: skip
+    r = run_afvsc("identify", bare, "--model", "p3dx", "--config", ROOT / "configs" / "eight.yaml", "--out", tmp_path / "no.yaml")  # fmt: skip
     assert r.returncode == 2, r.stderr
     assert r.stderr == f"afvsc: --config {ROOT / 'configs' / 'eight.yaml'}: robot.model 'powerbot', not --model p3dx\n"  # fmt: skip
